@@ -1,0 +1,39 @@
+# sievepack: every target installs what it needs (LIGGGHTS from Debian, Python packages into .venv).
+# Re-running is quick: the venv is rebuilt only when pyproject.toml changes.
+
+PYTHON  ?= python3
+VENV    := .venv
+BIN     := $(VENV)/bin
+STAMP   := $(VENV)/.installed
+SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+JOBS    ?= 1
+export MPLBACKEND := Agg
+
+.PHONY: setup solver test demo bench clean-runs
+
+setup: $(STAMP) solver
+
+$(STAMP): pyproject.toml
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --disable-pip-version-check -e '.[test]'
+	@touch $@
+
+# LIGGGHTS 3.8 from Debian; paraview is only a recommendation, so leave it out.
+solver:
+	@command -v liggghts >/dev/null 2>&1 || { \
+	  echo "installing LIGGGHTS (Debian package liggghts)"; \
+	  $(SUDO) apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends liggghts >/dev/null; }
+	@command -v liggghts >/dev/null 2>&1 || { echo "liggghts is still missing after apt-get" >&2; exit 1; }
+
+test: setup
+	$(BIN)/python -m pytest -q
+
+demo: setup
+	$(BIN)/python -m sievepack.demo
+
+bench: setup
+	$(BIN)/python -m sievepack.bench
+
+clean-runs:
+	@echo "runs/ holds results; remove them by hand if you mean it: rm -r runs/NAME"

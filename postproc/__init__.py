@@ -1,0 +1,1 @@
+"""sievepack's post-processing: dump parsers (postproc.dumps), specimen metrics (postproc.metrics), plots (postproc.plots)."""

@@ -1,0 +1,165 @@
+"""The `sievepack` console script. Each subcommand calls one Python function and prints its result.
+
+User errors (bad tables, scenes, failed runs) print one line, ``sievepack: error: ...``,
+and exit with status 2; nothing else is caught, so a bug still shows its traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from sievepack.errors import USER_ERRORS
+
+
+def _add_table_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("table", help="sieve table CSV (size column + percent passing by mass)")
+    p.add_argument("--units", choices=["mm", "m", "in"], help="unit of a plain 'size' column")
+    p.add_argument("--normalize", action="store_true",
+                   help="rescale a curve whose coarsest sieve passes less than 100 %%")
+
+
+def _table(args):
+    from gsd.table import load_table
+
+    t = load_table(args.table, units=args.units, normalize=args.normalize)
+    for w in t.warnings:
+        print(f"sievepack: note: {args.table}: {w}", file=sys.stderr)
+    return t
+
+
+def _cmd_gsd(args) -> int:
+    from sievepack import gsd_commands as g
+
+    table = _table(args)
+    if args.gsd_cmd == "convert":
+        result = g.gsd_convert(table, args.rule)
+        print(json.dumps(result, indent=2) if args.json else g.format_convert(result))
+    elif args.gsd_cmd == "sample":
+        diam, worst = g.gsd_sample(table, args.n, args.seed, args.stratified, args.rule)
+        if args.output:
+            g.write_radii(args.output, diam)
+            print(f"wrote {len(diam)} radii (m) to {args.output}")
+        else:
+            print("radius_m")
+            print("\n".join(f"{r:.9e}" for r in diam / 2))
+        if worst is not None:
+            print(f"# stratified: worst interval mass-share deviation {worst:.3f} percentage points", file=sys.stderr)
+    elif args.gsd_cmd == "templates":
+        disc, lines = g.gsd_templates(table, args.classes, args.tolerance, args.rule, args.density, args.seed)
+        print(lines, end="")
+        rep = disc.report()
+        print(f"# fidelity: {rep['classes']} classes; mass passing at the sieves within "
+              f"{rep['max_deviation_at_sieves_pp']:.3g} pp of the target; staircase within "
+              f"{rep['sup_deviation_pp']:.3g} pp of the target curve at every size")
+    elif args.gsd_cmd == "plot":
+        out = g.gsd_plot(table, args.output, args.radii)
+        print(f"wrote {out}")
+    return 0
+
+
+def _cmd_render(args) -> int:
+    from sievepack.deck import render_scene
+
+    out = render_scene(args.scene, args.set, args.output, force=args.force)
+    print(f"rendered {out / 'in.deposit'}")
+    return 0
+
+
+def _cmd_run(args) -> int:
+    from sievepack.runner import run_scene
+
+    result = run_scene(args.scene, args.set, out=args.out, np_ranks=args.np, force=args.force,
+                       launcher=args.launcher, progress=not args.quiet)
+    print(json.dumps({k: result[k] for k in ("run_dir", "n_particles", "steps", "wall_s", "stable",
+                                              "stability_ratio") if k in result}, indent=2))
+    return 0 if result["stable"] else 3
+
+
+def _cmd_analyze(args) -> int:
+    from postproc.analyze import analyze_run, analyze_spheres
+
+    if args.spheres:
+        if args.box is None:
+            raise_error("--spheres needs --box XMIN XMAX YMIN YMAX ZMIN")
+        metrics = analyze_spheres(args.spheres, args.box, json_out=args.json, plots=not args.no_plots)
+    else:
+        if not args.run_dir:
+            raise_error("give a RUN_DIR or --spheres FILE.csv --box ...")
+        metrics = analyze_run(args.run_dir, json_out=args.json, plots=not args.no_plots)
+    print(json.dumps({k: metrics[k] for k in ("n_particles", "porosity_paper", "porosity_core",
+                                               "coordination_mean", "stability_ratio") if k in metrics}, indent=2))
+    return 0
+
+
+def raise_error(msg: str):
+    from sievepack.errors import SievepackError
+
+    raise SievepackError(msg)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="sievepack", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="cmd", required=True)
+
+    g = sub.add_parser("gsd", help="sieve tables to particle-size distributions")
+    gs = g.add_subparsers(dest="gsd_cmd", required=True)
+    c = gs.add_parser("convert", help="percent passing by mass and by number at every sieve")
+    _add_table_args(c)
+    c.add_argument("--rule", default="paper", help="paper | uniform-diameter | uniform-mass (default paper)")
+    c.add_argument("--json", action="store_true")
+    s = gs.add_parser("sample", help="sample sphere radii per Eq. 11")
+    _add_table_args(s)
+    s.add_argument("-n", type=int, required=True, help="number of spheres")
+    s.add_argument("--seed", type=int, required=True)
+    s.add_argument("--stratified", action="store_true", help="integer counts per interval that hit its mass share")
+    s.add_argument("--rule", default="uniform-diameter")
+    s.add_argument("-o", "--output", help="radii CSV to write (never overwritten)")
+    t = gs.add_parser("templates", help="LIGGGHTS particletemplate/particledistribution lines")
+    _add_table_args(t)
+    t.add_argument("--classes", type=int, help="number of size classes K")
+    t.add_argument("--tolerance", type=float, help="pick the smallest K whose curve is within T percentage points")
+    t.add_argument("--rule", default="uniform-diameter")
+    t.add_argument("--density", type=float, default=2600.0, help="particle density, kg/m^3")
+    t.add_argument("--seed", type=int, default=1)
+    pl = gs.add_parser("plot", help="grading curves, target against a sample")
+    _add_table_args(pl)
+    pl.add_argument("--radii", help="radii file from `gsd sample -o`")
+    pl.add_argument("-o", "--output", required=True, help="PNG to write")
+
+    r = sub.add_parser("render", help="write the LIGGGHTS deck of a scene, run nothing")
+    r.add_argument("scene", nargs="?", help="scene TOML (default: the paper's base case)")
+    r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
+    r.add_argument("-o", "--output", required=True, help="directory to write the deck into")
+    r.add_argument("--force", action="store_true", help="write into an existing directory")
+
+    u = sub.add_parser("run", help="render, run LIGGGHTS to a stable specimen, measure it")
+    u.add_argument("scene", nargs="?", help="scene TOML (default: the paper's base case)")
+    u.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
+    u.add_argument("--out", help="run directory (default runs/NAME)")
+    u.add_argument("--np", type=int, default=1, help="MPI ranks")
+    u.add_argument("--launcher", help="command prefix for --np > 1 (default 'mpirun -np {np}')")
+    u.add_argument("--force", action="store_true", help="replace an existing run directory")
+    u.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    a = sub.add_parser("analyze", help="specimen metrics from a run directory or a sphere CSV")
+    a.add_argument("run_dir", nargs="?")
+    a.add_argument("--spheres", help="CSV with x,y,z,r columns (m)")
+    a.add_argument("--box", type=float, nargs=5, metavar=("XMIN", "XMAX", "YMIN", "YMAX", "ZMIN"))
+    a.add_argument("--json", help="where to write metrics.json")
+    a.add_argument("--no-plots", action="store_true")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    handler = {"gsd": _cmd_gsd, "render": _cmd_render, "run": _cmd_run, "analyze": _cmd_analyze}[args.cmd]
+    try:
+        return handler(args)
+    except USER_ERRORS as exc:
+        print(f"sievepack: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,9 @@
+"""User-facing errors. The CLI prints their message on one line and exits with status 2."""
+from gsd.errors import GsdInputError
+
+
+class SievepackError(Exception):
+    """Bad input or a failed run, with a message that names the file, key or row and the rule."""
+
+
+USER_ERRORS = (SievepackError, GsdInputError)

@@ -1,0 +1,97 @@
+"""The `sievepack gsd ...` subcommands as Python functions (the CLI only parses arguments and prints)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from gsd.convert import check_rule, convert
+from gsd.discrete import Discretisation, discretise, smallest_k
+from gsd.grading import grading_metrics
+from gsd.sample import sample_diameters, stratified_diameters
+from gsd.table import SieveTable, load_table
+from sievepack.distribution import liggghts_distribution
+from sievepack.errors import SievepackError
+
+
+def gsd_convert(table: SieveTable, rule: str = "paper") -> dict:
+    """Table 2 style: per sieve, size (m), percent passing by mass and by number, plus grading metrics."""
+    out = convert(table, check_rule(rule))
+    out["grading"] = {k: v for k, v in grading_metrics(table).items() if k != "sieves"}
+    return out
+
+
+def format_convert(result: dict) -> str:
+    lines = [f"# {result['source']}: rule {result['rule']}",
+             f"{'sieve':>8} {'size (mm)':>10} {'% passing (mass)':>17} {'% passing (number)':>19}"]
+    for s in result["sieves"]:
+        lines.append(f"{s['sieve']:>8} {s['size_m'] * 1e3:10.4g} {s['passing_mass']:17.2f} {s['passing_number']:19.2f}")
+    g = result["grading"]
+    fmt = lambda v, scale=1.0: "n/a" if v is None else f"{v * scale:.4g}"  # noqa: E731
+    lines.append("# D10 {} mm, D30 {} mm, D50 {} mm, D60 {} mm, Cu {}, Cc {}, d_max/d_min {}".format(
+        fmt(g["D10"], 1e3), fmt(g["D30"], 1e3), fmt(g["D50"], 1e3), fmt(g["D60"], 1e3),
+        fmt(g["Cu"]), fmt(g["Cc"]), fmt(g["size_ratio"])))
+    lines += [f"# note: {w}" for w in result["warnings"]]
+    return "\n".join(lines)
+
+
+def gsd_sample(table: SieveTable, n: int, seed: int, stratified: bool = False,
+               rule: str = "uniform-diameter") -> tuple[np.ndarray, float | None]:
+    """``n`` sphere diameters (m); the worst interval mass-share deviation (pp) when stratified."""
+    if n < 1:
+        raise SievepackError(f"-n must be at least 1, got {n}")
+    check_rule(rule)
+    if stratified:
+        return stratified_diameters(table, n, seed, rule)
+    return sample_diameters(table, n, seed, rule), None
+
+
+def write_radii(path: str | Path, diameters_m: np.ndarray) -> Path:
+    """One radius per line in metres, with a header, refusing to overwrite."""
+    path = Path(path)
+    if path.exists():
+        raise SievepackError(f"{path}: exists already; choose another -o (results are never overwritten)")
+    np.savetxt(path, diameters_m / 2.0, fmt="%.9e", header="radius_m", comments="")
+    return path
+
+
+def read_radii(path: str | Path) -> np.ndarray:
+    """Diameters (m) from a radii file written by :func:`write_radii` (one radius_m per line, header)."""
+    path = Path(path)
+    try:
+        lines = path.read_text().split()
+    except OSError as exc:
+        raise SievepackError(f"{path}: cannot read the radii file ({exc})") from None
+    if not lines or lines[0] != "radius_m":
+        raise SievepackError(f"{path}: line 1: expected the header 'radius_m'")
+    out = []
+    for i, cell in enumerate(lines[1:], start=2):
+        try:
+            r = float(cell)
+        except ValueError:
+            raise SievepackError(f"{path}: line {i}: '{cell}' is not a number") from None
+        if not r > 0:
+            raise SievepackError(f"{path}: line {i}: radius must be positive, got {cell}")
+        out.append(r)
+    if not out:
+        raise SievepackError(f"{path}: no radii")
+    return 2.0 * np.asarray(out)
+
+
+def gsd_templates(table: SieveTable, classes: int | None = None, tolerance: float | None = None,
+                  rule: str = "uniform-diameter", density: float = 2600.0, seed: int = 1) -> tuple[Discretisation, str]:
+    """The discretisation (chosen by K or by the smallest K meeting ``tolerance`` pp) and its LIGGGHTS lines."""
+    if (classes is None) == (tolerance is None):
+        raise SievepackError("give exactly one of --classes K or --tolerance T")
+    disc = discretise(table, classes, rule) if classes is not None else smallest_k(table, tolerance, rule)
+    return disc, liggghts_distribution(disc, table.source, density, seed)
+
+
+def gsd_plot(table: SieveTable, out: str | Path, radii_file: str | Path | None = None) -> Path:
+    from postproc.plots import grading_plot  # matplotlib only when plotting
+
+    diam = read_radii(radii_file) if radii_file else None
+    return grading_plot(table, out, diam, label=Path(radii_file).name if radii_file else "sample")
+
+
+__all__ = ["load_table", "gsd_convert", "gsd_sample", "gsd_templates", "gsd_plot", "read_radii", "write_radii"]
