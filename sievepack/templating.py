@@ -17,5 +17,5 @@ _env = jinja2.Environment(
 )
 
 
-def render(name: str, **context) -> str:
-    return _env.get_template(name).render(**context)
+def render(template: str, **context) -> str:
+    return _env.get_template(template).render(**context)

@@ -1,0 +1,220 @@
+"""From a validated scene to the rendered deck: geometry, batches, time step, contact tables.
+
+:func:`deck_plan` is pure (scene in, plan out, no files); :func:`render_scene` writes the
+plan's deck and the resolved scene into a directory.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from sievepack import __version__
+from sievepack.errors import SievepackError
+from sievepack.physics import (contact_tables, effective_modulus, hooke_kn, impact_speed, sphere_mass,
+                               time_scales)
+from sievepack.primes import prime_seeds
+from sievepack.scene import SAFE_DT_FRACTION, Scene, load_scene
+from sievepack.sizes import SizeClasses, size_classes
+from sievepack.templating import render
+
+MIN_BOX_DIAMETERS = 4  # a box narrower than this many largest diameters is refused
+POROSITY_GUESS = 0.42
+
+
+def _matrix(a: np.ndarray) -> str:
+    return " ".join(f"{v:.10g}" for v in np.asarray(a).ravel())
+
+
+def _wall_terms(periodic: bool, width: float, depth: float) -> tuple[str, str]:
+    """Per-sphere overlap with the walls and the number of walls touched, as LIGGGHTS atom-variable formulas."""
+    over = ["(c_rad-z)*(z<c_rad)"]
+    count = ["(z<c_rad)"]
+    if not periodic:
+        for axis, size in (("x", width), ("y", depth)):
+            over += [f"(c_rad-{axis})*({axis}<c_rad)", f"({axis}+c_rad-{size:.10g})*({axis}>{size:.10g}-c_rad)"]
+            count += [f"({axis}<c_rad)", f"({axis}>{size:.10g}-c_rad)"]
+    return "+".join(over), "+".join(count)
+
+
+def deck_plan(scene: Scene) -> dict:
+    """Everything the deck needs, checked; raises SievepackError naming the key at fault."""
+    src = scene.source
+    sizes = size_classes(scene)
+    box, mat, ins, stop, time_ = scene["box"], scene["material"], scene["insertion"], scene["stop"], scene["time"]
+    periodic = box["sides"] == "periodic"
+    r = sizes.radii
+    d_max, r_min = 2 * r.max(), r.min()
+    for key in ("width", "depth"):
+        if box[key] < MIN_BOX_DIAMETERS * d_max:
+            raise SievepackError(f"{src}: box.{key} = {box[key]:g} m is narrower than {MIN_BOX_DIAMETERS} largest "
+                                 f"diameters ({MIN_BOX_DIAMETERS * d_max:g} m); widen the box or shrink the spheres")
+    area = box["width"] * box["depth"]
+    part = scene["particles"]
+    if part["target_height"] is not None:
+        n = int(math.ceil(part["target_height"] * area * (1 - POROSITY_GUESS) / sizes.mean_volume))
+    else:
+        n = part["count"]
+    bed_height = n * sizes.mean_volume / (area * (1 - POROSITY_GUESS))
+
+    youngs = mat["youngs_modulus"] * mat["stiffness_scale"]
+    model = scene["contact"]["model"]
+    tables = contact_tables(r, mat["density"], youngs, mat["poisson"], mat["wall_poisson"],
+                            mat["friction_deg"], mat["wall_friction_deg"], mat["damping"])
+    v_imp = impact_speed(ins["drop_height"])
+    if model == "hooke":
+        # LIGGGHTS' own stiffness at the impact speed, for S_c and the spring time.
+        m = sphere_mass(r, mat["density"])
+        y_pp = effective_modulus(youngs, mat["poisson"], youngs, mat["poisson"])
+        y_pw = effective_modulus(youngs, mat["poisson"], youngs, mat["wall_poisson"])
+        kn = np.zeros_like(tables.kn)
+        k = len(r)
+        kn[:k, :k] = hooke_kn(np.outer(r, r) / np.add.outer(r, r), np.outer(m, m) / np.add.outer(m, m), y_pp, v_imp)
+        kn[:k, k] = kn[k, :k] = hooke_kn(r, m, y_pw, v_imp)
+        kn[k, k] = kn[:k, k].max()
+    else:
+        kn = tables.kn
+    scales = time_scales(r, mat["density"], youngs, mat["poisson"], kn, v_imp)
+    safe = SAFE_DT_FRACTION * scales["critical_s"]
+    if time_["dt"] is not None:
+        dt = time_["dt"]
+        if dt > safe and not time_["force"]:
+            raise SievepackError(
+                f"{src}: time.dt = {dt:g} s is above the safe bound {safe:.4g} s "
+                f"({SAFE_DT_FRACTION} x the critical step {scales['critical_s']:.4g} s, the shortest of Rayleigh "
+                f"{scales['rayleigh_s']:.4g} s, Hertz {scales['hertz_s']:.4g} s and contact {scales['spring_s']:.4g} s); "
+                f"use time.dt <= {safe:.4g} or set time.force = true")
+    else:
+        dt = time_["dt_fraction"] * scales["critical_s"]
+        if time_["dt_fraction"] > SAFE_DT_FRACTION and not time_["force"]:
+            raise SievepackError(
+                f"{src}: time.dt_fraction = {time_['dt_fraction']:g} gives dt = {dt:.4g} s, above the safe bound "
+                f"{safe:.4g} s ({SAFE_DT_FRACTION} x the critical step); lower it or set time.force = true")
+
+    interval = ins["interval_steps"] if ins["interval_s"] is None else max(1, int(round(ins["interval_s"] / dt)))
+    batch = max(1, int(round(n * ins["batch_percent"] / 100.0)))
+    n_batches = int(math.ceil(n / batch))
+    margin = 1.001 * r.max()
+    xlo, xhi = (0.0, box["width"]) if periodic else (margin, box["width"] - margin)
+    ylo, yhi = (0.0, box["depth"]) if periodic else (margin, box["depth"] - margin)
+    batch_volume = batch * sizes.mean_volume
+    thickness = max(2.5 * d_max, batch_volume / (ins["volume_fraction"] * (xhi - xlo) * (yhi - ylo)))
+    zlo = ins["drop_height"]
+    zhi = zlo + thickness
+    if bed_height + d_max > zlo:
+        raise SievepackError(
+            f"{src}: insertion.drop_height = {zlo:g} m is below the top of the expected bed "
+            f"(about {bed_height:.3g} m for {n} spheres at porosity {POROSITY_GUESS}); raise the drop height, "
+            f"widen the box or insert fewer spheres")
+    height = box["height"] if box["height"] is not None else zhi + d_max
+    if zhi > height:
+        raise SievepackError(
+            f"{src}: the insertion region reaches z = {zhi:.4g} m, above box.height = {height:g} m "
+            f"(a batch of {batch} spheres needs {thickness:.3g} m at solid fraction {ins['volume_fraction']}); "
+            f"raise box.height or lower insertion.drop_height")
+    if ins["volume_fraction"] > 0.3:
+        raise SievepackError(f"{src}: insertion.volume_fraction = {ins['volume_fraction']:g} is too dense for "
+                             f"overlap-free random insertion; use at most 0.3")
+    insertion_steps = n_batches * interval
+    if insertion_steps >= stop["max_steps"]:
+        raise SievepackError(f"{src}: stop.max_steps = {stop['max_steps']} is used up by the {n_batches} batches "
+                             f"x {interval} steps of insertion; raise it")
+    max_checks = int(math.ceil((stop["max_steps"] - insertion_steps) / stop["check_every"]))
+    seeds = prime_seeds(ins["seed"], 2)
+    rotate = mat["friction_deg"] > 0 or mat["wall_friction_deg"] > 0
+    wall_overlap, wall_count = _wall_terms(periodic, box["width"], box["depth"])
+    k = sizes.k
+    if model == "hooke":
+        wall_force = (f"16/15*sqrt(c_rad)*{y_pw:.10g}*(15*{mat['density']:.10g}*4/3*PI*c_rad^3*{v_imp:.10g}^2"
+                      f"/(16*sqrt(c_rad)*{y_pw:.10g}))^0.2*v_wdel")
+    else:
+        wall_force = f"{youngs:.10g}*c_rad*v_wdel"
+    restitution_table = np.full((k + 1, k + 1), tables.restitution)
+    return {
+        "version": __version__, "name": scene.name, "source": src, "periodic": periodic,
+        "box": {"width": box["width"], "depth": box["depth"], "height": height},
+        "k": k, "ntypes": k + 1, "n": n, "batch": batch, "n_batches": n_batches, "interval_steps": interval,
+        "skin": max(0.5 * r_min, 1e-6), "dt": dt, "time_scales": scales, "safe_dt": safe,
+        "dt_check_fraction": SAFE_DT_FRACTION, "rotate": rotate, "bed_height_estimate": bed_height,
+        "contact": {
+            "model": model, "restitution": tables.restitution, "kn": _matrix(tables.kn), "kt": _matrix(tables.kt),
+            "gamman": _matrix(tables.gamman), "gammat": _matrix(tables.gammat), "mu": _matrix(tables.mu),
+            "youngs": " ".join([f"{youngs:.10g}"] * (k + 1)),
+            "poisson": " ".join([f"{mat['poisson']:.10g}"] * k + [f"{mat['wall_poisson']:.10g}"]),
+            "restitution_table": _matrix(restitution_table), "v_char": v_imp,
+            "kn_matrix": kn.tolist(),
+        },
+        "ins": {"xlo": xlo, "xhi": xhi, "ylo": ylo, "yhi": yhi, "zlo": zlo, "zhi": zhi, "seed": seeds[0],
+                "rate": batch / (interval * dt)},
+        "density": mat["density"],
+        "dist": _dist_context(sizes, ins["seed"]),
+        "sc_definition": stop["definition"], "wall_overlap": wall_overlap, "wall_count": wall_count,
+        "wall_force": wall_force, "threshold": stop["stability_ratio"], "check_every": stop["check_every"],
+        "max_checks": max_checks, "max_steps": stop["max_steps"], "thermo_every": scene["output"]["thermo_every"],
+        "vtk": scene["output"]["vtk"], "youngs_effective": youngs,
+        "sizes": {"radii": r.tolist(), "number_fractions": sizes.number_fractions.tolist(),
+                  "mass_fractions": sizes.mass_fractions.tolist(), "source": sizes.source,
+                  "fidelity": sizes.fidelity},
+    }
+
+
+def _dist_context(sizes: SizeClasses, seed: int) -> dict:
+    seeds = prime_seeds(seed + 1, sizes.k + 1)
+    classes = [{"type": j + 1, "radius": float(r), "number_fraction": float(w), "mass_fraction": float(m), "seed": s}
+               for j, (r, w, m, s) in enumerate(zip(sizes.radii, sizes.number_fractions, sizes.mass_fractions, seeds[1:]))]
+    fid = sizes.fidelity
+    return {"k": sizes.k, "rule": fid.get("rule", "exact"), "source": sizes.source, "seed": seeds[0], "classes": classes,
+            "max_dev_sieves": fid.get("max_deviation_at_sieves_pp", 0.0), "sup_dev": fid.get("sup_deviation_pp", 0.0)}
+
+
+def render_deck(plan: dict) -> str:
+    return render("deposit.lmp.j2", **plan)
+
+
+def render_scene(scene_path, overrides=None, out=None, force: bool = False) -> Path:
+    """Render a scene's deck into ``out`` (deck, resolved scene, plan); nothing is run."""
+    scene = load_scene(scene_path, overrides)
+    plan = deck_plan(scene)
+    out = Path(out)
+    if out.exists() and any(out.iterdir()) and not force:
+        raise SievepackError(f"{out}: exists and is not empty; choose another directory or pass --force")
+    out.mkdir(parents=True, exist_ok=True)
+    write_deck(out, scene, plan)
+    return out
+
+
+def write_deck(out: Path, scene: Scene, plan: dict) -> None:
+    (out / "in.deposit").write_text(render_deck(plan))
+    (out / "plan.json").write_text(json.dumps({k: v for k, v in plan.items() if k != "contact"} |
+                                              {"contact": {"model": plan["contact"]["model"],
+                                                           "restitution": plan["contact"]["restitution"],
+                                                           "kn_matrix": plan["contact"]["kn_matrix"]}}, indent=2))
+    (out / "scene.resolved.toml").write_text(resolved_toml(scene))
+
+
+def resolved_toml(scene: Scene) -> str:
+    """The scene with every default filled in, as TOML (None values are left out)."""
+    lines = [f"# resolved from {scene.source}"]
+    for section, keys in scene.values.items():
+        lines.append(f"\n[{section}]")
+        for key, value in keys.items():
+            if value is None:
+                continue
+            lines.append(f"{key} = {_toml_value(value)}")
+    return "\n".join(lines) + "\n"
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + "}"
+    raise TypeError(type(v))

@@ -1,0 +1,270 @@
+"""Scene files (TOML): defaults, `--set` overrides, and validation with messages that name the key.
+
+A scene is data, never commands: every value is checked against a fixed schema (numbers
+are numbers in range, names come from fixed sets, paths are resolved), so nothing a
+scene says can reach the deck as text of its own. Defaults are the paper's base case
+(Dang & Meguid, Tables 1 and 3). All quantities are SI: metres, seconds, kg, Pa;
+angles in degrees (keys end in ``_deg``).
+"""
+from __future__ import annotations
+
+import copy
+import math
+import re
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+from sievepack.errors import SievepackError
+
+REPO = Path(__file__).resolve().parent.parent
+_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
+
+def _pos(v):
+    return None if v > 0 else "must be > 0"
+
+
+def _nonneg(v):
+    return None if v >= 0 else "must be >= 0"
+
+
+def _pct(v):
+    return None if 0 < v <= 100 else "must be in (0, 100]"
+
+
+def _poisson(v):
+    return None if 0 <= v <= 0.5 else "must be within [0, 0.5]"
+
+
+def _friction(v):
+    return None if 0 <= v < 90 else "must be within [0, 90) degrees"
+
+
+def _unit_interval(v):
+    return None if 0 <= v < 1 else "must be within [0, 1)"
+
+
+def _fraction_dt(v):
+    return None if 0 < v <= 1 else "must be within (0, 1]"
+
+
+def _name(v):
+    return None if _NAME_RE.match(v) else "must be 1-64 letters, digits, '_', '-' or '.', starting with a letter or digit"
+
+
+# section -> key -> (default, kind, check, description); kind is float|int|bool|str|path|rows|list|choice:a|b.
+SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, str]]] = {
+    "scene": {
+        "name": ("base", "str", _name, "run name; the run directory is runs/NAME"),
+    },
+    "engine": {
+        "name": ("liggghts", "choice:liggghts", None, "solver (LIGGGHTS 3.8)"),
+    },
+    "box": {
+        "width": (1.0, "float", _pos, "footprint along x, m"),
+        "depth": (0.3, "float", _pos, "footprint along y, m"),
+        "height": (None, "float", _pos, "domain height, m (default: just above the insertion region)"),
+        "sides": ("walls", "choice:walls|periodic", None, "side boundaries: frictional walls or periodic"),
+    },
+    "gsd": {
+        "table": (None, "path", None, "sieve-table CSV, relative to the scene file"),
+        "rows": (None, "rows", None, "inline sieve table: [{size_mm = .., passing = ..}, ...] or [[size, passing], ...]"),
+        "units": (None, "choice:mm|m|in", None, "unit of plain sizes in the table"),
+        "normalize": (False, "bool", None, "rescale a curve whose coarsest sieve passes less than 100 %"),
+        "radius": (None, "float", _pos, "mono-sized spheres of this radius, m"),
+        "mix_radii": (None, "list", None, "two-size (or more) mix: radii, m"),
+        "mix_number_fractions": (None, "list", None, "number fraction of each mix radius (sum 1)"),
+        "rule": ("uniform-diameter", "choice:paper|uniform-diameter|uniform-mass", None, "mass-number conversion rule"),
+        "classes": (None, "int", _pos, "number of size classes K for a sieve table"),
+        "tolerance": (5.0, "float", _pos, "pick the smallest K whose mass-passing staircase is within this many percentage points"),
+    },
+    "particles": {
+        "count": (5000, "int", _pos, "number of spheres N"),
+        "target_height": (None, "float", _pos, "instead of count: fill to about this bed height, m"),
+    },
+    "material": {
+        "density": (2600.0, "float", _pos, "particle density, kg/m^3"),
+        "youngs_modulus": (15e6, "float", _pos, "Young's modulus E, Pa"),
+        "poisson": (0.5, "float", _poisson, "Poisson entry (YADE: ks/kn of particle contacts)"),
+        "friction_deg": (18.0, "float", _friction, "particle friction angle, degrees"),
+        "wall_poisson": (0.2, "float", _poisson, "box Poisson entry (ks/kn contribution of the walls)"),
+        "wall_friction_deg": (0.0, "float", _friction, "box friction angle, degrees"),
+        "damping": (0.2, "float", _unit_interval, "YADE local damping coefficient, mapped to a restitution coefficient"),
+        "stiffness_scale": (1.0, "float", _pos, "multiply E (and so every stiffness) by this factor"),
+    },
+    "contact": {
+        "model": ("hooke/stiffness", "choice:hooke/stiffness|hooke", None,
+                  "hooke/stiffness: the paper's linear law (kn from E and radii); hooke: LIGGGHTS' material-based model"),
+    },
+    "insertion": {
+        "batch_percent": (2.0, "float", _pct, "spheres per batch, percent of N"),
+        "interval_steps": (5000, "int", _pos, "steps between batches"),
+        "interval_s": (None, "float", _pos, "instead of interval_steps: time between batches, s"),
+        "drop_height": (4.0, "float", _pos, "height of the insertion region's bottom above the floor, m"),
+        "seed": (1, "int", _nonneg, "random seed (insertion positions and size choice)"),
+        "volume_fraction": (0.15, "float", _pos, "solid fraction of a batch inside the insertion region"),
+    },
+    "time": {
+        "dt": (None, "float", _pos, "time step, s (default: dt_fraction x the critical step)"),
+        "dt_fraction": (0.05, "float", _fraction_dt, "time step as a fraction of the critical step"),
+        "force": (False, "bool", None, "accept a time step above the safe bound"),
+    },
+    "stop": {
+        "stability_ratio": (0.01, "float", _pos, "stop when S_c (Eq. 10) is at most this"),
+        "check_every": (1000, "int", _pos, "evaluate S_c every this many steps once all batches are in"),
+        "max_steps": (3_000_000, "int", _pos, "give up (run reported not stable) after this many steps"),
+        "definition": ("mean", "choice:mean|sum", None, "S_c as YADE's ratio of means, or Eq. 10's ratio of sums"),
+    },
+    "output": {
+        "thermo_every": (1000, "int", _pos, "steps between lines of the S_c and energy history"),
+        "vtk": (False, "bool", None, "also write LIGGGHTS' VTK dump of the final specimen"),
+    },
+}
+
+SAFE_DT_FRACTION = 0.2
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A validated scene: ``values[section][key]``, plus where it came from."""
+
+    values: dict
+    source: str
+    base_dir: Path
+
+    def __getitem__(self, section: str) -> dict:
+        return self.values[section]
+
+    @property
+    def name(self) -> str:
+        return self.values["scene"]["name"]
+
+
+def defaults() -> dict:
+    return {sec: {k: copy.deepcopy(spec[0]) for k, spec in keys.items()} for sec, keys in SCHEMA.items()}
+
+
+def _parse_override(text: str) -> tuple[str, str, Any]:
+    m = re.match(r"^([a-z_]+)\.([a-z_]+)=(.*)$", text.strip())
+    if not m:
+        raise SievepackError(f"--set {text!r}: expected SECTION.KEY=VALUE, e.g. --set insertion.batch_percent=5")
+    section, key, raw = m.groups()
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw  # a bare word such as periodic or hooke
+    return section, key, value
+
+
+def _check_value(where: str, value: Any, kind: str, check) -> Any:
+    if value is None:
+        return None
+    if kind == "float":
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise SievepackError(f"{where}: expected a number in SI units, got {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise SievepackError(f"{where}: must be finite, got {value!r}")
+    elif kind == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and value.is_integer():
+                value = int(value)
+            else:
+                raise SievepackError(f"{where}: expected a whole number, got {value!r}")
+    elif kind == "bool":
+        if not isinstance(value, bool):
+            raise SievepackError(f"{where}: expected true or false, got {value!r}")
+    elif kind in ("str", "path"):
+        if not isinstance(value, str):
+            raise SievepackError(f"{where}: expected a string, got {value!r}")
+    elif kind.startswith("choice:"):
+        options = kind.split(":", 1)[1].split("|")
+        if value not in options:
+            raise SievepackError(f"{where}: must be one of {', '.join(options)}, got {value!r}")
+    elif kind == "list":
+        if not isinstance(value, list) or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value):
+            raise SievepackError(f"{where}: expected a list of numbers, got {value!r}")
+        value = [float(x) for x in value]
+    elif kind == "rows":
+        if not isinstance(value, list):
+            raise SievepackError(f"{where}: expected a list of rows, got {value!r}")
+    if check is not None:
+        problem = check(value)
+        if problem:
+            raise SievepackError(f"{where}: {problem}, got {value!r}")
+    return value
+
+
+def load_scene(path: str | Path | None = None, overrides: list[str] | None = None) -> Scene:
+    """Read a scene file (or the built-in base case when ``path`` is None), apply ``--set`` overrides, validate."""
+    if path is None:
+        raw, source, base_dir = {}, "built-in base case", REPO
+    else:
+        p = Path(path)
+        try:
+            raw = tomllib.loads(p.read_text())
+        except FileNotFoundError:
+            raise SievepackError(f"{p}: no such scene file") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise SievepackError(f"{p}: not valid TOML ({exc})") from None
+        source, base_dir = str(p), p.resolve().parent
+    values = defaults()
+    for section, keys in raw.items():
+        if section not in SCHEMA:
+            raise SievepackError(f"{source}: unknown section [{section}] (known: {', '.join(SCHEMA)})")
+        if not isinstance(keys, dict):
+            raise SievepackError(f"{source}: [{section}] must be a table of keys")
+        for key, value in keys.items():
+            values[section][key] = _checked(source, section, key, value)
+    for text in overrides or []:
+        section, key, value = _parse_override(text)
+        if section not in SCHEMA:
+            raise SievepackError(f"--set {text}: unknown section [{section}] (known: {', '.join(SCHEMA)})")
+        values[section][key] = _checked(f"--set {text}", section, key, value)
+    scene = Scene(values, source, base_dir)
+    _check_combinations(scene)
+    return scene
+
+
+def _checked(source: str, section: str, key: str, value: Any) -> Any:
+    spec = SCHEMA[section].get(key)
+    if spec is None:
+        raise SievepackError(f"{source}: unknown key {section}.{key} (known in [{section}]: {', '.join(SCHEMA[section])})")
+    return _check_value(f"{source}: {section}.{key}", value, spec[1], spec[2])
+
+
+def _check_combinations(scene: Scene) -> None:
+    g, src = scene["gsd"], scene.source
+    given = [k for k in ("table", "rows", "radius", "mix_radii") if g[k] is not None]
+    if len(given) > 1:
+        raise SievepackError(f"{src}: gsd.{given[0]} and gsd.{given[1]} both given; a scene has one size distribution")
+    if (g["mix_radii"] is None) != (g["mix_number_fractions"] is None):
+        raise SievepackError(f"{src}: gsd.mix_radii and gsd.mix_number_fractions go together")
+    if g["mix_radii"] is not None:
+        r, f = g["mix_radii"], g["mix_number_fractions"]
+        if len(r) != len(f) or len(r) < 2:
+            raise SievepackError(f"{src}: gsd.mix_radii and gsd.mix_number_fractions need the same length, at least 2")
+        if any(x <= 0 for x in r):
+            raise SievepackError(f"{src}: gsd.mix_radii: radii must be > 0, got {r}")
+        if any(x < 0 for x in f) or not math.isclose(sum(f), 1.0, abs_tol=1e-9):
+            raise SievepackError(f"{src}: gsd.mix_number_fractions: must be >= 0 and sum to 1, got {f}")
+        if len(set(r)) != len(r):
+            raise SievepackError(f"{src}: gsd.mix_radii: radii must differ, got {r}")
+    if g["classes"] is not None and g["table"] is None and g["rows"] is None:
+        raise SievepackError(f"{src}: gsd.classes applies to a sieve table (gsd.table or gsd.rows)")
+    if scene["insertion"]["interval_s"] is not None and scene["insertion"]["interval_steps"] != SCHEMA["insertion"]["interval_steps"][0]:
+        raise SievepackError(f"{src}: insertion.interval_steps and insertion.interval_s both given; use one")
+    if scene["time"]["dt"] is not None and scene["time"]["dt_fraction"] != SCHEMA["time"]["dt_fraction"][0]:
+        raise SievepackError(f"{src}: time.dt and time.dt_fraction both given; use one")
+
+
+def resolve_path(scene: Scene, value: str) -> Path:
+    """A path from the scene, relative to the scene file's folder."""
+    p = Path(value)
+    return p if p.is_absolute() else scene.base_dir / p
