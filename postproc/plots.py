@@ -58,3 +58,70 @@ def grading_plot(table: SieveTable, out: str | Path, diameters_m: np.ndarray | N
     fig.savefig(out, dpi=120)
     plt.close(fig)
     return out
+
+
+def _save(fig, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def run_plots(out_dir: str | Path, metrics: dict, arrays: dict, history, plan) -> list[Path]:
+    """The specimen's figures: porosity profile, RDF, fabric, grading and S_c history (when known)."""
+    out_dir = Path(out_dir)
+    paths = []
+    fig, ax = plt.subplots(figsize=(4.5, 5))
+    ax.plot(arrays["profile_porosity"], arrays["profile_z"], "k-")
+    ax.axhline(metrics["h_ave_m"], color="C1", ls="--", label=f"h_ave (tops) = {metrics['h_ave_m']:.3g} m")
+    ax.set_xlabel("porosity of the slice")
+    ax.set_ylabel("height z (m)")
+    ax.set_xlim(0, 1)
+    ax.legend(fontsize=8)
+    ax.set_title(f"porosity profile, paper {metrics['porosity_paper']:.3f}")
+    paths.append(_save(fig, out_dir / "porosity_profile.png"))
+
+    g = arrays["rdf"]
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(g["r_over_d"], g["g"], "k-", lw=0.8)
+    for mark in (1.0, np.sqrt(3), 2.0):
+        ax.axvline(mark, color="C0", ls=":", lw=0.8)
+    ax.axhline(1.0, color="0.6", lw=0.6)
+    ax.set_xlabel("r / mean diameter")
+    ax.set_ylabel("g(r)")
+    ax.set_title("radial distribution (dotted: d, sqrt(3) d, 2 d)")
+    paths.append(_save(fig, out_dir / "rdf.png"))
+
+    fab = metrics["fabric"]
+    if fab["tensor"] is not None:
+        fig, ax = plt.subplots(figsize=(4.5, 4))
+        t = np.asarray(fab["tensor"])
+        ax.bar(["F_xx", "F_yy", "F_zz"], np.diag(t), color=["C0", "C0", "C3"])
+        ax.axhline(1 / 3, color="k", ls="--", lw=0.8, label="isotropic 1/3")
+        ax.set_title(f"fabric: vertical {fab['anisotropy_vertical']:.3f}, horizontal {fab['anisotropy_horizontal']:.4f}")
+        ax.legend(fontsize=8)
+        paths.append(_save(fig, out_dir / "fabric.png"))
+
+    gsd = metrics.get("gsd", {})
+    if "table" in gsd:
+        from gsd.table import load_table
+        paths.append(grading_plot(load_table(gsd["table"]), out_dir / "gsd.png",
+                                  np.asarray(arrays.get("diameters", [])) if "diameters" in arrays else None,
+                                  label="specimen"))
+
+    if history:
+        h = np.asarray(history, float)
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(6, 5), sharex=True)
+        ok = (h[:, 4] > 0) & (h[:, 5] > 0) & (h[:, 5] < 1e29)
+        a1.semilogy(h[ok, 0], h[ok, 5], "k-", lw=0.8)
+        if plan is not None:
+            a1.axhline(plan["threshold"], color="C3", ls="--", lw=0.8, label=f"threshold {plan['threshold']}")
+            a1.legend(fontsize=8)
+        a1.set_ylabel("S_c")
+        live = h[:, 3] > 0
+        a2.semilogy(h[live, 0], h[live, 3], "k-", lw=0.8)
+        a2.set_ylabel("kinetic energy (J)")
+        a2.set_xlabel("step")
+        paths.append(_save(fig, out_dir / "stability.png"))
+    return paths

@@ -72,8 +72,13 @@ def _cmd_run(args) -> int:
     result = run_scene(args.scene, args.set, out=args.out, np_ranks=args.np, force=args.force,
                        launcher=args.launcher, progress=not args.quiet)
     print(json.dumps({k: result[k] for k in ("run_dir", "n_particles", "steps", "wall_s", "stable",
-                                              "stability_ratio") if k in result}, indent=2))
-    return 0 if result["stable"] else 3
+                                              "stability_ratio", "porosity_paper", "coordination_mean")
+                      if k in result}, indent=2))
+    if not result["stable"]:
+        print(f"sievepack: error: {result['run_dir']}: {result['problem']} (specimen and metrics.json kept)",
+              file=sys.stderr)
+        return 3
+    return 0
 
 
 def _cmd_analyze(args) -> int:

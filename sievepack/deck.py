@@ -154,6 +154,7 @@ def deck_plan(scene: Scene) -> dict:
         "wall_force": wall_force, "threshold": stop["stability_ratio"], "check_every": stop["check_every"],
         "max_checks": max_checks, "max_steps": stop["max_steps"], "thermo_every": scene["output"]["thermo_every"],
         "vtk": scene["output"]["vtk"], "youngs_effective": youngs,
+        "poisson": mat["poisson"], "wall_poisson": mat["wall_poisson"],
         "sizes": {"radii": r.tolist(), "number_fractions": sizes.number_fractions.tolist(),
                   "mass_fractions": sizes.mass_fractions.tolist(), "source": sizes.source,
                   "fidelity": sizes.fidelity},
@@ -190,7 +191,8 @@ def write_deck(out: Path, scene: Scene, plan: dict) -> None:
     (out / "plan.json").write_text(json.dumps({k: v for k, v in plan.items() if k != "contact"} |
                                               {"contact": {"model": plan["contact"]["model"],
                                                            "restitution": plan["contact"]["restitution"],
-                                                           "kn_matrix": plan["contact"]["kn_matrix"]}}, indent=2))
+                                                           "kn_matrix": plan["contact"]["kn_matrix"],
+                                                           "v_char": plan["contact"]["v_char"]}}, indent=2))
     (out / "scene.resolved.toml").write_text(resolved_toml(scene))
 
 

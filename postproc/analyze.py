@@ -1,0 +1,188 @@
+"""`sievepack analyze`: read a run directory (or a sphere CSV), compute every metric, write metrics.json and plots.
+
+This module does the I/O; the maths is in postproc.metrics and postproc.geometry.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from postproc import metrics as M
+from postproc.dumps import DumpError, Frame, last_frame, read_contacts, read_spheres_csv
+from sievepack.errors import SievepackError
+
+
+def _periodic_delta(d, lengths):
+    if lengths is None:
+        return d
+    d = d.copy()
+    d[:, :2] -= np.round(d[:, :2] / np.asarray(lengths)) * np.asarray(lengths)
+    return d
+
+
+def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: Frame | None = None,
+                     plan: dict | None = None, rdf_dr=0.001, tolerance=0.0) -> tuple[dict, dict]:
+    """All metrics of one specimen. Returns (metrics for metrics.json, arrays for the plots)."""
+    x, y, z, r = frame["x"], frame["y"], frame["z"], frame["radius"]
+    n = len(r)
+    pos = np.column_stack([x, y, z])
+    d_mean, d_max = 2 * r.mean(), 2 * r.max()
+    (x0, x1), (y0, y1) = footprint
+    lengths = (x1 - x0, y1 - y0) if periodic else None
+    out: dict = {"n_particles": int(n), "d_mean_m": float(d_mean), "footprint_m": [[x0, x1], [y0, y1]],
+                 "floor_z_m": z0, "solid_volume_m3": float(np.sum(M.sphere_volume(r)))}
+
+    por = {}
+    for surface in M.SURFACES:
+        p, h = M.porosity_paper(x, y, z, r, footprint, z0, surface)
+        por[surface] = {"porosity": p, "h_ave_m": h}
+    out["porosity_paper"] = por["tops"]["porosity"]
+    out["h_ave_m"] = por["tops"]["h_ave_m"]
+    out["porosity_by_surface"] = por
+    margin = 2.0 * d_max
+    core = M.core_box(footprint if not periodic else ((x0 - 1e9, x1 + 1e9), (y0 - 1e9, y1 + 1e9)), z0,
+                      out["h_ave_m"], margin)
+    if periodic and core is not None:
+        core = ((x0, x1), (y0, y1), core[2])
+    if core is not None:
+        out["porosity_core"] = M.porosity_in_box(x, y, z, r, core)
+        out["core_box_m"] = [list(b) for b in core]
+    else:
+        out["porosity_core"] = None
+        out["core_box_note"] = (f"bed too thin for a measurement box {margin:.3g} m clear of walls, floor and "
+                                f"surface (h_ave {out['h_ave_m']:.3g} m)")
+    zc, prof = M.porosity_profile(z, r, footprint, z0, z0 + float(np.max(z + r)), d_mean / 2)
+    arrays = {"profile_z": zc, "profile_porosity": prof, "diameters": 2 * r}
+    out["porosity_profile"] = {"z_m": zc.tolist(), "porosity": prof.tolist(), "dz_m": d_mean / 2}
+
+    wall_n, wall_delta = M.wall_contacts(x, y, z, r, footprint, z0, periodic)
+    geo_pairs = M.geometric_contacts(pos, r, tolerance, lengths)
+    geo, _ = M.coordination(n, geo_pairs, wall_n)
+    out["coordination_geometric"] = {**geo, "tolerance": tolerance}
+    if contacts is not None and "id" in frame.columns:
+        index = np.full(int(frame["id"].max()) + 1, -1)
+        index[frame["id"].astype(int)] = np.arange(n)
+        pairs = np.column_stack([index[contacts["id1"].astype(int)], index[contacts["id2"].astype(int)]])
+        if np.any(pairs < 0):
+            raise SievepackError("contact dump names sphere ids that are not in the atom dump")
+        coord, zw = M.coordination(n, pairs, wall_n)
+        normals = _periodic_delta(np.column_stack([contacts["x2"] - contacts["x1"], contacts["y2"] - contacts["y1"],
+                                                   contacts["z2"] - contacts["z1"]]), lengths)
+        out["coordination_source"] = "contact dump"
+    else:
+        coord, zw = M.coordination(n, geo_pairs, wall_n)
+        normals = _periodic_delta(pos[geo_pairs[:, 1]] - pos[geo_pairs[:, 0]], lengths)
+        out["coordination_source"] = "geometry"
+    out.update(coord)
+    arrays["z_per_sphere"] = zw
+    out["fabric"] = M.fabric_tensor(normals)
+    top = z0 + out["h_ave_m"]
+    g = M.rdf(pos, r, footprint, z0, top, dr=rdf_dr, periodic=periodic)
+    out["rdf_peaks"] = g["peaks"]
+    out["rdf"] = {k: g[k] for k in ("dr_m", "d_mean_m", "n_refs")}
+    arrays["rdf"] = g
+
+    if plan is not None and contacts is not None and frame.has("fx", "fy", "fz"):
+        out["stability_ratio_recomputed"] = recompute_stability(frame, contacts, plan, wall_n, wall_delta)
+    return out, arrays
+
+
+def recompute_stability(frame: Frame, contacts: Frame, plan: dict, wall_n, wall_delta) -> float:
+    """S_c from the dumps, with the deck's own definitions (see templates/deposit.lmp.j2)."""
+    r = frame["radius"]
+    youngs = plan["youngs_effective"]
+    f = np.column_stack([frame["fx"], frame["fy"], frame["fz"]])
+    if plan["contact"]["model"] == "hooke/stiffness":
+        pair_fn = youngs / math.pi * contacts["area"]
+        wall_fn = youngs * r * wall_delta
+    else:
+        fn = np.linalg.norm(np.column_stack([contacts["fnx"], contacts["fny"], contacts["fnz"]]), axis=1)
+        branch = np.linalg.norm(np.column_stack([contacts["x2"] - contacts["x1"], contacts["y2"] - contacts["y1"],
+                                                 contacts["z2"] - contacts["z1"]]), axis=1)
+        pair_fn = np.sum(branch * fn) / max(np.sum(branch), 1e-300) * np.ones(len(fn))
+        from sievepack.physics import effective_modulus, hooke_kn, impact_speed
+        v = plan["contact"]["v_char"] if "v_char" in plan["contact"] else impact_speed(plan["ins"]["zlo"])
+        m = plan["density"] * 4 / 3 * math.pi * r ** 3
+        y_pw = effective_modulus(youngs, plan["poisson"], youngs, plan["wall_poisson"])
+        wall_fn = hooke_kn(r, m, y_pw, v) * wall_delta
+    return M.stability_ratio(f, pair_fn, wall_fn, len(contacts), int(np.sum(wall_n)), plan["sc_definition"])
+
+
+def _gsd_section(diameters, plan: dict | None) -> dict:
+    from gsd.grading import grading_metrics
+
+    source = (plan or {}).get("sizes", {}).get("source")
+    table = None
+    if source and source not in ("gsd.radius", "gsd.mix_radii") and Path(source).exists():
+        from gsd.table import load_table
+        try:
+            table = load_table(source)
+        except Exception:  # noqa: BLE001 - a moved table only costs the comparison
+            table = None
+    if table is None:
+        return {"achieved": grading_metrics(diameters)}
+    return {"target": grading_metrics(table), "achieved": grading_metrics(diameters, table.sizes_m),
+            "table": str(source)}
+
+
+def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None) -> dict:
+    """Metrics of a finished run directory; writes metrics.json (merged with ``base``) and plots/."""
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise SievepackError(f"{run_dir}: not a run directory")
+    try:
+        plan = json.loads((run_dir / "plan.json").read_text())
+    except FileNotFoundError:
+        raise SievepackError(f"{run_dir}: no plan.json (not a sievepack run directory)") from None
+    atoms = last_frame(run_dir / "atoms.dump")
+    contacts = read_contacts(run_dir / "contacts.dump")
+    box = plan["box"]
+    footprint = ((0.0, box["width"]), (0.0, box["depth"]))
+    metrics, arrays = specimen_metrics(atoms, footprint, 0.0, plan["periodic"], contacts, plan)
+    metrics["gsd"] = _gsd_section(2 * atoms["radius"], plan)
+    result = dict(base or {})
+    result.update(metrics)
+    if plots:
+        from postproc.plots import run_plots
+        history = None
+        if (run_dir / "stdout.txt").exists():
+            from sievepack.logparse import parse_log
+            history = parse_log((run_dir / "stdout.txt").read_text()).history
+        result["plots"] = [str(p) for p in run_plots(run_dir / "plots", result, arrays, history, plan)]
+    out = Path(json_out) if json_out else run_dir / "metrics.json"
+    if base is None:  # a standalone analyze keeps the run's own verdict fields
+        if out.exists():
+            old = json.loads(out.read_text())
+            result = {**old, **result}
+    out.write_text(json.dumps(result, indent=2))
+    return result
+
+
+def analyze_spheres(path, box, json_out=None, plots=True) -> dict:
+    """Metrics of spheres from a CSV (x, y, z, r in m) in the box XMIN XMAX YMIN YMAX ZMIN (walled sides)."""
+    xmin, xmax, ymin, ymax, zmin = box
+    if not (xmax > xmin and ymax > ymin):
+        raise SievepackError(f"--box {box}: need XMIN < XMAX and YMIN < YMAX")
+    frame = read_spheres_csv(path)
+    footprint = ((xmin, xmax), (ymin, ymax))
+    outside = (frame["x"] < xmin) | (frame["x"] > xmax) | (frame["y"] < ymin) | (frame["y"] > ymax) | (frame["z"] < zmin)
+    if np.any(outside):
+        k = int(np.flatnonzero(outside)[0]) + 2
+        raise SievepackError(f"{path}: line {k}: sphere centre outside --box {box}")
+    metrics, arrays = specimen_metrics(frame, footprint, zmin, False, None, None)
+    metrics["gsd"] = _gsd_section(2 * frame["radius"], None)
+    metrics["source"] = str(path)
+    out = Path(json_out) if json_out else Path(path).with_suffix(".metrics.json")
+    if out.exists():
+        raise SievepackError(f"{out}: exists already; pass --json OUT to write elsewhere (results are never overwritten)")
+    if plots:
+        from postproc.plots import run_plots
+        metrics["plots"] = [str(p) for p in run_plots(out.parent / (out.stem + "-plots"), metrics, arrays, None, None)]
+    out.write_text(json.dumps(metrics, indent=2))
+    return metrics
+
+
+__all__ = ["analyze_run", "analyze_spheres", "specimen_metrics", "DumpError"]

@@ -1,0 +1,71 @@
+"""Exact volumes of spheres cut by planes and boxes (pure functions, metres)."""
+from __future__ import annotations
+
+import numpy as np
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(96)
+
+
+def sphere_volume(r):
+    return 4.0 / 3.0 * np.pi * np.asarray(r, float) ** 3
+
+
+def slab_volume(zc, r, z0, z1):
+    """Volume of each sphere (centre height zc, radius r) between the planes z = z0 and z = z1 (exact)."""
+    zc, r = np.asarray(zc, float), np.asarray(r, float)
+    a = np.clip(z0 - zc, -r, r)
+    b = np.clip(z1 - zc, -r, r)
+    prim = lambda t: np.pi * (r ** 2 * t - t ** 3 / 3.0)  # noqa: E731
+    return np.maximum(prim(b) - prim(a), 0.0)
+
+
+def _chord_primitive(x, R):
+    """Antiderivative of sqrt(R^2 - x^2), for |x| <= R."""
+    x = np.clip(x, -R, R)
+    return 0.5 * (x * np.sqrt(np.maximum(R * R - x * x, 0.0)) + R * R * np.arcsin(np.where(R > 0, x / np.where(R > 0, R, 1), 0)))
+
+
+def _quadrant(u, v, R):
+    """Area of the disk of radius R (centred at 0) with X >= u and Y >= v."""
+    half = 2.0 * (_chord_primitive(R, R) - _chord_primitive(u, R))  # disk with X >= u
+    vp = np.abs(v)
+    w = np.sqrt(np.maximum(R * R - vp * vp, 0.0))
+    lo = np.clip(u, -w, w)
+    upper = np.where(vp < R, (_chord_primitive(w, R) - _chord_primitive(lo, R)) - vp * (w - lo), 0.0)
+    upper = np.maximum(upper, 0.0)
+    return np.where(v >= 0, upper, half - upper)
+
+
+def disk_rect_area(cx, cy, R, x0, x1, y0, y1):
+    """Area of each disk (centre cx, cy, radius R) inside the rectangle [x0, x1] x [y0, y1] (closed form)."""
+    a0, a1 = x0 - cx, x1 - cx
+    b0, b1 = y0 - cy, y1 - cy
+    area = _quadrant(a0, b0, R) - _quadrant(a1, b0, R) - _quadrant(a0, b1, R) + _quadrant(a1, b1, R)
+    return np.clip(area, 0.0, np.pi * R * R)
+
+
+def sphere_box_volume(x, y, z, r, box):
+    """Volume of each sphere inside the box ((x0, x1), (y0, y1), (z0, z1)).
+
+    Spheres wholly inside or outside are exact; spheres crossing a face integrate the exact
+    disk-rectangle area over height with 96-point Gauss-Legendre quadrature (error below
+    1e-6 of the sphere's volume).
+    """
+    x, y, z, r = (np.asarray(a, float) for a in (x, y, z, r))
+    (x0, x1), (y0, y1), (z0, z1) = box
+    vol = np.zeros_like(r)
+    inside = (x - r >= x0) & (x + r <= x1) & (y - r >= y0) & (y + r <= y1) & (z - r >= z0) & (z + r <= z1)
+    outside = (x + r <= x0) | (x - r >= x1) | (y + r <= y0) | (y - r >= y1) | (z + r <= z0) | (z - r >= z1)
+    vol[inside] = sphere_volume(r[inside])
+    cut = ~inside & ~outside
+    if np.any(cut):
+        xc, yc, zc, rc = x[cut], y[cut], z[cut], r[cut]
+        lo = np.maximum(zc - rc, z0)
+        hi = np.minimum(zc + rc, z1)
+        half = 0.5 * (hi - lo)
+        mid = 0.5 * (hi + lo)
+        zs = mid[:, None] + half[:, None] * _GL_X[None, :]
+        rr = np.sqrt(np.maximum(rc[:, None] ** 2 - (zs - zc[:, None]) ** 2, 0.0))
+        areas = disk_rect_area(xc[:, None], yc[:, None], rr, x0, x1, y0, y1)
+        vol[cut] = np.maximum(half, 0) * (areas @ _GL_W)
+    return vol

@@ -1,0 +1,254 @@
+"""Specimen metrics (pure functions; SI units; positions and radii in metres).
+
+Every function documents the definition it computes; README "Metrics" repeats them.
+A specimen sits on the floor z = z0 of a box with footprint [x0, x1] x [y0, y1].
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from postproc.geometry import slab_volume, sphere_box_volume, sphere_volume
+
+SURFACES = ("tops", "centres", "max")
+
+
+def surface_height(x, y, z, r, footprint, z0=0.0, surface="tops", cell=None) -> float:
+    """h_ave of Eq. 15: the mean height of the bed surface above the floor z0, metres.
+
+    The footprint is cut into square columns of side ``cell`` (default: the mean diameter);
+    in each column holding a sphere centre, the surface is the highest sphere *top*
+    (z + r, ``tops``, default) or the highest sphere *centre* (``centres``); h_ave is the mean
+    over columns. ``max`` takes the single highest top. The bed is rough, so the choice
+    matters: at N = 1000 in the paper's box it moves porosity by several hundredths.
+    """
+    if surface not in SURFACES:
+        raise ValueError(f"surface must be one of {SURFACES}, got {surface!r}")
+    x, y, z, r = (np.asarray(a, float) for a in (x, y, z, r))
+    if surface == "max":
+        return float(np.max(z + r) - z0)
+    (x0, x1), (y0, y1) = footprint
+    cell = float(cell if cell is not None else 2.0 * r.mean())
+    nx = max(1, int(round((x1 - x0) / cell)))
+    ny = max(1, int(round((y1 - y0) / cell)))
+    ix = np.clip(((x - x0) / (x1 - x0) * nx).astype(int), 0, nx - 1)
+    iy = np.clip(((y - y0) / (y1 - y0) * ny).astype(int), 0, ny - 1)
+    top = z + r if surface == "tops" else z
+    col = ix * ny + iy
+    best = np.full(nx * ny, -np.inf)
+    np.maximum.at(best, col, top)
+    return float(np.mean(best[np.isfinite(best)]) - z0)
+
+
+def porosity_paper(x, y, z, r, footprint, z0=0.0, surface="tops") -> tuple[float, float]:
+    """Eq. 15: porosity 1 - V_s / (h_ave A), with A the footprint area; returns (porosity, h_ave)."""
+    (x0, x1), (y0, y1) = footprint
+    h = surface_height(x, y, z, r, footprint, z0, surface)
+    area = (x1 - x0) * (y1 - y0)
+    vs = float(np.sum(sphere_volume(r)))
+    return 1.0 - vs / (h * area), h
+
+
+def core_box(footprint, z0, h_ave, margin):
+    """The measurement box: the footprint and the bed shrunk by ``margin`` from walls, floor and surface."""
+    (x0, x1), (y0, y1) = footprint
+    box = ((x0 + margin, x1 - margin), (y0 + margin, y1 - margin), (z0 + margin, z0 + h_ave - margin))
+    if any(b[1] <= b[0] for b in box):
+        return None
+    return box
+
+
+def porosity_in_box(x, y, z, r, box) -> float:
+    """Porosity inside a box, from exact sphere-box intersection volumes (not centre counting)."""
+    solid = float(np.sum(sphere_box_volume(x, y, z, r, box)))
+    vol = float(np.prod([b[1] - b[0] for b in box]))
+    return 1.0 - solid / vol
+
+
+def porosity_profile(z, r, footprint, z0, top, dz):
+    """Porosity in horizontal slices of thickness dz over the whole footprint; returns (slice centres, porosity)."""
+    (x0, x1), (y0, y1) = footprint
+    area = (x1 - x0) * (y1 - y0)
+    edges = np.arange(z0, top + dz, dz)
+    out = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        out.append(1.0 - float(np.sum(slab_volume(z, r, a, b))) / (area * (b - a)))
+    return 0.5 * (edges[:-1] + edges[1:]), np.asarray(out)
+
+
+def wall_contacts(x, y, z, r, footprint, z0=0.0, periodic=False):
+    """Per sphere: overlap with each box plane touched (floor, and side walls unless periodic).
+
+    Returns (count, overlap_sum): number of planes each sphere overlaps and the sum of the overlaps (m).
+    """
+    x, y, z, r = (np.asarray(a, float) for a in (x, y, z, r))
+    (x0, x1), (y0, y1) = footprint
+    overlaps = [r - (z - z0)]
+    if not periodic:
+        overlaps += [r - (x - x0), r - (x1 - x), r - (y - y0), r - (y1 - y)]
+    ov = np.maximum(np.stack(overlaps), 0.0)
+    return (ov > 0).sum(axis=0), ov.sum(axis=0)
+
+
+def geometric_contacts(pos, r, tolerance=0.0, periodic_lengths=None):
+    """Sphere pairs whose centre distance is at most (r_i + r_j)(1 + tolerance) (the paper's "1 d" rule).
+
+    ``periodic_lengths`` (Lx, Ly) wraps x and y for periodic sides. Returns an (M, 2) index array.
+    """
+    pos = np.asarray(pos, float)
+    r = np.asarray(r, float)
+    boxsize = None
+    p = pos
+    if periodic_lengths is not None:
+        lx, ly = periodic_lengths
+        zspan = pos[:, 2].max() - pos[:, 2].min() + 4 * r.max() + 1.0
+        p = pos - np.array([0.0, 0.0, pos[:, 2].min() - 2 * r.max()])
+        p = np.column_stack([np.mod(p[:, 0], lx), np.mod(p[:, 1], ly), p[:, 2]])
+        boxsize = np.array([lx, ly, zspan])
+    tree = cKDTree(p, boxsize=boxsize)
+    pairs = tree.query_pairs(2.0 * r.max() * (1.0 + tolerance), output_type="ndarray")
+    if len(pairs) == 0:
+        return pairs.reshape(0, 2)
+    d = p[pairs[:, 0]] - p[pairs[:, 1]]
+    if boxsize is not None:
+        d[:, :2] -= np.round(d[:, :2] / boxsize[:2]) * boxsize[:2]
+    dist = np.linalg.norm(d, axis=1)
+    keep = dist <= (r[pairs[:, 0]] + r[pairs[:, 1]]) * (1.0 + tolerance)
+    return pairs[keep]
+
+
+def coordination(n_atoms, pairs, wall_count=None) -> dict:
+    """Mean coordination number and its distribution from contact pairs (index array (M, 2)).
+
+    ``coordination_mean``: 2 M / N, sphere-sphere contacts only; ``with_walls``: wall contacts
+    added; ``no_rattlers``: mean over spheres with at least 2 contacts (walls included), the
+    rattlers (fewer than 2) left out; ``rattler_fraction``: their share of N;
+    ``distribution``: fraction of spheres with Z = 0, 1, 2, ... (walls included).
+    """
+    z = np.bincount(np.asarray(pairs, int).ravel(), minlength=n_atoms).astype(float)
+    zw = z + (wall_count if wall_count is not None else 0)
+    rattler = zw < 2
+    hist = np.bincount(zw.astype(int))
+    return {
+        "coordination_mean": float(z.mean()) if n_atoms else 0.0,
+        "coordination_with_walls": float(zw.mean()) if n_atoms else 0.0,
+        "coordination_no_rattlers": float(zw[~rattler].mean()) if np.any(~rattler) else 0.0,
+        "rattler_fraction": float(rattler.mean()) if n_atoms else 0.0,
+        "coordination_distribution": (hist / max(n_atoms, 1)).tolist(),
+        "n_contacts": int(len(pairs)),
+    }, zw
+
+
+def fabric_tensor(normals) -> dict:
+    """Eq. 14: F_ij = (1/N_c) sum n_i n_j over contact normals (unit vectors, sign irrelevant).
+
+    Also its eigenvalues (ascending), ``anisotropy_vertical`` = F_zz - (F_xx + F_yy)/2
+    (positive when contacts line up with gravity) and ``anisotropy_horizontal`` = |F_xx - F_yy|
+    (the in-plane difference of the paper's Figures 9-10). Isotropic: F = I/3, both zero.
+    """
+    n = np.asarray(normals, float)
+    if len(n) == 0:
+        return {"tensor": None, "eigenvalues": None, "anisotropy_vertical": None, "anisotropy_horizontal": None,
+                "n_contacts": 0}
+    n = n / np.linalg.norm(n, axis=1, keepdims=True)
+    f = n.T @ n / len(n)
+    return {"tensor": f.tolist(), "eigenvalues": np.linalg.eigvalsh(f).tolist(),
+            "anisotropy_vertical": float(f[2, 2] - 0.5 * (f[0, 0] + f[1, 1])),
+            "anisotropy_horizontal": float(abs(f[0, 0] - f[1, 1])), "n_contacts": int(len(n))}
+
+
+def shell_fraction(pos, radii_r, footprint, z0, top, periodic=False):
+    """Fraction of a sphere shell of radius r around each point that lies inside the specimen.
+
+    Each boundary plane at distance h < r removes a cap of (1 - h/r)/2 of the shell; caps of
+    different planes are summed, which is exact while they do not overlap (away from edges).
+    Returns an array (points, radii).
+    """
+    (x0, x1), (y0, y1) = footprint
+    dists = [pos[:, 2] - z0, top - pos[:, 2]]
+    if not periodic:
+        dists += [pos[:, 0] - x0, x1 - pos[:, 0], pos[:, 1] - y0, y1 - pos[:, 1]]
+    frac = np.ones((len(pos), len(radii_r)))
+    for h in dists:
+        frac -= 0.5 * (1.0 - np.minimum(np.maximum(h, 0.0)[:, None] / radii_r[None, :], 1.0))
+    return np.clip(frac, 1e-9, 1.0)
+
+
+def rdf(pos, r, footprint, z0, top, dr=0.001, r_max=None, max_refs=20000, rng=0, periodic=False) -> dict:
+    """Radial distribution function g(r), Eq. 13, normalised so that g -> 1 at large r.
+
+    g(r) = N(r) / (4 pi r^2 dr rho f(r)), averaged over reference spheres, where N(r) counts
+    centres in [r, r + dr), rho = N / (A h) is the number density of the bed of height
+    ``top - z0`` and f(r) is the fraction of the shell inside the bed (walls, floor and free
+    surface corrected by :func:`shell_fraction`). Up to ``max_refs`` references, a seeded
+    random subset when there are more. Also returns r in units of the mean diameter and the
+    peaks: the first (contact) peak and the two components of the split second peak,
+    searched near sqrt(3) d and 2 d.
+    """
+    pos = np.asarray(pos, float)
+    r = np.asarray(r, float)
+    d_mean = 2.0 * r.mean()
+    (x0, x1), (y0, y1) = footprint
+    volume = (x1 - x0) * (y1 - y0) * (top - z0)
+    rho = len(pos) / volume
+    r_max = r_max if r_max is not None else 3.0 * d_mean
+    edges = np.arange(0.0, r_max + dr, dr)
+    centres = 0.5 * (edges[:-1] + edges[1:])
+    gen = np.random.default_rng(rng)
+    refs = np.arange(len(pos)) if len(pos) <= max_refs else np.sort(gen.choice(len(pos), max_refs, replace=False))
+    boxsize = None
+    p = pos
+    if periodic:
+        lx, ly = x1 - x0, y1 - y0
+        p = np.column_stack([np.mod(pos[:, 0] - x0, lx), np.mod(pos[:, 1] - y0, ly), pos[:, 2] - z0 + r_max])
+        boxsize = np.array([lx, ly, top - z0 + 4 * r_max])
+    tree = cKDTree(p, boxsize=boxsize)
+    counts = np.zeros(len(centres))
+    neigh = tree.query_ball_point(p[refs], r_max, return_sorted=False)
+    for i, idx in zip(refs, neigh):
+        if len(idx) < 2:
+            continue
+        dvec = p[idx] - p[i]
+        if boxsize is not None:
+            dvec[:, :2] -= np.round(dvec[:, :2] / boxsize[:2]) * boxsize[:2]
+        dist = np.linalg.norm(dvec, axis=1)
+        counts += np.histogram(dist[dist > 0], bins=edges)[0]
+    frac = shell_fraction(pos[refs], centres, footprint, z0, top, periodic).mean(axis=0)
+    shell = 4.0 * np.pi * centres ** 2 * dr * rho * frac * len(refs)
+    g = counts / shell
+    return {"r_m": centres.tolist(), "r_over_d": (centres / d_mean).tolist(), "g": g.tolist(), "dr_m": dr,
+            "d_mean_m": d_mean, "n_refs": int(len(refs)), "peaks": rdf_peaks(centres / d_mean, g)}
+
+
+def rdf_peaks(x, g) -> dict:
+    """First peak (largest g in 0.8-1.3 d) and split second peak (largest g in 1.55-1.85 d and in 1.85-2.15 d)."""
+    x, g = np.asarray(x), np.asarray(g)
+
+    def peak(lo, hi):
+        m = (x >= lo) & (x < hi)
+        if not np.any(m):
+            return None
+        k = np.flatnonzero(m)[np.argmax(g[m])]
+        return {"r_over_d": float(x[k]), "g": float(g[k])}
+
+    return {"first": peak(0.8, 1.3), "second_sqrt3": peak(1.55, 1.85), "second_2": peak(1.85, 2.15)}
+
+
+def stability_ratio(f_atoms, pair_normal_force, wall_normal_force, n_pair_contacts, n_wall_contacts,
+                    definition="mean") -> float:
+    """S_c (Eq. 10) from per-sphere resultant forces and per-contact normal forces (N).
+
+    ``mean`` (default; YADE's unbalanced force): mean |F_i| over spheres divided by the mean
+    normal contact force over all contacts (pairs and walls). ``sum`` (Eq. 10 as printed):
+    sum |F_i| over sum |f_n|. F_i includes gravity, so a sphere at rest on its contacts has F_i = 0.
+    """
+    fres = np.linalg.norm(np.asarray(f_atoms, float), axis=1)
+    fn = float(np.sum(pair_normal_force) + np.sum(wall_normal_force))
+    nc = n_pair_contacts + n_wall_contacts
+    if fn == 0 or nc == 0 or len(fres) == 0:
+        return math.inf
+    if definition == "mean":
+        return float(fres.mean() / (fn / nc))
+    return float(fres.sum() / fn)

@@ -1,0 +1,97 @@
+"""Reading what LIGGGHTS printed: sievepack's markers, thermo history, warnings and errors.
+
+The deck prints one marker per event, each a line starting with ``SIEVEPACK``:
+``BATCH i OF n``, ``CHECK step S S_c X``, ``STABLE`` / ``NOT STABLE``, ``FINAL step S spheres N S_c X``
+and, last of all, ``END`` (the end-of-run marker: without it the run did not finish).
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+
+BATCH_RE = re.compile(r"^SIEVEPACK BATCH (\d+) OF (\d+)")
+CHECK_RE = re.compile(r"^SIEVEPACK CHECK step (\d+) S_c (\S+)")
+FINAL_RE = re.compile(r"^SIEVEPACK FINAL step (\d+) spheres (\d+) S_c (\S+)")
+THERMO_HEADER = ["Step", "Time", "Atoms", "KinEng"]  # then ncontacts and sc, names cut by LIGGGHTS
+
+
+@dataclass
+class LogSummary:
+    batches_done: int = 0
+    batches_total: int = 0
+    checks: list = field(default_factory=list)  # (step, S_c)
+    history: list = field(default_factory=list)  # (step, time, atoms, ke, contacts, S_c)
+    stable: bool | None = None
+    final_step: int | None = None
+    final_atoms: int | None = None
+    final_sc: float | None = None
+    ended: bool = False
+    errors: list = field(default_factory=list)
+    warnings: list = field(default_factory=list)
+    lost_atoms: bool = False
+    insertion_shortfall: list = field(default_factory=list)
+    timestep_warnings: list = field(default_factory=list)
+    nan: bool = False
+
+
+def _float(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        return math.nan
+
+
+def parse_log(text: str) -> LogSummary:
+    """Summarise a LIGGGHTS screen or log.liggghts text written by a sievepack deck."""
+    s = LogSummary()
+    in_thermo = False
+    for raw in text.splitlines():
+        line = raw.strip()
+        if not line:
+            continue
+        if line.startswith("SIEVEPACK"):
+            in_thermo = False
+            if m := BATCH_RE.match(line):
+                s.batches_done, s.batches_total = int(m.group(1)), int(m.group(2))
+            elif m := CHECK_RE.match(line):
+                s.checks.append((int(m.group(1)), _float(m.group(2))))
+            elif line == "SIEVEPACK STABLE":
+                s.stable = True
+            elif line.startswith("SIEVEPACK NOT STABLE"):
+                s.stable = False
+            elif m := FINAL_RE.match(line):
+                s.final_step, s.final_atoms, s.final_sc = int(m.group(1)), int(m.group(2)), _float(m.group(3))
+            elif line == "SIEVEPACK END":
+                s.ended = True
+            continue
+        parts = line.split()
+        if parts[:4] == THERMO_HEADER and len(parts) == 6:
+            in_thermo = True
+            continue
+        if in_thermo and len(parts) == 6 and parts[0].isdigit():
+            row = (int(parts[0]), _float(parts[1]), int(float(parts[2])), _float(parts[3]), _float(parts[4]), _float(parts[5]))
+            if any(isinstance(v, float) and not math.isfinite(v) for v in row):
+                s.nan = True
+            if s.history and s.history[-1][0] == row[0]:
+                s.history[-1] = row  # a run repeats the previous run's last line
+            else:
+                s.history.append(row)
+            continue
+        if line.startswith("ERROR"):
+            s.errors.append(line)
+        elif line.startswith("WARNING"):
+            s.warnings.append(line)
+            low = line.lower()
+            if "lost atoms" in low:
+                s.lost_atoms = True
+            if "less insertions than requested" in low:
+                s.insertion_shortfall.append(line)
+            if "time-step" in low or "timestep" in low or "rayleigh" in low or "hertz" in low:
+                s.timestep_warnings.append(line)
+        elif "nan" in line.lower().split():
+            s.nan = True
+    for _, v in s.checks:
+        if not math.isfinite(v):
+            s.nan = True
+    return s

@@ -1,0 +1,161 @@
+"""Launching LIGGGHTS on a rendered deck, following its progress, and judging the outcome.
+
+A run directory holds: in.deposit (the deck), scene.resolved.toml, plan.json, manifest.json
+(scene, seeds, versions, command, times), log.liggghts and stdout.txt (what the solver
+printed), the specimen (atoms.dump, contacts.dump, specimen.data, specimen.restart) and
+metrics.json. Failures keep every partial output and raise SievepackError saying why.
+"""
+from __future__ import annotations
+
+import json
+import os
+import platform
+import shlex
+import shutil
+import subprocess
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+from sievepack import __version__
+from sievepack.deck import deck_plan, write_deck
+from sievepack.errors import SievepackError
+from sievepack.logparse import BATCH_RE, CHECK_RE, LogSummary, parse_log
+from sievepack.scene import REPO, load_scene
+
+SOLVER = "liggghts"
+
+
+def default_launcher(np_ranks: int) -> list[str]:
+    if np_ranks <= 1:
+        return []
+    cmd = ["mpirun", "-np", str(np_ranks)]
+    if hasattr(os, "geteuid") and os.geteuid() == 0:
+        cmd.insert(1, "--allow-run-as-root")  # OpenMPI refuses root without it
+    return cmd
+
+
+def solver_version() -> str:
+    exe = shutil.which(SOLVER)
+    if not exe:
+        return "missing"
+    try:
+        out = subprocess.run(["dpkg-query", "-W", "-f=${Version}", "liggghts"], capture_output=True, text=True, timeout=10)
+        if out.returncode == 0 and out.stdout:
+            return f"LIGGGHTS {out.stdout.strip()} (Debian)"
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return exe
+
+
+def prepare_run_dir(out: Path, force: bool) -> Path:
+    """Create the run directory; an existing one is kept aside (renamed), never deleted."""
+    if out.exists():
+        if not force:
+            raise SievepackError(f"{out}: a run directory exists already; choose --out or pass --force "
+                                 f"(the old one is then renamed, not deleted)")
+        stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+        aside = out.with_name(f"{out.name}.replaced-{stamp}")
+        out.rename(aside)
+    out.mkdir(parents=True)
+    return out
+
+
+def run_scene(scene_path=None, overrides=None, out=None, np_ranks: int = 1, force: bool = False,
+              launcher: str | None = None, progress: bool = True, analyze: bool = True) -> dict:
+    """Render, run, judge and measure one scene; returns the contents of metrics.json."""
+    scene = load_scene(scene_path, overrides)
+    plan = deck_plan(scene)
+    if shutil.which(SOLVER) is None:
+        raise SievepackError(f"'{SOLVER}' is not on PATH; install it with `make setup` (Debian package liggghts)")
+    run_dir = Path(out) if out else REPO / "runs" / scene.name
+    run_dir = prepare_run_dir(run_dir, force)
+    write_deck(run_dir, scene, plan)
+    if np_ranks < 1:
+        raise SievepackError(f"--np must be at least 1, got {np_ranks}")
+    prefix = shlex.split(launcher.format(np=np_ranks)) if launcher else default_launcher(np_ranks)
+    cmd = prefix + [SOLVER, "-in", "in.deposit", "-log", "log.liggghts", "-echo", "none"]
+    manifest = {
+        "sievepack_version": __version__, "solver": solver_version(), "command": cmd, "np": np_ranks,
+        "scene_source": scene.source, "scene": scene.values, "seed": scene["insertion"]["seed"],
+        "host": platform.node(), "started": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+    }
+    (run_dir / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))
+    t0 = time.perf_counter()
+    summary = _launch(cmd, run_dir, plan, progress)
+    wall = time.perf_counter() - t0
+    manifest.update({"finished": datetime.now(timezone.utc).isoformat(timespec="seconds"), "wall_s": wall})
+    (run_dir / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))
+    result = judge(summary, plan, run_dir, wall)
+    if analyze:
+        from postproc.analyze import analyze_run
+
+        result.update(analyze_run(run_dir, json_out=None, plots=True, base=result))
+    (run_dir / "metrics.json").write_text(json.dumps(result, indent=2))
+    return result
+
+
+def _launch(cmd: list[str], run_dir: Path, plan: dict, progress: bool) -> LogSummary:
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=plan["n_batches"], desc="batches", unit="batch", leave=False)
+    lines = []
+    with open(run_dir / "stdout.txt", "w") as sink:
+        try:
+            proc = subprocess.Popen(cmd, cwd=run_dir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                    stdin=subprocess.DEVNULL, text=True, bufsize=1)
+        except OSError as exc:
+            raise SievepackError(f"cannot start {' '.join(cmd)}: {exc}") from None
+        for line in proc.stdout:
+            sink.write(line)
+            lines.append(line)
+            if bar is not None:
+                if m := BATCH_RE.match(line):
+                    bar.update(int(m.group(1)) - bar.n)
+                elif m := CHECK_RE.match(line):
+                    bar.set_postfix_str(f"step {m.group(1)} S_c {float(m.group(2)):.3g}")
+        proc.wait()
+    if bar is not None:
+        bar.close()
+    summary = parse_log("".join(lines))
+    summary.returncode = proc.returncode
+    return summary
+
+
+def judge(s: LogSummary, plan: dict, run_dir: Path, wall: float) -> dict:
+    """Turn the log summary into the run's verdict.
+
+    A run that failed (solver error, NaN, lost or missing spheres) raises SievepackError; a
+    run that ended unstable at max_steps is a result with ``stable`` false and a ``problem``.
+    """
+    where = f"{run_dir}"
+    if s.errors:
+        raise SievepackError(f"{where}: LIGGGHTS stopped with {s.errors[0]} (see stdout.txt; partial outputs kept)")
+    if getattr(s, "returncode", 0) != 0 or not s.ended:
+        raise SievepackError(f"{where}: LIGGGHTS exited with status {getattr(s, 'returncode', '?')} before the end "
+                             f"of the deck (see stdout.txt; partial outputs kept)")
+    if s.nan:
+        raise SievepackError(f"{where}: NaN in the thermo output or S_c: the run blew up; lower the time step "
+                             f"(time.dt_fraction) and check the scene")
+    if s.lost_atoms:
+        raise SievepackError(f"{where}: LIGGGHTS lost atoms ({s.final_atoms} of {plan['n']} left): spheres left the "
+                             f"domain, a sign of too large a time step or overlaps")
+    if s.insertion_shortfall or (s.final_atoms is not None and s.final_atoms < plan["n"]):
+        raise SievepackError(f"{where}: only {s.final_atoms} of {plan['n']} spheres were inserted (LIGGGHTS: "
+                             f"'Less insertions than requested'); enlarge the insertion region "
+                             f"(lower insertion.volume_fraction) or the box")
+    result = {
+        "run_dir": str(run_dir), "n_particles": s.final_atoms, "n_requested": plan["n"], "steps": s.final_step,
+        "wall_s": wall, "stable": bool(s.stable), "stability_ratio": s.final_sc,
+        "stability_ratio_at_stop": s.checks[-1][1] if s.checks else None,
+        "stability_threshold": plan["threshold"], "stability_definition": plan["sc_definition"],
+        "dt": plan["dt"], "dt_critical": plan["time_scales"]["critical_s"], "time_scales": plan["time_scales"],
+        "timestep_warnings": s.timestep_warnings, "batches": s.batches_done,
+        "particle_steps_per_s": (s.final_atoms or 0) * (s.final_step or 0) / wall if wall > 0 else None,
+    }
+    if not s.stable:
+        result["problem"] = (f"not stable after {plan['max_steps']} steps (S_c = {s.final_sc:.3g} > "
+                             f"{plan['threshold']}); raise stop.max_steps or loosen stop.stability_ratio")
+    return result
