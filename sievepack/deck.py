@@ -13,10 +13,10 @@ import numpy as np
 
 from sievepack import __version__
 from sievepack.errors import SievepackError
-from sievepack.physics import (contact_tables, effective_modulus, hooke_kn, impact_speed, sphere_mass,
+from sievepack.physics import (G, contact_tables, effective_modulus, hooke_kn, impact_speed, sphere_mass,
                                time_scales)
 from sievepack.primes import prime_seeds
-from sievepack.scene import SAFE_DT_FRACTION, Scene, load_scene
+from sievepack.scene import REPO, SAFE_DT_FRACTION, Scene, load_scene
 from sievepack.sizes import SizeClasses, size_classes
 from sievepack.templating import render
 
@@ -25,7 +25,18 @@ POROSITY_GUESS = 0.42
 
 
 def _matrix(a: np.ndarray) -> str:
-    return " ".join(f"{v:.10g}" for v in np.asarray(a).ravel())
+    """A per-type-pair matrix, one row per line ('&' continues a LIGGGHTS command)."""
+    rows = [" ".join(f"{v:.10g}" for v in row) for row in np.atleast_2d(a)]
+    return " &\n    ".join(rows)
+
+
+def display_path(path) -> str:
+    """A path as the deck's comments show it: relative to the repository when inside it."""
+    p = Path(path)
+    try:
+        return str(p.resolve().relative_to(REPO))
+    except (ValueError, OSError):
+        return str(path)
 
 
 def _wall_terms(periodic: bool, width: float, depth: float) -> tuple[str, str]:
@@ -117,10 +128,12 @@ def deck_plan(scene: Scene) -> dict:
     if ins["volume_fraction"] > 0.3:
         raise SievepackError(f"{src}: insertion.volume_fraction = {ins['volume_fraction']:g} is too dense for "
                              f"overlap-free random insertion; use at most 0.3")
-    insertion_steps = n_batches * interval
+    # Free fall from the top of the insertion region to the floor, as the wait after the last batch.
+    fall_steps = int(math.ceil(math.sqrt(2.0 * zhi / G) / dt))
+    insertion_steps = n_batches * interval + fall_steps
     if insertion_steps >= stop["max_steps"]:
         raise SievepackError(f"{src}: stop.max_steps = {stop['max_steps']} is used up by the {n_batches} batches "
-                             f"x {interval} steps of insertion; raise it")
+                             f"x {interval} steps of insertion and the {fall_steps} steps the last batch takes to land; raise it")
     max_checks = int(math.ceil((stop["max_steps"] - insertion_steps) / stop["check_every"]))
     seeds = prime_seeds(ins["seed"], 2)
     rotate = mat["friction_deg"] > 0 or mat["wall_friction_deg"] > 0
@@ -133,9 +146,11 @@ def deck_plan(scene: Scene) -> dict:
         wall_force = f"{youngs:.10g}*c_rad*v_wdel"
     restitution_table = np.full((k + 1, k + 1), tables.restitution)
     return {
-        "version": __version__, "name": scene.name, "source": src, "periodic": periodic,
+        "version": __version__, "name": scene.name, "source": display_path(src),
+        "periodic": periodic,
         "box": {"width": box["width"], "depth": box["depth"], "height": height},
         "k": k, "ntypes": k + 1, "n": n, "batch": batch, "n_batches": n_batches, "interval_steps": interval,
+        "fall_steps": fall_steps,
         "skin": max(0.5 * r_min, 1e-6), "dt": dt, "time_scales": scales, "safe_dt": safe,
         "dt_check_fraction": SAFE_DT_FRACTION, "rotate": rotate, "bed_height_estimate": bed_height,
         "contact": {
@@ -166,7 +181,8 @@ def _dist_context(sizes: SizeClasses, seed: int) -> dict:
     classes = [{"type": j + 1, "radius": float(r), "number_fraction": float(w), "mass_fraction": float(m), "seed": s}
                for j, (r, w, m, s) in enumerate(zip(sizes.radii, sizes.number_fractions, sizes.mass_fractions, seeds[1:]))]
     fid = sizes.fidelity
-    return {"k": sizes.k, "rule": fid.get("rule", "exact"), "source": sizes.source, "seed": seeds[0], "classes": classes,
+    return {"k": sizes.k, "rule": fid.get("rule", "exact"),
+            "source": display_path(sizes.source), "seed": seeds[0], "classes": classes,
             "max_dev_sieves": fid.get("max_deviation_at_sieves_pp", 0.0), "sup_dev": fid.get("sup_deviation_pp", 0.0)}
 
 

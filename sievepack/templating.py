@@ -17,5 +17,13 @@ _env = jinja2.Environment(
 )
 
 
+def _comment(value) -> str:
+    """Text for a deck comment: one line, so no value can start a command of its own."""
+    return " ".join(str(value).split())
+
+
+_env.filters["comment"] = _comment
+
+
 def render(template: str, **context) -> str:
     return _env.get_template(template).render(**context)

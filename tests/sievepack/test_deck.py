@@ -1,0 +1,109 @@
+"""Rendered decks: golden files, only the effects a scene calls for, checks before the solver starts."""
+import os
+import re
+from pathlib import Path
+
+import pytest
+
+from sievepack.deck import deck_plan, render_deck, render_scene
+from sievepack.errors import SievepackError
+from sievepack.scene import REPO, load_scene
+
+GOLDEN = Path(__file__).resolve().parents[1] / "golden"
+SCENES = {
+    "small": (REPO / "scenes" / "small.toml", []),
+    "small-periodic": (REPO / "scenes" / "small.toml", ["box.sides=periodic"]),
+    "small-frictionless": (REPO / "scenes" / "small.toml", ["material.friction_deg=0"]),
+    "table2-demo": (REPO / "scenes" / "table2-demo.toml", []),
+    "base": (None, []),
+}
+
+
+def deck_of(name):
+    path, overrides = SCENES[name]
+    return render_deck(deck_plan(load_scene(path, overrides)))
+
+
+@pytest.mark.parametrize("name", sorted(SCENES))
+def test_golden_deck(name):
+    """The rendered deck is the reviewed one. Regenerate with SIEVEPACK_UPDATE_GOLDEN=1 and read the diff."""
+    text = deck_of(name)
+    golden = GOLDEN / f"{name}.deposit"
+    if os.environ.get("SIEVEPACK_UPDATE_GOLDEN"):
+        golden.write_text(text)
+    assert golden.exists(), f"no golden file {golden}; run with SIEVEPACK_UPDATE_GOLDEN=1"
+    assert text == golden.read_text()
+
+
+def commands(text):
+    return [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+
+
+def test_periodic_deck_has_no_side_walls():
+    walled, periodic = deck_of("small"), deck_of("small-periodic")
+    assert sum("xplane" in c or "yplane" in c for c in commands(walled)) == 4
+    assert not any("xplane" in c or "yplane" in c for c in commands(periodic))
+    assert any(c.startswith("boundary") and "p p" in c for c in commands(periodic))
+
+
+def test_rotation_only_with_friction():
+    assert any(re.match(r"fix\s+integrate all nve/sphere$", c) for c in commands(deck_of("small")))
+    assert any(re.match(r"fix\s+integrate all nve$", c) for c in commands(deck_of("small-frictionless")))
+
+
+def test_no_unrequested_physics_or_per_step_output():
+    for name in SCENES:
+        cmds = commands(deck_of(name))
+        assert not any("cohesion" in c or "rolling_friction" in c for c in cmds)
+        assert not any(re.match(r"dump\s", c) and "${final_step}" not in c for c in cmds)
+
+
+def test_graded_soil_gets_one_type_per_class_and_a_wall_type():
+    plan = deck_plan(load_scene(*SCENES["table2-demo"]))
+    text = render_deck(plan)
+    assert text.count("particletemplate/sphere") == plan["k"]
+    assert f"create_box      {plan['k'] + 1} domain" in text
+
+
+def test_unsafe_time_step_refused_with_the_safe_value():
+    plan = deck_plan(load_scene(*SCENES["small"]))
+    with pytest.raises(SievepackError, match=r"time\.dt = .* above the safe bound ([0-9.e-]+) s"):
+        deck_plan(load_scene(SCENES["small"][0], [f"time.dt={plan['safe_dt'] * 2}"]))
+    forced = deck_plan(load_scene(SCENES["small"][0], [f"time.dt={plan['safe_dt'] * 2}", "time.force=true"]))
+    assert forced["dt"] == pytest.approx(plan["safe_dt"] * 2)
+
+
+def test_default_time_step_is_a_fraction_of_the_critical_step():
+    plan = deck_plan(load_scene(None))
+    ts = plan["time_scales"]
+    assert plan["dt"] == pytest.approx(0.05 * min(ts["rayleigh_s"], ts["hertz_s"], ts["spring_s"]))
+
+
+@pytest.mark.parametrize("override,message", [
+    ("box.width=0.05", r"box\.width = 0\.05 m is narrower than 4 largest diameters"),
+    ("box.height=0.31", r"insertion region reaches z = .* above box\.height"),
+    ("insertion.drop_height=0.02", r"insertion\.drop_height = 0\.02 m is below the top of the expected bed"),
+    ("stop.max_steps=1000", r"stop\.max_steps = 1000 is used up"),
+])
+def test_impossible_scenes_name_the_key(override, message):
+    with pytest.raises(SievepackError, match=message):
+        deck_plan(load_scene(SCENES["small"][0], [override]))
+
+
+def test_scene_values_cannot_smuggle_commands(tmp_path):
+    bad = tmp_path / "x\nshell touch pwned\n.toml"
+    bad.write_text('[scene]\nname = "ok"\n[box]\nwidth = 0.2\ndepth = 0.2\n[gsd]\nradius = 0.01\n'
+                   '[particles]\ncount = 300\n[insertion]\ndrop_height = 0.3\n')
+    text = render_deck(deck_plan(load_scene(bad)))
+    assert not any(c.startswith("shell") for c in commands(text))
+    for override in ['scene.name="a\nshell touch pwned"', 'contact.model="hooke/stiffness\nshell ls"',
+                     'box.sides="walls shell ls"']:
+        with pytest.raises(SievepackError):
+            load_scene(bad, [override])
+
+
+def test_render_refuses_a_non_empty_directory(tmp_path):
+    out = render_scene(SCENES["small"][0], [], tmp_path / "d")
+    assert (out / "in.deposit").exists() and (out / "scene.resolved.toml").exists()
+    with pytest.raises(SievepackError, match="exists and is not empty"):
+        render_scene(SCENES["small"][0], [], tmp_path / "d")
