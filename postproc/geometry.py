@@ -48,8 +48,9 @@ def sphere_box_volume(x, y, z, r, box):
     """Volume of each sphere inside the box ((x0, x1), (y0, y1), (z0, z1)).
 
     Spheres wholly inside or outside are exact; spheres crossing a face integrate the exact
-    disk-rectangle area over height with 96-point Gauss-Legendre quadrature (error below
-    1e-6 of the sphere's volume).
+    disk-rectangle area over height (z = zc + r sin t) with 96-point Gauss-Legendre
+    quadrature, to about 1e-7 of the sphere's volume (the disk area has a kink where the disk
+    radius passes a rectangle edge).
     """
     x, y, z, r = (np.asarray(a, float) for a in (x, y, z, r))
     (x0, x1), (y0, y1), (z0, z1) = box
@@ -60,12 +61,13 @@ def sphere_box_volume(x, y, z, r, box):
     cut = ~inside & ~outside
     if np.any(cut):
         xc, yc, zc, rc = x[cut], y[cut], z[cut], r[cut]
-        lo = np.maximum(zc - rc, z0)
-        hi = np.minimum(zc + rc, z1)
-        half = 0.5 * (hi - lo)
-        mid = 0.5 * (hi + lo)
-        zs = mid[:, None] + half[:, None] * _GL_X[None, :]
-        rr = np.sqrt(np.maximum(rc[:, None] ** 2 - (zs - zc[:, None]) ** 2, 0.0))
+        # z = zc + R sin(t) removes the square-root ends of the disk radius R cos(t).
+        t0 = np.arcsin(np.clip((z0 - zc) / rc, -1.0, 1.0))
+        t1 = np.arcsin(np.clip((z1 - zc) / rc, -1.0, 1.0))
+        half = 0.5 * (t1 - t0)
+        mid = 0.5 * (t1 + t0)
+        ts = mid[:, None] + half[:, None] * _GL_X[None, :]
+        rr = rc[:, None] * np.cos(ts)
         areas = disk_rect_area(xc[:, None], yc[:, None], rr, x0, x1, y0, y1)
-        vol[cut] = np.maximum(half, 0) * (areas @ _GL_W)
+        vol[cut] = np.maximum(half, 0) * ((areas * rr) @ _GL_W)
     return vol

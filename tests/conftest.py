@@ -29,3 +29,18 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "solver" in item.keywords:
             item.add_marker(skip)
+
+
+SMALL_SCENE = REPO / "scenes" / "small.toml"
+
+
+@pytest.fixture(scope="session")
+def small_run(tmp_path_factory):
+    """The CI-sized scene run once by the real solver; tests read its outputs, never write them."""
+    if not shutil.which("liggghts"):
+        pytest.skip("liggghts is not installed")
+    from sievepack.runner import run_scene
+
+    out = tmp_path_factory.mktemp("runs") / "small"
+    result = run_scene(SMALL_SCENE, [], out=out, progress=False)
+    return out, result

@@ -1,0 +1,100 @@
+"""Specimen metrics on specimens whose answers are known in closed form."""
+import math
+
+import numpy as np
+import pytest
+
+from postproc import metrics as M
+from postproc.geometry import disk_rect_area, slab_volume, sphere_box_volume
+
+
+def simple_cubic(n, d=1.0):
+    g = (np.arange(n) + 0.5) * d
+    x, y, z = np.meshgrid(g, g, g, indexing="ij")
+    return np.column_stack([x.ravel(), y.ravel(), z.ravel()]), np.full(n ** 3, d / 2), n * d
+
+
+def fcc(n, d=1.0):
+    a = d * math.sqrt(2.0)
+    basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]]) * a
+    cells = np.array([[i, j, k] for i in range(n) for j in range(n) for k in range(n)]) * a
+    pos = (cells[:, None, :] + basis[None, :, :]).reshape(-1, 3) + a / 4
+    return pos, np.full(len(pos), d / 2), n * a
+
+
+def test_sphere_box_volume_is_exact_for_cut_spheres():
+    r = np.array([1.0, 1.0, 1.0])
+    v = sphere_box_volume([0, 0.5, 2], [0, 2, 2], [0, 2, 2], r, ((0, 5), (0, 5), (0, 5)))
+    cap = math.pi * 0.5 ** 2 * (3 - 0.5) / 3
+    assert v == pytest.approx([math.pi / 6, 4 / 3 * math.pi - cap, 4 / 3 * math.pi], rel=1e-6)
+    assert disk_rect_area(0, 0, 1, -1, 1, -1, 1) == pytest.approx(math.pi)
+    assert slab_volume([0], [1], -1, 0)[0] == pytest.approx(2 / 3 * math.pi)
+
+
+@pytest.mark.parametrize("lattice,porosity,z", [(simple_cubic, 1 - math.pi / 6, 6), (fcc, 1 - math.pi / (3 * math.sqrt(2)), 12)])
+def test_lattice_porosity_and_coordination(lattice, porosity, z):
+    pos, r, side = lattice(8)
+    # The measurement box spans whole lattice cells well inside the crystal.
+    cell = side / 8
+    box = ((2 * cell, 6 * cell), (2 * cell, 6 * cell), (2 * cell, 6 * cell))
+    assert M.porosity_in_box(pos[:, 0], pos[:, 1], pos[:, 2], r, box) == pytest.approx(porosity, abs=1e-6)
+    pairs = M.geometric_contacts(pos, r, tolerance=1e-9)
+    coord, zw = M.coordination(len(r), pairs)
+    inner = np.all((pos > 1.2 * cell) & (pos < side - 1.2 * cell), axis=1)
+    assert np.all(zw[inner] == z)
+
+
+def test_eq15_porosity_of_a_simple_cubic_box():
+    pos, r, side = simple_cubic(6)
+    p, h = M.porosity_paper(pos[:, 0], pos[:, 1], pos[:, 2], r, ((0, side), (0, side)), 0.0, "tops")
+    assert h == pytest.approx(side)
+    assert p == pytest.approx(1 - math.pi / 6)
+
+
+def test_lattice_rdf_peaks_and_isotropic_fabric():
+    pos, r, side = fcc(8)
+    g = M.rdf(pos, r, ((0, side), (0, side)), 0.0, side, dr=0.02, r_max=2.2)
+    x, gv = np.array(g["r_over_d"]), np.array(g["g"])
+    # FCC shells at d, sqrt(2) d and sqrt(3) d (d = nearest-neighbour distance), nothing between them.
+    for shell in (1.0, math.sqrt(2), math.sqrt(3)):
+        assert gv[np.abs(x - shell) < 0.03].max() > 3
+    for gap in (0.7, 1.2, 1.6):
+        assert gv[np.abs(x - gap) < 0.03].max() == 0
+    assert g["peaks"]["first"]["r_over_d"] == pytest.approx(1.0, abs=0.02)
+    assert g["peaks"]["second_sqrt3"]["r_over_d"] == pytest.approx(math.sqrt(3), abs=0.02)
+    pairs = M.geometric_contacts(pos, r, tolerance=1e-9)
+    f = M.fabric_tensor(pos[pairs[:, 1]] - pos[pairs[:, 0]])
+    assert np.allclose(f["tensor"], np.eye(3) / 3, atol=0.01)
+    assert abs(f["anisotropy_vertical"]) < 0.01 and f["anisotropy_horizontal"] < 0.01
+
+
+def test_random_gas_rdf_is_one():
+    rng = np.random.default_rng(4)
+    side = 20.0
+    pos = rng.random((20000, 3)) * side
+    g = M.rdf(pos, np.full(len(pos), 0.5), ((0, side), (0, side)), 0.0, side, dr=0.1, r_max=3.0, max_refs=4000)
+    gv = np.array(g["g"])[5:]
+    assert np.mean(gv) == pytest.approx(1.0, abs=0.03)
+    assert np.all(np.abs(gv - 1) < 0.25)
+
+
+def test_two_touching_spheres_fabric_along_their_axis():
+    pos = np.array([[0, 0, 0], [0, 0, 1.0]])
+    pairs = M.geometric_contacts(pos, np.array([0.5, 0.5]), tolerance=1e-9)
+    f = M.fabric_tensor(pos[pairs[:, 1]] - pos[pairs[:, 0]])
+    assert np.allclose(f["tensor"], np.diag([0, 0, 1]))
+    assert f["anisotropy_vertical"] == pytest.approx(1.0)
+
+
+def test_stability_ratio_definitions():
+    f = np.array([[0, 0, 1.0], [0, 0, 3.0]])
+    assert M.stability_ratio(f, [4.0, 4.0], [2.0], 2, 1, "mean") == pytest.approx(2.0 / (10 / 3))
+    assert M.stability_ratio(f, [4.0, 4.0], [2.0], 2, 1, "sum") == pytest.approx(0.4)
+
+
+def test_surface_choice_changes_porosity():
+    pos, r, side = simple_cubic(4)
+    fp = ((0, side), (0, side))
+    tops = M.porosity_paper(*pos.T, r, fp, 0.0, "tops")[0]
+    centres = M.porosity_paper(*pos.T, r, fp, 0.0, "centres")[0]
+    assert centres < tops

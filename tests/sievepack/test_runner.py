@@ -1,0 +1,118 @@
+"""The real solver: a small scene to S_c <= 0.01, the same deck by hand, and the failure paths."""
+import json
+import os
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from conftest import SMALL_SCENE
+from postproc.dumps import last_frame
+from sievepack.cli import main
+from sievepack.errors import SievepackError
+from sievepack.logparse import parse_log
+from sievepack.runner import judge, run_scene
+
+pytestmark = pytest.mark.solver
+
+
+def test_small_scene_reaches_stability(small_run):
+    out, result = small_run
+    assert result["stable"] and result["stability_ratio"] <= 0.01
+    assert result["n_particles"] == 300 == result["n_requested"]
+    for name in ("in.deposit", "atoms.dump", "contacts.dump", "specimen.data", "specimen.restart",
+                 "manifest.json", "metrics.json", "log.liggghts", "scene.resolved.toml"):
+        assert (out / name).exists(), name
+    metrics = json.loads((out / "metrics.json").read_text())
+    for key in ("n_particles", "steps", "wall_s", "stable", "stability_ratio", "dt", "porosity_paper"):
+        assert key in metrics
+
+
+def test_recomputed_stability_ratio_matches_the_deck(small_run):
+    _, result = small_run
+    assert result["stability_ratio_recomputed"] == pytest.approx(result["stability_ratio"], rel=1e-6)
+
+
+def test_dump_resolves_micrometre_overlaps(small_run):
+    out, _ = small_run
+    frame = last_frame(out / "atoms.dump")
+    text = (out / "atoms.dump").read_text().splitlines()[9].split()
+    assert len(text[2].split(".")[1]) >= 10  # x printed to at least 1e-10 m
+    assert len(frame) == 300 and np.all(np.isfinite(frame.data))
+
+
+def test_largest_overlap_small(small_run):
+    out, _ = small_run
+    from postproc.dumps import read_contacts
+    c = read_contacts(out / "contacts.dump")
+    assert c["delta"].max() < 0.05 * 0.01  # 5 % of the radius
+
+
+def test_the_deck_run_by_hand_gives_the_same_specimen(small_run, tmp_path):
+    out, result = small_run
+    hand = tmp_path / "hand"
+    hand.mkdir()
+    shutil.copy(out / "in.deposit", hand / "in.deposit")
+    subprocess.run(["liggghts", "-in", "in.deposit"], cwd=hand, check=True, capture_output=True, timeout=300)
+    a, b = last_frame(out / "atoms.dump"), last_frame(hand / "atoms.dump")
+    assert len(a) == len(b) == result["n_particles"]
+    from postproc.metrics import porosity_paper
+    fp = ((0, 0.2), (0, 0.2))
+    pa = porosity_paper(a["x"], a["y"], a["z"], a["radius"], fp)[0]
+    pb = porosity_paper(b["x"], b["y"], b["z"], b["radius"], fp)[0]
+    assert pa == pytest.approx(pb, abs=1e-9)
+
+
+def test_refuses_to_overwrite_a_run(small_run):
+    out, _ = small_run
+    with pytest.raises(SievepackError, match="a run directory exists already"):
+        run_scene(SMALL_SCENE, [], out=out, progress=False)
+
+
+def test_force_keeps_the_old_run_aside(tmp_path):
+    out = tmp_path / "r"
+    out.mkdir()
+    (out / "precious.txt").write_text("keep")
+    run_scene(SMALL_SCENE, ["particles.count=60", "insertion.batch_percent=50"], out=out, force=True, progress=False)
+    aside = [p for p in tmp_path.iterdir() if p.name.startswith("r.replaced-")]
+    assert len(aside) == 1 and (aside[0] / "precious.txt").read_text() == "keep"
+
+
+def test_never_stable_is_reported_with_exit_code_3(tmp_path, capsys):
+    code = main(["run", str(SMALL_SCENE), "--out", str(tmp_path / "u"), "--quiet",
+                 "--set", "stop.stability_ratio=1e-9", "--set", "stop.max_steps=30000"])
+    assert code == 3
+    err = capsys.readouterr().err
+    assert "not stable after 30000 steps" in err and "Traceback" not in err
+    assert json.loads((tmp_path / "u" / "metrics.json").read_text())["stable"] is False
+
+
+def test_insertion_shortfall_is_caught(tmp_path):
+    with pytest.raises(SievepackError, match=r"only \d+ of 300 spheres were inserted"):
+        run_scene(SMALL_SCENE, ["insertion.batch_percent=100", "insertion.volume_fraction=0.3"],
+                  out=tmp_path / "s", progress=False)
+    assert (tmp_path / "s" / "stdout.txt").exists()  # partial outputs kept
+
+
+def test_an_exploding_time_step_is_caught(tmp_path):
+    with pytest.raises(SievepackError, match=r"NaN|lost atoms|LIGGGHTS stopped|inserted"):
+        run_scene(SMALL_SCENE, ["time.dt=2e-3", "time.force=true", "stop.max_steps=40000"],
+                  out=tmp_path / "x", progress=False)
+
+
+def test_solver_error_lines_are_reported(tmp_path):
+    deck = tmp_path / "in.bad"
+    deck.write_text("units si\natom_style granular\nregion b block 0 1 0 1 0 1\ncreate_box 1 b\nfix nonsense all no/such/style\n")
+    proc = subprocess.run(["liggghts", "-in", str(deck)], cwd=tmp_path, capture_output=True, text=True, errors="replace")
+    summary = parse_log(proc.stdout + proc.stderr)
+    summary.returncode = proc.returncode
+    with pytest.raises(SievepackError, match=r"LIGGGHTS stopped with ERROR"):
+        judge(summary, {"n": 1, "max_steps": 1, "threshold": 0.01}, tmp_path, 0.1)
+
+
+def test_missing_solver_is_explained(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("PATH", str(tmp_path))
+    code = main(["run", str(SMALL_SCENE), "--out", str(tmp_path / "m"), "--quiet"])
+    assert code == 2
+    assert "'liggghts' is not on PATH" in capsys.readouterr().err
