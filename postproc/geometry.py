@@ -47,7 +47,8 @@ def disk_rect_area(cx, cy, R, x0, x1, y0, y1):
 def sphere_box_volume(x, y, z, r, box):
     """Volume of each sphere inside the box ((x0, x1), (y0, y1), (z0, z1)).
 
-    Spheres wholly inside or outside are exact; spheres crossing a face integrate the exact
+    Spheres wholly inside or outside, or crossing one face (a cap), are exact; spheres crossing
+    an edge or a corner integrate the exact
     disk-rectangle area over height (z = zc + r sin t) with 96-point Gauss-Legendre
     quadrature, to about 1e-7 of the sphere's volume (the disk area has a kink where the disk
     radius passes a rectangle edge).
@@ -59,6 +60,14 @@ def sphere_box_volume(x, y, z, r, box):
     outside = (x + r <= x0) | (x - r >= x1) | (y + r <= y0) | (y - r >= y1) | (z + r <= z0) | (z - r >= z1)
     vol[inside] = sphere_volume(r[inside])
     cut = ~inside & ~outside
+    # A sphere crossing exactly one face loses one cap: closed form, no quadrature.
+    gaps = np.stack([x - x0, x1 - x, y - y0, y1 - y, z - z0, z1 - z])  # centre-to-face distances
+    crossing = gaps < r
+    one = cut & (crossing.sum(axis=0) == 1)
+    if np.any(one):
+        h = r[one] - gaps[:, one].min(axis=0)  # cap height beyond the face
+        vol[one] = sphere_volume(r[one]) - np.pi * h ** 2 * (3 * r[one] - h) / 3.0
+    cut &= ~one
     if np.any(cut):
         xc, yc, zc, rc = x[cut], y[cut], z[cut], r[cut]
         # z = zc + R sin(t) removes the square-root ends of the disk radius R cos(t).

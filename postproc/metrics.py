@@ -68,14 +68,24 @@ def porosity_in_box(x, y, z, r, box) -> float:
 
 
 def porosity_profile(z, r, footprint, z0, top, dz):
-    """Porosity in horizontal slices of thickness dz over the whole footprint; returns (slice centres, porosity)."""
+    """Porosity in horizontal slices of thickness dz over the whole footprint; returns (slice centres, porosity).
+
+    Each sphere's exact volume in every slice it crosses (spherical segments) is summed.
+    """
     (x0, x1), (y0, y1) = footprint
+    z, r = np.asarray(z, float), np.asarray(r, float)
     area = (x1 - x0) * (y1 - y0)
-    edges = np.arange(z0, top + dz, dz)
-    out = []
-    for a, b in zip(edges[:-1], edges[1:]):
-        out.append(1.0 - float(np.sum(slab_volume(z, r, a, b))) / (area * (b - a)))
-    return 0.5 * (edges[:-1] + edges[1:]), np.asarray(out)
+    n_slices = max(1, int(math.ceil((top - z0) / dz)))
+    solid = np.zeros(n_slices)
+    first = np.floor((z - r - z0) / dz).astype(int)
+    span = int(np.max(np.ceil(2 * r / dz))) + 1
+    for k in range(span + 1):
+        idx = first + k
+        ok = (idx >= 0) & (idx < n_slices)
+        lo = z0 + idx[ok] * dz
+        np.add.at(solid, idx[ok], slab_volume(z[ok], r[ok], lo, lo + dz))
+    centres = z0 + (np.arange(n_slices) + 0.5) * dz
+    return centres, 1.0 - solid / (area * dz)
 
 
 def wall_contacts(x, y, z, r, footprint, z0=0.0, periodic=False):

@@ -72,8 +72,10 @@ def deck_plan(scene: Scene) -> dict:
 
     youngs = mat["youngs_modulus"] * mat["stiffness_scale"]
     model = scene["contact"]["model"]
+    # Local damping dissipates through the integrator, so its contacts get no dashpots (as in YADE).
+    contact_damping = mat["damping"] if mat["damping_model"] == "restitution" else 0.0
     tables = contact_tables(r, mat["density"], youngs, mat["poisson"], mat["wall_poisson"],
-                            mat["friction_deg"], mat["wall_friction_deg"], mat["damping"])
+                            mat["friction_deg"], mat["wall_friction_deg"], contact_damping)
     v_imp = impact_speed(ins["drop_height"])
     if model == "hooke":
         # LIGGGHTS' own stiffness at the impact speed, for S_c and the spring time.
@@ -167,8 +169,8 @@ def deck_plan(scene: Scene) -> dict:
         "dist": _dist_context(sizes, ins["seed"]),
         "sc_definition": stop["definition"], "wall_overlap": wall_overlap, "wall_count": wall_count,
         "wall_force": wall_force, "threshold": stop["stability_ratio"], "check_every": stop["check_every"],
-        "max_checks": max_checks, "max_steps": stop["max_steps"], "thermo_every": scene["output"]["thermo_every"],
-        "vtk": scene["output"]["vtk"], "youngs_effective": youngs,
+        "max_checks": max_checks, "min_contacts": stop["min_contacts_per_sphere"] * n, "max_steps": stop["max_steps"], "thermo_every": scene["output"]["thermo_every"],
+        "vtk": scene["output"]["vtk"], "youngs_effective": youngs, "local_damping": mat["damping"] if mat["damping_model"] == "local" else 0.0,
         "poisson": mat["poisson"], "wall_poisson": mat["wall_poisson"],
         "sizes": {"radii": r.tolist(), "number_fractions": sizes.number_fractions.tolist(),
                   "mass_fractions": sizes.mass_fractions.tolist(), "source": sizes.source,

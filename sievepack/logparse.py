@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 BATCH_RE = re.compile(r"^SIEVEPACK BATCH (\d+) OF (\d+)")
 CHECK_RE = re.compile(r"^SIEVEPACK CHECK step (\d+) S_c (\S+)")
 FINAL_RE = re.compile(r"^SIEVEPACK FINAL step (\d+) spheres (\d+) S_c (\S+)")
+LOST_RE = re.compile(r"Lost atoms: original (\d+) current (\d+)")
 THERMO_HEADER = ["Step", "Time", "Atoms", "KinEng"]  # then ncontacts and sc, names cut by LIGGGHTS
 
 
@@ -83,7 +84,8 @@ def parse_log(text: str) -> LogSummary:
         elif line.startswith("WARNING"):
             s.warnings.append(line)
             low = line.lower()
-            if "lost atoms" in low:
+            lost = LOST_RE.search(line)
+            if lost and lost.group(1) != lost.group(2):  # LIGGGHTS also warns with equal counts while inserting
                 s.lost_atoms = True
             if "less insertions than requested" in low:
                 s.insertion_shortfall.append(line)

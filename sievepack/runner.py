@@ -131,10 +131,6 @@ def judge(s: LogSummary, plan: dict, run_dir: Path, wall: float) -> dict:
     run that ended unstable at max_steps is a result with ``stable`` false and a ``problem``.
     """
     where = f"{run_dir}"
-    if any("lost atoms" in e.lower() for e in s.errors) or s.lost_atoms:
-        raise SievepackError(f"{where}: LIGGGHTS lost atoms ({s.errors[0] if s.errors else 'see stdout.txt'}): a "
-                             f"sphere left the domain, which means the run blew up; lower the time step "
-                             f"(time.dt_fraction) or look for overlapping input (partial outputs kept)")
     if s.errors:
         raise SievepackError(f"{where}: LIGGGHTS stopped with {s.errors[0]} (see stdout.txt; partial outputs kept)")
     if getattr(s, "returncode", 0) != 0 or not s.ended:
@@ -143,6 +139,10 @@ def judge(s: LogSummary, plan: dict, run_dir: Path, wall: float) -> dict:
     if s.nan:
         raise SievepackError(f"{where}: NaN in the thermo output or S_c: the run blew up; lower the time step "
                              f"(time.dt_fraction) and check the scene")
+    if s.lost_atoms or (s.final_atoms is not None and s.final_atoms < plan["n"] and not s.insertion_shortfall):
+        raise SievepackError(f"{where}: LIGGGHTS lost atoms ({s.final_atoms} of {plan['n']} left): a sphere left "
+                             f"the domain, which means the run blew up; lower the time step (time.dt_fraction) "
+                             f"(partial outputs kept)")
     if s.insertion_shortfall or (s.final_atoms is not None and s.final_atoms < plan["n"]):
         raise SievepackError(f"{where}: only {s.final_atoms} of {plan['n']} spheres were inserted (LIGGGHTS: "
                              f"'Less insertions than requested'); enlarge the insertion region "

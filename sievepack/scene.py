@@ -95,7 +95,10 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
         "friction_deg": (18.0, "float", _friction, "particle friction angle, degrees"),
         "wall_poisson": (0.2, "float", _poisson, "box Poisson entry (ks/kn contribution of the walls)"),
         "wall_friction_deg": (0.0, "float", _friction, "box friction angle, degrees"),
-        "damping": (0.2, "float", _unit_interval, "YADE local damping coefficient, mapped to a restitution coefficient"),
+        "damping": (0.2, "float", _unit_interval, "YADE local damping coefficient alpha (Table 1's force damping)"),
+        "damping_model": ("restitution", "choice:restitution|local", None,
+                          "restitution: contact dashpots with e = sqrt((1-alpha)/(1+alpha)); local: YADE's local damping "
+                          "itself, every force component scaled by (1 - alpha sign(f v)) (about 2x the cost per step)"),
         "stiffness_scale": (1.0, "float", _pos, "multiply E (and so every stiffness) by this factor"),
     },
     "contact": {
@@ -120,6 +123,9 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
         "check_every": (1000, "int", _pos, "evaluate S_c every this many steps once all batches are in"),
         "max_steps": (3_000_000, "int", _pos, "give up (run reported not stable) after this many steps"),
         "definition": ("mean", "choice:mean|sum", None, "S_c as YADE's ratio of means, or Eq. 10's ratio of sums"),
+        "min_contacts_per_sphere": (1.0, "float", _nonneg,
+                                    "also require at least this many contacts (pairs and walls) per sphere, so a "
+                                    "bouncing gas with one momentary contact is never called stable"),
     },
     "output": {
         "thermo_every": (1000, "int", _pos, "steps between lines of the S_c and energy history"),
