@@ -22,6 +22,7 @@ from sievepack.templating import render
 
 MIN_BOX_DIAMETERS = 4  # a box narrower than this many largest diameters is refused
 POROSITY_GUESS = 0.42
+LAUNCH_FACTOR = 4.0
 
 
 def _matrix(a: np.ndarray) -> str:
@@ -121,7 +122,9 @@ def deck_plan(scene: Scene) -> dict:
             f"{src}: insertion.drop_height = {zlo:g} m is below the top of the expected bed "
             f"(about {bed_height:.3g} m for {n} spheres at porosity {POROSITY_GUESS}); raise the drop height, "
             f"widen the box or insert fewer spheres")
-    height = box["height"] if box["height"] is not None else zhi + d_max
+    # A fine sphere struck by a falling coarse one can leave at up to twice the coarse one's speed,
+    # so four times the fall height; the default top leaves room for that.
+    height = box["height"] if box["height"] is not None else LAUNCH_FACTOR * zhi + d_max
     if zhi > height:
         raise SievepackError(
             f"{src}: the insertion region reaches z = {zhi:.4g} m, above box.height = {height:g} m "

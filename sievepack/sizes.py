@@ -45,7 +45,8 @@ def size_classes(scene: Scene) -> SizeClasses:
         else:
             table = table_from_rows(g["rows"], f"{scene.source}: gsd.rows", units=g["units"], normalize=g["normalize"])
         disc = discretise(table, g["classes"], g["rule"]) if g["classes"] else smallest_k(table, g["tolerance"], g["rule"])
-        return SizeClasses(disc.radii_m, disc.number_weights, table.source, table, disc.report())
+        fidelity = disc.report() | {"size_scale": g["scale"]}
+        return SizeClasses(disc.radii_m * g["scale"], disc.number_weights, table.source, table, fidelity)
     if g["mix_radii"] is not None:
         order = np.argsort(g["mix_radii"])
         radii = np.asarray(g["mix_radii"])[order]

@@ -1,0 +1,45 @@
+"""`make demo`: Table 2 converted and plotted, then deposited (as an upscaled model) and measured.
+
+Re-running keeps finished results: a demo run that is already complete is reported, not redone.
+"""
+from __future__ import annotations
+
+import json
+import sys
+
+from gsd.table import load_table
+from sievepack.errors import USER_ERRORS
+from sievepack.gsd_commands import format_convert, gsd_convert, gsd_plot
+from sievepack.runner import run_scene
+from sievepack.scene import REPO
+
+TABLE = REPO / "data" / "table2.csv"
+SCENE = REPO / "scenes" / "table2-demo.toml"
+
+
+def main() -> int:
+    try:
+        table = load_table(TABLE)
+        print(format_convert(gsd_convert(table, "paper")))
+        out = REPO / "runs" / "demo"
+        out.mkdir(parents=True, exist_ok=True)
+        print(f"grading plot: {gsd_plot(table, out / 'table2-grading.png')}")
+        run_dir = REPO / "runs" / "table2-demo"
+        metrics_file = run_dir / "metrics.json"
+        if metrics_file.exists() and json.loads(metrics_file.read_text()).get("stable"):
+            print(f"the demo specimen is already there (remove {run_dir} to redo it)")
+            metrics = json.loads(metrics_file.read_text())
+        else:
+            metrics = run_scene(SCENE, [], out=run_dir, force=run_dir.exists())
+        print(f"specimen: {metrics['n_particles']} spheres, porosity (Eq. 15, sphere tops) "
+              f"{metrics['porosity_paper']:.3f}, mean coordination {metrics['coordination_mean']:.2f}, "
+              f"S_c {metrics['stability_ratio']:.3g}")
+        print(f"results: {run_dir} (metrics.json, plots/, specimen.data for your next simulation)")
+        return 0
+    except USER_ERRORS as exc:
+        print(f"sievepack: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
