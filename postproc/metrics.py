@@ -16,13 +16,15 @@ SURFACES = ("tops", "centres", "max")
 
 
 def surface_height(x, y, z, r, footprint, z0=0.0, surface="tops", cell=None) -> float:
-    """h_ave of Eq. 15: the mean height of the bed surface above the floor z0, metres.
+    """h_ave of Eq. 15: the mean height of the bed's upper surface above the floor z0, metres.
 
-    The footprint is cut into square columns of side ``cell`` (default: the mean diameter);
-    in each column holding a sphere centre, the surface is the highest sphere *top*
-    (z + r, ``tops``, default) or the highest sphere *centre* (``centres``); h_ave is the mean
-    over columns. ``max`` takes the single highest top. The bed is rough, so the choice
-    matters: at N = 1000 in the paper's box it moves porosity by several hundredths.
+    The footprint is sampled on a grid of square columns of side ``cell`` (default: half
+    the mean diameter). Above each column centre the surface is the highest point of any
+    sphere covering it, z_i + sqrt(r_i^2 - rho^2) with rho the horizontal distance
+    (``tops``, default), or the highest centre of a sphere covering it (``centres``); a
+    column no sphere covers counts as the floor. h_ave is the mean over all columns.
+    ``max`` takes the single highest sphere top. The bed is rough, so the choice matters:
+    at N = 1000 in the paper's box it moves porosity by several hundredths.
     """
     if surface not in SURFACES:
         raise ValueError(f"surface must be one of {SURFACES}, got {surface!r}")
@@ -30,16 +32,28 @@ def surface_height(x, y, z, r, footprint, z0=0.0, surface="tops", cell=None) -> 
     if surface == "max":
         return float(np.max(z + r) - z0)
     (x0, x1), (y0, y1) = footprint
-    cell = float(cell if cell is not None else 2.0 * r.mean())
+    cell = float(cell if cell is not None else r.mean())
     nx = max(1, int(round((x1 - x0) / cell)))
     ny = max(1, int(round((y1 - y0) / cell)))
-    ix = np.clip(((x - x0) / (x1 - x0) * nx).astype(int), 0, nx - 1)
-    iy = np.clip(((y - y0) / (y1 - y0) * ny).astype(int), 0, ny - 1)
-    top = z + r if surface == "tops" else z
-    col = ix * ny + iy
-    best = np.full(nx * ny, -np.inf)
-    np.maximum.at(best, col, top)
-    return float(np.mean(best[np.isfinite(best)]) - z0)
+    cx = x0 + (np.arange(nx) + 0.5) * (x1 - x0) / nx
+    cy = y0 + (np.arange(ny) + 0.5) * (y1 - y0) / ny
+    gx, gy = np.meshgrid(cx, cy, indexing="ij")
+    cols = np.column_stack([gx.ravel(), gy.ravel()])
+    height = np.full(len(cols), z0)
+    tree = cKDTree(cols)
+    # Largest spheres first is not needed: np.maximum.at keeps the highest cover of each column.
+    hits = tree.query_ball_point(np.column_stack([x, y]), r)
+    counts = np.fromiter((len(h) for h in hits), int, len(hits))
+    if counts.sum():
+        col = np.concatenate([np.asarray(h, int) for h in hits if h])
+        sph = np.repeat(np.arange(len(x)), counts)
+        if surface == "tops":
+            rho2 = np.sum((cols[col] - np.column_stack([x[sph], y[sph]])) ** 2, axis=1)
+            top = z[sph] + np.sqrt(np.maximum(r[sph] ** 2 - rho2, 0.0))
+        else:
+            top = z[sph]
+        np.maximum.at(height, col, top)
+    return float(np.mean(height) - z0)
 
 
 def porosity_paper(x, y, z, r, footprint, z0=0.0, surface="tops") -> tuple[float, float]:

@@ -100,7 +100,7 @@ def _launch(cmd: list[str], run_dir: Path, plan: dict, progress: bool) -> LogSum
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=plan["n_batches"], desc="batches", unit="batch", leave=False)
+        bar = tqdm(total=plan["n_batches"], desc="batches", unit="batch", leave=False, mininterval=2.0)
     lines = []
     with open(run_dir / "stdout.txt", "w") as sink:
         try:
@@ -143,7 +143,7 @@ def judge(s: LogSummary, plan: dict, run_dir: Path, wall: float) -> dict:
         raise SievepackError(f"{where}: LIGGGHTS lost atoms ({s.final_atoms} of {plan['n']} left): a sphere left "
                              f"the domain, which means the run blew up; lower the time step (time.dt_fraction) "
                              f"(partial outputs kept)")
-    if s.insertion_shortfall or (s.final_atoms is not None and s.final_atoms < plan["n"]):
+    if s.final_atoms is not None and s.final_atoms < plan["n"]:
         raise SievepackError(f"{where}: only {s.final_atoms} of {plan['n']} spheres were inserted (LIGGGHTS: "
                              f"'Less insertions than requested'); enlarge the insertion region "
                              f"(lower insertion.volume_fraction) or the box")
@@ -154,6 +154,8 @@ def judge(s: LogSummary, plan: dict, run_dir: Path, wall: float) -> dict:
         "stability_threshold": plan["threshold"], "stability_definition": plan["sc_definition"],
         "dt": plan["dt"], "dt_critical": plan["time_scales"]["critical_s"], "time_scales": plan["time_scales"],
         "timestep_warnings": s.timestep_warnings, "batches": s.batches_done,
+        # A short batch is made up by later ones (insert/rate/region keeps the total), so it is a note.
+        "insertion_warnings": s.insertion_shortfall,
         "particle_steps_per_s": (s.final_atoms or 0) * (s.final_step or 0) / wall if wall > 0 else None,
     }
     if not s.stable:

@@ -46,9 +46,13 @@ def test_lattice_porosity_and_coordination(lattice, porosity, z):
 
 def test_eq15_porosity_of_a_simple_cubic_box():
     pos, r, side = simple_cubic(6)
+    # Columns of side d/2 sit d/(2 sqrt 2) off every sphere axis: the surface there is
+    # the top layer's centre plus sqrt(r^2 - d^2/8) = d/(2 sqrt 2).
     p, h = M.porosity_paper(pos[:, 0], pos[:, 1], pos[:, 2], r, ((0, side), (0, side)), 0.0, "tops")
-    assert h == pytest.approx(side)
-    assert p == pytest.approx(1 - math.pi / 6)
+    assert h == pytest.approx(side - 0.5 + 1 / (2 * math.sqrt(2)))
+    assert p == pytest.approx(1 - (math.pi / 6) * side / h)
+    p_max, h_max = M.porosity_paper(pos[:, 0], pos[:, 1], pos[:, 2], r, ((0, side), (0, side)), 0.0, "max")
+    assert h_max == pytest.approx(side) and p_max == pytest.approx(1 - math.pi / 6)
 
 
 def test_lattice_rdf_peaks_and_isotropic_fabric():

@@ -116,3 +116,10 @@ def test_missing_solver_is_explained(tmp_path, monkeypatch, capsys):
     code = main(["run", str(SMALL_SCENE), "--out", str(tmp_path / "m"), "--quiet"])
     assert code == 2
     assert "'liggghts' is not on PATH" in capsys.readouterr().err
+
+
+def test_two_mpi_ranks(tmp_path):
+    result = run_scene(SMALL_SCENE, [], out=tmp_path / "np2", np_ranks=2, progress=False)
+    assert result["stable"] and result["n_particles"] == 300
+    manifest = json.loads((tmp_path / "np2" / "manifest.json").read_text())
+    assert manifest["command"][0] == "mpirun" and "2" in manifest["command"]
