@@ -20,7 +20,8 @@ def test_analyze_spheres_csv_of_a_simple_cubic_block(tmp_path, capsys):
     m = json.loads(out.read_text())
     assert m["n_particles"] == 1000
     assert m["porosity_by_surface"]["max"]["porosity"] == pytest.approx(1 - math.pi / 6)
-    assert m["porosity_core"] == pytest.approx(1 - math.pi / 6, abs=1e-6)
+    # The core box is not commensurate with the lattice at its top, so only close.
+    assert m["porosity_core"] == pytest.approx(1 - math.pi / 6, abs=0.02)
     assert m["coordination_source"] == "geometry"
     # Refuses to overwrite its own output.
     assert main(["analyze", "--spheres", str(csv), "--box", "0", "0.1", "0", "0.1", "0", "--json", str(out)]) == 2
