@@ -115,17 +115,18 @@ def _gsd_section(diameters, plan: dict | None) -> dict:
     from gsd.grading import grading_metrics
 
     source = (plan or {}).get("sizes", {}).get("source")
-    table = None
-    if source and source not in ("gsd.radius", "gsd.mix_radii") and Path(source).exists():
-        from gsd.table import load_table
-        try:
-            table = load_table(source)
-        except Exception:  # noqa: BLE001 - a moved table only costs the comparison
-            table = None
-    if table is None:
+    if not source or source in ("gsd.radius", "gsd.mix_radii"):
         return {"achieved": grading_metrics(diameters)}
-    return {"target": grading_metrics(table), "achieved": grading_metrics(diameters, table.sizes_m),
-            "table": str(source)}
+    from gsd.errors import GsdInputError
+    from gsd.table import load_table
+    try:
+        table = load_table(source)
+    except GsdInputError as exc:
+        return {"achieved": grading_metrics(diameters), "note": f"no comparison with the target: {exc}"}
+    scale = (plan or {}).get("sizes", {}).get("fidelity", {}).get("size_scale", 1.0)
+    # An upscaled specimen (gsd.scale) is graded at the table's own sizes.
+    return {"target": grading_metrics(table), "achieved": grading_metrics(diameters / scale, table.sizes_m),
+            "table": str(source), "size_scale": scale}
 
 
 def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None) -> dict:

@@ -107,8 +107,7 @@ def run_plots(out_dir: str | Path, metrics: dict, arrays: dict, history, plan) -
     if "table" in gsd:
         from gsd.table import load_table
         paths.append(grading_plot(load_table(gsd["table"]), out_dir / "gsd.png",
-                                  np.asarray(arrays.get("diameters", [])) if "diameters" in arrays else None,
-                                  label="specimen"))
+                                  np.asarray(arrays["diameters"]) / gsd.get("size_scale", 1.0), label="specimen"))
 
     if history:
         h = np.asarray(history, float)

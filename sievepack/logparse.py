@@ -34,6 +34,7 @@ class LogSummary:
     insertion_shortfall: list = field(default_factory=list)
     timestep_warnings: list = field(default_factory=list)
     nan: bool = False
+    returncode: int = 0
 
 
 def _float(text: str) -> float:

@@ -133,8 +133,8 @@ def judge(s: LogSummary, plan: dict, run_dir: Path, wall: float) -> dict:
     where = f"{run_dir}"
     if s.errors:
         raise SievepackError(f"{where}: LIGGGHTS stopped with {s.errors[0]} (see stdout.txt; partial outputs kept)")
-    if getattr(s, "returncode", 0) != 0 or not s.ended:
-        raise SievepackError(f"{where}: LIGGGHTS exited with status {getattr(s, 'returncode', '?')} before the end "
+    if s.returncode != 0 or not s.ended:
+        raise SievepackError(f"{where}: LIGGGHTS exited with status {s.returncode} before the end "
                              f"of the deck (see stdout.txt; partial outputs kept)")
     if s.nan:
         raise SievepackError(f"{where}: NaN in the thermo output or S_c: the run blew up; lower the time step "

@@ -88,11 +88,21 @@ def test_never_stable_is_reported_with_exit_code_3(tmp_path, capsys):
     assert json.loads((tmp_path / "u" / "metrics.json").read_text())["stable"] is False
 
 
-def test_insertion_shortfall_is_caught(tmp_path):
-    with pytest.raises(SievepackError, match=r"only \d+ of 300 spheres were inserted"):
-        run_scene(SMALL_SCENE, ["insertion.batch_percent=100", "insertion.volume_fraction=0.3"],
-                  out=tmp_path / "s", progress=False)
-    assert (tmp_path / "s" / "stdout.txt").exists()  # partial outputs kept
+def test_short_batches_are_reported(tmp_path):
+    # One dense batch: LIGGGHTS inserts what fits and tops up at the next insertion step.
+    result = run_scene(SMALL_SCENE, ["insertion.batch_percent=100", "insertion.volume_fraction=0.3"],
+                       out=tmp_path / "s", progress=False)
+    assert result["n_particles"] == 300
+    assert any("Less insertions than requested" in w for w in result["insertion_warnings"])
+
+
+def test_missing_spheres_fail_the_run(small_run, tmp_path):
+    out, _ = small_run
+    summary = parse_log((out / "stdout.txt").read_text())
+    # The same real log judged against a request of more spheres than LIGGGHTS ended with.
+    with pytest.raises(SievepackError, match=r"lost atoms \(300 of 400 left\)"):
+        judge(summary, {"n": 400, "max_steps": 1, "threshold": 0.01, "sc_definition": "mean", "dt": 1,
+                        "time_scales": {"critical_s": 1}}, tmp_path, 1.0)
 
 
 def test_an_exploding_time_step_is_caught(tmp_path):
