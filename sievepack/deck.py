@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from sievepack import __version__
+from sievepack.distribution import distribution_context
 from sievepack.errors import SievepackError
 from sievepack.physics import (G, contact_tables, effective_modulus, hooke_kn, impact_speed, sphere_mass,
                                time_scales)
@@ -182,13 +183,10 @@ def deck_plan(scene: Scene) -> dict:
 
 
 def _dist_context(sizes: SizeClasses, seed: int) -> dict:
-    seeds = prime_seeds(seed + 1, sizes.k + 1)
-    classes = [{"type": j + 1, "radius": float(r), "number_fraction": float(w), "mass_fraction": float(m), "seed": s}
-               for j, (r, w, m, s) in enumerate(zip(sizes.radii, sizes.number_fractions, sizes.mass_fractions, seeds[1:]))]
     fid = sizes.fidelity
-    return {"k": sizes.k, "rule": fid.get("rule", "exact"),
-            "source": display_path(sizes.source), "seed": seeds[0], "classes": classes,
-            "max_dev_sieves": fid.get("max_deviation_at_sieves_pp", 0.0), "sup_dev": fid.get("sup_deviation_pp", 0.0)}
+    return distribution_context(sizes.radii, sizes.number_fractions, display_path(sizes.source), seed + 1,
+                                fid.get("rule", "exact"), fid.get("max_deviation_at_sieves_pp", 0.0),
+                                fid.get("sup_deviation_pp", 0.0))
 
 
 def render_deck(plan: dict) -> str:
