@@ -133,3 +133,12 @@ def test_two_mpi_ranks(tmp_path):
     assert result["stable"] and result["n_particles"] == 300
     manifest = json.loads((tmp_path / "np2" / "manifest.json").read_text())
     assert manifest["command"][0] == "mpirun" and "2" in manifest["command"]
+
+
+def test_material_hooke_model_and_vtk_output(tmp_path):
+    result = run_scene(SMALL_SCENE, ["contact.model=hooke", "output.vtk=true"], out=tmp_path / "h", progress=False)
+    assert result["stable"] and result["n_particles"] == 300
+    # Branch-weighted normal forces: the deck uses the pair virial, analyze the contact dump.
+    assert result["stability_ratio_recomputed"] == pytest.approx(result["stability_ratio"], rel=1e-4)
+    vtk = (tmp_path / "h" / "specimen.vtk").read_text()
+    assert "POINTS 300" in vtk
