@@ -1,0 +1,67 @@
+"""Hard scenes that must stay numerically stable (issue 5): each a few hundred spheres, seconds each.
+
+Every case must insert all its spheres, lose none, stay finite, keep the largest overlap under
+5 % of the smaller radius of its pair, lose kinetic energy after the last batch, reach S_c and
+report the time step it chose.
+"""
+import json
+
+import numpy as np
+import pytest
+
+from conftest import REPO, SMALL_SCENE
+from postproc.dumps import last_frame, read_contacts
+from sievepack.logparse import parse_log
+from sievepack.errors import SievepackError
+from sievepack.runner import run_scene
+
+pytestmark = pytest.mark.solver
+
+TABLE2 = REPO / "scenes" / "table2-demo.toml"
+CASES = {
+    # Table 2 curve, size ratio 16 (upscaled x10, stiff grains, as in the demo scene).
+    "wide-grading": (TABLE2, ["particles.count=400"]),
+    # 164 diameters of fall (the paper's upper end) for 4 mm spheres.
+    "tall-drop": (SMALL_SCENE, ["gsd.radius=0.002", "box.width=0.04", "box.depth=0.04",
+                                "insertion.drop_height=0.656", "insertion.interval_steps=4000"]),
+    # 1 GPa spheres: the chosen time step shrinks with the stiffness.
+    "stiff": (SMALL_SCENE, ["material.youngs_modulus=1e9"]),
+    # 20 % batches landing all at once.
+    "big-batches": (SMALL_SCENE, ["insertion.batch_percent=20"]),
+    # r = 0.1 mm: masses of 1e-8 kg and time steps of 1e-7 s.
+    "tiny-spheres": (SMALL_SCENE, ["gsd.radius=0.0001", "box.width=0.004", "box.depth=0.004",
+                                   "insertion.drop_height=0.003", "insertion.interval_steps=3000"]),
+    "periodic": (SMALL_SCENE, ["box.sides=periodic"]),
+}
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_hard_case_stays_stable(name, tmp_path):
+    scene, overrides = CASES[name]
+    out = tmp_path / name
+    result = run_scene(scene, overrides, out=out, progress=False)
+    n = result["n_requested"]
+    assert result["stable"], result.get("problem")
+    assert result["stability_ratio"] <= result["stability_threshold"]
+    assert result["n_particles"] == n  # all inserted, none lost
+    atoms = last_frame(out / "atoms.dump")
+    assert len(atoms) == n and np.all(np.isfinite(atoms.data))
+    contacts = read_contacts(out / "contacts.dump")
+    if len(contacts):
+        index = {int(i): k for k, i in enumerate(atoms["id"])}
+        r = atoms["radius"]
+        smaller = np.minimum(r[[index[int(i)] for i in contacts["id1"]]], r[[index[int(i)] for i in contacts["id2"]]])
+        assert np.max(contacts["delta"] / smaller) < 0.05
+    plan = json.loads((out / "plan.json").read_text())
+    history = parse_log((out / "stdout.txt").read_text()).history
+    all_in = plan["n_batches"] * plan["interval_steps"]
+    ke_all_in = [h[3] for h in history if h[0] >= all_in][0]
+    assert history[-1][3] < ke_all_in  # kinetic energy fell after the last batch
+    assert 0 < result["dt"] <= 0.2 * result["dt_critical"]  # the chosen step, reported and safe
+    assert result["time_scales"]["critical_s"] == result["dt_critical"]
+
+
+def test_unsafe_user_time_step_is_refused_before_the_solver(tmp_path):
+    with pytest.raises(SievepackError, match=r"time\.dt = 0\.001 s is above the safe bound ([0-9.e-]+) s"):
+        run_scene(SMALL_SCENE, ["time.dt=1e-3"], out=tmp_path / "u", progress=False)
+    assert not (tmp_path / "u").exists()  # refused before anything was written or run
