@@ -9,7 +9,7 @@ SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 JOBS    ?= 1
 export MPLBACKEND := Agg
 
-.PHONY: setup solver test demo bench clean-runs
+.PHONY: setup solver test demo bench clean-runs study-accuracy
 
 setup: $(STAMP) solver
 
@@ -37,3 +37,6 @@ bench: setup
 
 clean-runs:
 	@echo "runs/ holds results; remove them by hand if you mean it: rm -r runs/NAME"
+
+study-accuracy: setup
+	$(BIN)/python -m sievepack.accuracy

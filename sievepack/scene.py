@@ -116,7 +116,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
     },
     "time": {
         "dt": (None, "float", _pos, "time step, s (default: dt_fraction x the critical step)"),
-        "dt_fraction": (0.05, "float", _fraction_dt, "time step as a fraction of the critical step"),
+        "dt_fraction": (0.1, "float", _fraction_dt, "time step as a fraction of the critical step (docs/accuracy.md)"),
         "force": (False, "bool", None, "accept a time step above the safe bound"),
     },
     "stop": {

@@ -76,7 +76,7 @@ def test_unsafe_time_step_refused_with_the_safe_value():
 def test_default_time_step_is_a_fraction_of_the_critical_step():
     plan = deck_plan(load_scene(None))
     ts = plan["time_scales"]
-    assert plan["dt"] == pytest.approx(0.05 * min(ts["rayleigh_s"], ts["hertz_s"], ts["spring_s"]))
+    assert plan["dt"] == pytest.approx(0.1 * min(ts["rayleigh_s"], ts["hertz_s"], ts["spring_s"]))
 
 
 @pytest.mark.parametrize("override,message", [
