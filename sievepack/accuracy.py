@@ -150,7 +150,7 @@ def _pareto_plots(summary, docs: Path) -> None:
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("wall time per run (s)")
-        ax.set_ylabel(label + " vs the sweep's reference")
+        ax.set_ylabel(label + " vs the sweep's reference\n(reference points sit on the 1e-6 floor)")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7)
         fig.tight_layout()
