@@ -104,7 +104,13 @@ def write_report(summary: list[dict], docs: Path) -> None:
         w = csv.DictWriter(fh, fieldnames=list(summary[0].keys()))
         w.writeheader()
         w.writerows(summary)
+    import os
+    import platform
+    import time
+
     lines = ["# What accuracy costs in time", "",
+             f"Measured {time.strftime('%Y-%m-%d')} on {platform.node()} ({os.cpu_count()} cores, "
+             f"{platform.machine()}, LIGGGHTS 3.8 from Debian), one run at a time; wall times are per run.", "",
              "`make study-accuracy` (sievepack/accuracy.py). Each sweep changes one knob from its base scene "
              "(`scenes/accuracy-base.toml`: 1000 mono spheres r = 1 cm; the `classes` sweep uses "
              "`scenes/table2-demo.toml` with 400 spheres). Values are means over seeds "

@@ -35,6 +35,9 @@ def main() -> int:
               f"{metrics['porosity_paper']:.3f}, mean coordination {metrics['coordination_mean']:.2f}, "
               f"S_c {metrics['stability_ratio']:.3g}")
         print(f"results: {run_dir} (metrics.json, plots/, specimen.data for your next simulation)")
+        if not metrics["stable"]:
+            print(f"sievepack: error: {metrics['problem']}", file=sys.stderr)
+            return 3
         return 0
     except USER_ERRORS as exc:
         print(f"sievepack: error: {exc}", file=sys.stderr)
