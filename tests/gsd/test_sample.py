@@ -1,6 +1,5 @@
 """Sampling per Eq. 11: range, distribution (KS bound) and the stratified mode's mass shares."""
 import numpy as np
-import pytest
 from hypothesis import assume, given, settings, strategies as st
 
 from gsd.convert import number_fractions

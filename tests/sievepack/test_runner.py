@@ -1,6 +1,5 @@
 """The real solver: a small scene to S_c <= 0.01, the same deck by hand, and the failure paths."""
 import json
-import os
 import shutil
 import subprocess
 
