@@ -9,7 +9,8 @@ SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 JOBS    ?= 1
 export MPLBACKEND := Agg
 
-.PHONY: setup solver test demo bench clean-runs study-accuracy
+.PHONY: setup solver test demo bench clean-runs study-accuracy study-batch study-count study-height
+SCALE   ?= full
 
 setup: $(STAMP) solver
 
@@ -40,3 +41,7 @@ clean-runs:
 
 study-accuracy: setup
 	$(BIN)/python -m sievepack.accuracy
+
+# Paper studies: `make study-batch SCALE=quick JOBS=2`; finished points are reused on a rerun.
+study-batch study-count study-height: setup
+	$(BIN)/sievepack study studies/$(@:study-%=%).toml --scale $(SCALE) --jobs $(JOBS)

@@ -97,6 +97,14 @@ def _cmd_analyze(args) -> int:
     return 0
 
 
+def _cmd_study(args) -> int:
+    from sievepack.study import run_study
+
+    result = run_study(args.study, scale=args.scale, jobs=args.jobs, progress=not args.quiet)
+    print(f"wrote {result['dir']}/report.md and summary.csv")
+    return 0 if all(r["stable"] for r in result["rows"]) else 3
+
+
 def raise_error(msg: str):
     from sievepack.errors import SievepackError
 
@@ -147,6 +155,12 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--force", action="store_true", help="replace an existing run directory")
     u.add_argument("--quiet", action="store_true", help="no progress bar")
 
+    st = sub.add_parser("study", help="run a parametric study file (studies/*.toml) and report it")
+    st.add_argument("study", help="study TOML")
+    st.add_argument("--scale", choices=["full", "quick"], default="full", help="quick: the study's [quick] settings")
+    st.add_argument("--jobs", type=int, default=1, help="solver runs at once")
+    st.add_argument("--quiet", action="store_true", help="no progress bar")
+
     a = sub.add_parser("analyze", help="specimen metrics from a run directory or a sphere CSV")
     a.add_argument("run_dir", nargs="?")
     a.add_argument("--spheres", help="CSV with x,y,z,r columns (m)")
@@ -158,7 +172,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    handler = {"gsd": _cmd_gsd, "render": _cmd_render, "run": _cmd_run, "analyze": _cmd_analyze}[args.cmd]
+    handler = {"gsd": _cmd_gsd, "render": _cmd_render, "run": _cmd_run, "analyze": _cmd_analyze,
+               "study": _cmd_study}[args.cmd]
     try:
         return handler(args)
     except USER_ERRORS as exc:

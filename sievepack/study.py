@@ -1,0 +1,210 @@
+"""Parametric studies: one study file names a base scene, one swept key, seeds, and the paper's numbers.
+
+`sievepack study FILE [--scale quick|full] [--jobs J]` runs every (value, seed) point into
+runs/STUDY[-quick]/VALUE-sSEED/, reusing points already complete (a metrics.json of a stable
+run) and redoing failed or partial ones (the old directory is kept aside, never deleted).
+It prints the cost before starting and a progress bar while it goes, then writes summary.csv
+(one row per point and seed) and report.md (mean +- std per value, set against the paper).
+
+Study file (TOML)::
+
+    [study]
+    name = "batch"
+    scene = "../scenes/some.toml"        # optional; default: the built-in base case
+    key = "insertion.batch_percent"
+    values = [1, 2, 5, 10, 20]
+    seeds = [1, 2, 3]
+    set = []                             # extra --set overrides for every point
+    metrics = ["porosity_paper", "coordination_mean"]
+    paper = { porosity_paper = "porosity_vs_batch_percent_N5000" }   # keys of paper-results.json
+
+    [quick]                              # what --scale quick changes
+    values = [2, 20]
+    seeds = [1, 2]
+    set = ["particles.count=300"]
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import sys
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from pathlib import Path
+
+import numpy as np
+
+from sievepack.errors import USER_ERRORS, SievepackError
+from sievepack.scene import REPO, tomllib
+
+PAPER_RESULTS = REPO.parent / "shared" / "paper" / "paper-results.json"
+THROUGHPUT_GUESS = 1.0e7  # particle-steps per second per run, until a run of this study says better
+
+
+def load_study(path: str | Path, scale: str = "full") -> dict:
+    path = Path(path)
+    try:
+        raw = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise SievepackError(f"{path}: no such study file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SievepackError(f"{path}: not valid TOML ({exc})") from None
+    st = raw.get("study")
+    if not isinstance(st, dict):
+        raise SievepackError(f"{path}: needs a [study] table")
+    for key in ("name", "key", "values"):
+        if key not in st:
+            raise SievepackError(f"{path}: study.{key} is required")
+    if scale not in ("full", "quick"):
+        raise SievepackError(f"--scale must be full or quick, got {scale!r}")
+    study = {"name": st["name"], "key": st["key"], "values": list(st["values"]), "seeds": list(st.get("seeds", [1, 2, 3])),
+             "set": list(st.get("set", [])), "metrics": list(st.get("metrics", ["porosity_paper", "coordination_mean"])),
+             "paper": dict(st.get("paper", {})), "scale": scale, "source": str(path)}
+    study["scene"] = str((path.parent / st["scene"]).resolve()) if st.get("scene") else None
+    if scale == "quick":
+        q = raw.get("quick", {})
+        study["values"] = list(q.get("values", study["values"]))
+        study["seeds"] = list(q.get("seeds", study["seeds"][:2]))
+        study["set"] = study["set"] + list(q.get("set", []))
+    if len(study["seeds"]) < 1 or not study["values"]:
+        raise SievepackError(f"{path}: a study needs at least one value and one seed")
+    from sievepack.scene import load_scene  # validate every point before running any
+    for v in study["values"]:
+        load_scene(study["scene"], study["set"] + [f"{study['key']}={_toml(v)}"])
+    return study
+
+
+def _toml(v) -> str:
+    return json.dumps(v) if isinstance(v, str) else repr(v)
+
+
+def study_dir(study: dict) -> Path:
+    return REPO / "runs" / (study["name"] + ("-quick" if study["scale"] == "quick" else ""))
+
+
+def _complete(point_dir: Path) -> dict | None:
+    f = point_dir / "metrics.json"
+    if not f.exists():
+        return None
+    m = json.loads(f.read_text())
+    return m if m.get("stable") and "porosity_paper" in m else None
+
+
+def estimate(study: dict) -> dict:
+    """Runs still to do, spheres per run, and an estimated time from the throughput of this study's runs so far."""
+    from sievepack.deck import deck_plan
+    from sievepack.scene import load_scene
+
+    todo, cost, rates = 0, 0.0, []
+    for v in study["values"]:
+        plan = deck_plan(load_scene(study["scene"], study["set"] + [f"{study['key']}={_toml(v)}"]))
+        steps = plan["n_batches"] * plan["interval_steps"] + plan["fall_steps"] + 20 * plan["check_every"]
+        for s in study["seeds"]:
+            done = _complete(study_dir(study) / f"{v}-s{s}")
+            if done:
+                rates.append(done["particle_steps_per_s"])
+            else:
+                todo += 1
+                cost += plan["n"] * steps
+    rate = float(np.median(rates)) if rates else THROUGHPUT_GUESS
+    return {"runs": len(study["values"]) * len(study["seeds"]), "todo": todo, "estimated_s": cost / rate}
+
+
+def run_study(path, scale: str = "full", jobs: int = 1, progress: bool = True) -> dict:
+    from sievepack.runner import run_scene
+
+    study = load_study(path, scale)
+    if jobs < 1:
+        raise SievepackError(f"--jobs must be at least 1, got {jobs}")
+    est = estimate(study)
+    print(f"study {study['name']} ({scale}): {est['runs']} runs, {est['todo']} to do, "
+          f"about {est['estimated_s'] / max(jobs, 1) / 60:.1f} min with {jobs} job(s)", file=sys.stderr)
+    out = study_dir(study)
+    out.mkdir(parents=True, exist_ok=True)
+    points = [(v, s) for v in study["values"] for s in study["seeds"]]
+
+    def one(v, s):
+        d = out / f"{v}-s{s}"
+        done = _complete(d)
+        if done:
+            return v, s, done
+        overrides = study["set"] + [f"{study['key']}={_toml(v)}", f"insertion.seed={s}",
+                                    f"scene.name={study['name']}"]
+        try:
+            return v, s, run_scene(study["scene"], overrides, out=d, force=d.exists(), progress=False)
+        except USER_ERRORS as exc:
+            return v, s, {"stable": False, "failed": str(exc)}
+
+    rows = []
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=len(points), unit="run", desc=study["name"])
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        for fut in as_completed([pool.submit(one, v, s) for v, s in points]):
+            v, s, m = fut.result()
+            rows.append({"value": v, "seed": s, "stable": m.get("stable", False), "failed": m.get("failed", ""),
+                         "wall_s": m.get("wall_s"), **{k: m.get(k) for k in study["metrics"]}})
+            if bar is not None:
+                bar.update()
+    if bar is not None:
+        bar.close()
+    rows.sort(key=lambda r: (study["values"].index(r["value"]), r["seed"]))
+    summary = summarise(study, rows)
+    write_outputs(study, rows, summary, out)
+    return {"dir": str(out), "rows": rows, "summary": summary}
+
+
+def paper_values(study: dict) -> dict:
+    """metric -> {value: paper number} from paper-results.json (numbers the paper printed)."""
+    if not PAPER_RESULTS.exists():
+        return {}
+    reported = json.loads(PAPER_RESULTS.read_text()).get("reported_results", {})
+    out = {}
+    for metric, key in study["paper"].items():
+        entry = reported.get(key, {})
+        out[metric] = {k: v for k, v in entry.items() if isinstance(v, (int, float))}
+    return out
+
+
+def summarise(study: dict, rows: list[dict]) -> list[dict]:
+    paper = paper_values(study)
+    out = []
+    for v in study["values"]:
+        pts = [r for r in rows if r["value"] == v]
+        row = {"value": v, "runs": len(pts), "stable": sum(bool(r["stable"]) for r in pts)}
+        for k in study["metrics"]:
+            xs = [r[k] for r in pts if r.get(k) is not None and r["stable"]]
+            row[k + "_mean"] = float(np.mean(xs)) if xs else None
+            row[k + "_std"] = float(np.std(xs, ddof=1)) if len(xs) > 1 else None
+            ref = paper.get(k, {}).get(_paper_key(v))
+            row[k + "_paper"] = ref
+            row[k + "_diff"] = (row[k + "_mean"] - ref) if ref is not None and row[k + "_mean"] is not None else None
+        out.append(row)
+    return out
+
+
+def _paper_key(v) -> str:
+    return str(int(v)) if isinstance(v, float) and v.is_integer() else str(v)
+
+
+def write_outputs(study: dict, rows, summary, out: Path) -> None:
+    with open(out / "summary.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0].keys()))
+        w.writeheader()
+        w.writerows(rows)
+    fmt = lambda x, f=".3f": "" if x is None or (isinstance(x, float) and math.isnan(x)) else format(x, f)  # noqa: E731
+    lines = [f"# Study {study['name']} ({study['scale']} scale)", "",
+             f"{study['key']} swept over {study['values']}, seeds {study['seeds']}; base "
+             f"{study['scene'] or 'the built-in base case'} with {study['set'] or 'no overrides'}. "
+             "Paper values from ../shared/paper/paper-results.json (only those printed in the text).", ""]
+    for k in study["metrics"]:
+        lines += [f"## {k}", "", "| value | ours (mean +- std) | paper | difference | stable runs |", "|---|---|---|---|---|"]
+        for r in summary:
+            lines.append(f"| {r['value']} | {fmt(r[k + '_mean'])} +- {fmt(r[k + '_std'])} | {fmt(r[k + '_paper'])} | "
+                         f"{fmt(r[k + '_diff'], '+.3f')} | {r['stable']}/{r['runs']} |")
+        lines.append("")
+    failed = [r for r in rows if r["failed"]]
+    if failed:
+        lines += ["## Failed points", ""] + [f"- {r['value']} seed {r['seed']}: {r['failed']}" for r in failed]
+    (out / "report.md").write_text("\n".join(lines) + "\n")
