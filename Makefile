@@ -9,7 +9,7 @@ SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 JOBS    ?= 1
 export MPLBACKEND := Agg
 
-.PHONY: setup solver test demo bench clean-runs study-accuracy study-batch study-count study-height
+.PHONY: setup solver test demo bench clean-runs study-accuracy study-batch study-count study-height study-ratio
 SCALE   ?= full
 
 setup: $(STAMP) solver
@@ -43,5 +43,5 @@ study-accuracy: setup
 	$(BIN)/python -m sievepack.accuracy
 
 # Paper studies: `make study-batch SCALE=quick JOBS=2`; finished points are reused on a rerun.
-study-batch study-count study-height: setup
+study-batch study-count study-height study-ratio: setup
 	$(BIN)/sievepack study studies/$(@:study-%=%).toml --scale $(SCALE) --jobs $(JOBS)

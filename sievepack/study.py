@@ -78,6 +78,13 @@ def _toml(v) -> str:
     return json.dumps(v) if isinstance(v, str) else repr(v)
 
 
+def point_name(v) -> str:
+    """A folder name for a swept value: 20 -> '20', [0.012, 0.015] -> '0.012_0.015'."""
+    if isinstance(v, list):
+        return "_".join(point_name(x) for x in v)
+    return "".join(c if c.isalnum() or c in ".-" else "_" for c in str(v))
+
+
 def study_dir(study: dict) -> Path:
     return REPO / "runs" / (study["name"] + ("-quick" if study["scale"] == "quick" else ""))
 
@@ -100,7 +107,7 @@ def estimate(study: dict) -> dict:
         plan = deck_plan(load_scene(study["scene"], study["set"] + [f"{study['key']}={_toml(v)}"]))
         steps = plan["n_batches"] * plan["interval_steps"] + plan["fall_steps"] + 20 * plan["check_every"]
         for s in study["seeds"]:
-            done = _complete(study_dir(study) / f"{v}-s{s}")
+            done = _complete(study_dir(study) / f"{point_name(v)}-s{s}")
             if done:
                 rates.append(done["particle_steps_per_s"])
             else:
@@ -124,7 +131,7 @@ def run_study(path, scale: str = "full", jobs: int = 1, progress: bool = True) -
     points = [(v, s) for v in study["values"] for s in study["seeds"]]
 
     def one(v, s):
-        d = out / f"{v}-s{s}"
+        d = out / f"{point_name(v)}-s{s}"
         done = _complete(d)
         if done:
             return v, s, done
@@ -150,6 +157,8 @@ def run_study(path, scale: str = "full", jobs: int = 1, progress: bool = True) -
     if bar is not None:
         bar.close()
     rows.sort(key=lambda r: (study["values"].index(r["value"]), r["seed"]))
+    for r in rows:
+        r["value"] = point_name(r["value"]) if isinstance(r["value"], list) else r["value"]
     summary = summarise(study, rows)
     write_outputs(study, rows, summary, out)
     return {"dir": str(out), "rows": rows, "summary": summary}
@@ -171,6 +180,7 @@ def summarise(study: dict, rows: list[dict]) -> list[dict]:
     paper = paper_values(study)
     out = []
     for v in study["values"]:
+        v = point_name(v) if isinstance(v, list) else v
         pts = [r for r in rows if r["value"] == v]
         row = {"value": v, "runs": len(pts), "stable": sum(bool(r["stable"]) for r in pts)}
         for k in study["metrics"]:

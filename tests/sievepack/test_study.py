@@ -39,7 +39,7 @@ def test_study_file_errors(tmp_path):
         S.load_study(bad)
 
 
-@pytest.mark.parametrize("name", ["batch", "count", "height"])
+@pytest.mark.parametrize("name", ["batch", "count", "height", "ratio"])
 def test_shipped_studies_validate_at_both_scales(name):
     for scale in ("full", "quick"):
         st = S.load_study(REPO / "studies" / f"{name}.toml", scale)
