@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from sievepack.errors import USER_ERRORS
-from sievepack.runner import run_scene
+from sievepack.study import run_or_reuse
 from sievepack.scene import REPO
 
 BASE = REPO / "scenes" / "accuracy-base.toml"
@@ -45,23 +45,18 @@ def _grading_error(m: dict) -> float | None:
     return float(np.max(np.abs(np.array(target) - np.array(got))))
 
 
+def _any_metrics(point_dir: Path) -> dict | None:
+    f = point_dir / "metrics.json"
+    return json.loads(f.read_text()) if f.exists() else None
+
+
 def run_point(sweep: str, scene, key: str, value, extra: list[str], seed: int) -> dict:
     out = REPO / "runs" / "accuracy" / f"{sweep}-{value}-s{seed}"
-    metrics_file = out / "metrics.json"
-    if metrics_file.exists():
-        m = json.loads(metrics_file.read_text())
-    else:
-        overrides = extra + [f"insertion.seed={seed}"]
-        np_ranks = 1
-        if key == "np":
-            np_ranks = int(value)
-        else:
-            overrides.append(f"{key}={value}")
-        try:
-            m = run_scene(scene, overrides, out=out, np_ranks=np_ranks, force=out.exists(), progress=False)
-        except USER_ERRORS as exc:  # a failed point is a result of the study, not the end of it
-            return {"sweep": sweep, "value": value, "seed": seed, "failed": str(exc), "stable": False,
-                    **{k: None for k in ("wall_s", "steps", "particle_steps_per_s", "dt") + METRICS}}
+    overrides = extra + [f"insertion.seed={seed}"] + ([] if key == "np" else [f"{key}={value}"])
+    m = run_or_reuse(scene, overrides, out, int(value) if key == "np" else 1, reuse=_any_metrics)
+    if m.get("failed"):
+        return {"sweep": sweep, "value": value, "seed": seed, "failed": m["failed"], "stable": False,
+                **{k: None for k in ("wall_s", "steps", "particle_steps_per_s", "dt") + METRICS}}
     return {"sweep": sweep, "value": value, "seed": seed, "wall_s": m["wall_s"], "steps": m["steps"],
             "particle_steps_per_s": m["particle_steps_per_s"], "stable": m["stable"],
             "porosity_paper": m["porosity_paper"], "porosity_core": m.get("porosity_core"),

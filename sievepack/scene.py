@@ -208,18 +208,23 @@ def _check_value(where: str, value: Any, kind: str, check) -> Any:
     return value
 
 
+def read_toml(path: Path, what: str) -> dict:
+    """A TOML file as a dict; a missing or malformed file is a one-line error naming it."""
+    try:
+        return tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise SievepackError(f"{path}: no such {what} file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SievepackError(f"{path}: not valid TOML ({exc})") from None
+
+
 def load_scene(path: str | Path | None = None, overrides: list[str] | None = None) -> Scene:
     """Read a scene file (or the built-in base case when ``path`` is None), apply ``--set`` overrides, validate."""
     if path is None:
         raw, source, base_dir = {}, "built-in base case", REPO
     else:
         p = Path(path)
-        try:
-            raw = tomllib.loads(p.read_text())
-        except FileNotFoundError:
-            raise SievepackError(f"{p}: no such scene file") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise SievepackError(f"{p}: not valid TOML ({exc})") from None
+        raw = read_toml(p, "scene")
         source, base_dir = str(p), p.resolve().parent
     values = defaults()
     for section, keys in raw.items():

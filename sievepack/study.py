@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from sievepack.errors import USER_ERRORS, SievepackError
-from sievepack.scene import REPO, tomllib
+from sievepack.scene import REPO, read_toml
 
 PAPER_RESULTS = REPO.parent / "shared" / "paper" / "paper-results.json"
 THROUGHPUT_GUESS = 1.0e7  # particle-steps per second per run, until a run of this study says better
@@ -43,12 +43,7 @@ THROUGHPUT_GUESS = 1.0e7  # particle-steps per second per run, until a run of th
 
 def load_study(path: str | Path, scale: str = "full") -> dict:
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise SievepackError(f"{path}: no such study file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SievepackError(f"{path}: not valid TOML ({exc})") from None
+    raw = read_toml(path, "study")
     st = raw.get("study")
     if not isinstance(st, dict):
         raise SievepackError(f"{path}: needs a [study] table")
@@ -97,6 +92,19 @@ def _complete(point_dir: Path) -> dict | None:
     return m if m.get("stable") and "porosity_paper" in m else None
 
 
+def run_or_reuse(scene, overrides: list[str], out: Path, np_ranks: int = 1, reuse=_complete) -> dict:
+    """The metrics of one point: reused when ``reuse(out)`` finds them, else run; a failure is a result."""
+    from sievepack.runner import run_scene
+
+    done = reuse(out)
+    if done:
+        return done
+    try:
+        return run_scene(scene, overrides, out=out, np_ranks=np_ranks, force=out.exists(), progress=False)
+    except USER_ERRORS as exc:  # a failed point is a result of the study, not the end of it
+        return {"stable": False, "failed": str(exc)}
+
+
 def estimate(study: dict) -> dict:
     """Runs still to do, spheres per run, and an estimated time from the throughput of this study's runs so far."""
     from sievepack.deck import deck_plan
@@ -118,8 +126,6 @@ def estimate(study: dict) -> dict:
 
 
 def run_study(path, scale: str = "full", jobs: int = 1, progress: bool = True) -> dict:
-    from sievepack.runner import run_scene
-
     study = load_study(path, scale)
     if jobs < 1:
         raise SievepackError(f"--jobs must be at least 1, got {jobs}")
@@ -131,16 +137,9 @@ def run_study(path, scale: str = "full", jobs: int = 1, progress: bool = True) -
     points = [(v, s) for v in study["values"] for s in study["seeds"]]
 
     def one(v, s):
-        d = out / f"{point_name(v)}-s{s}"
-        done = _complete(d)
-        if done:
-            return v, s, done
         overrides = study["set"] + [f"{study['key']}={_toml(v)}", f"insertion.seed={s}",
                                     f"scene.name={study['name']}"]
-        try:
-            return v, s, run_scene(study["scene"], overrides, out=d, force=d.exists(), progress=False)
-        except USER_ERRORS as exc:
-            return v, s, {"stable": False, "failed": str(exc)}
+        return v, s, run_or_reuse(study["scene"], overrides, out / f"{point_name(v)}-s{s}")
 
     rows = []
     bar = None
