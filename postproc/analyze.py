@@ -12,6 +12,7 @@ import numpy as np
 
 from postproc import metrics as M
 from postproc.dumps import DumpError, Frame, last_frame, read_contacts, read_spheres_csv
+from postproc.vtk import write_specimen_vtk
 from sievepack.errors import SievepackError
 
 
@@ -146,42 +147,90 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None) ->
     metrics["gsd"] = _gsd_section(2 * atoms["radius"], plan)
     result = dict(base or {})
     result.update(metrics)
+    result["vtk"] = str(write_specimen_vtk(run_dir / "paraview.vtk", atoms, contacts))
+    out = Path(json_out) if json_out else run_dir / "metrics.json"
+    own = run_dir / "metrics.json"
+    if base is None and own.exists():  # a standalone analyze keeps the run's own verdict fields
+        result = {**json.loads(own.read_text()), **result}
+    manifest = json.loads((run_dir / "manifest.json").read_text()) if (run_dir / "manifest.json").exists() else None
     if plots:
         from postproc.plots import run_plots
         history = None
         if (run_dir / "stdout.txt").exists():
             from sievepack.logparse import parse_log
             history = parse_log((run_dir / "stdout.txt").read_text()).history
-        result["plots"] = [str(p) for p in run_plots(run_dir / "plots", result, arrays, history, plan)]
-    out = Path(json_out) if json_out else run_dir / "metrics.json"
-    if base is None:  # a standalone analyze keeps the run's own verdict fields
-        if out.exists():
-            old = json.loads(out.read_text())
-            result = {**old, **result}
+        figures = run_plots(run_dir / "plots", result, arrays, history, plan, atoms, footprint, 0.0)
+        result["plots"] = [str(p) for p in figures.values()]
+        result["report"] = str(run_dir / "report.md")
+        _write_report(run_dir / "report.md", result, plan, manifest, figures, run_dir / "paraview.vtk")
     out.write_text(json.dumps(result, indent=2))
     return result
 
 
-def analyze_spheres(path, box, json_out=None, plots=True) -> dict:
-    """Metrics of spheres from a CSV (x, y, z, r in m) in the box XMIN XMAX YMIN YMAX ZMIN (walled sides)."""
+def _write_report(path: Path, metrics: dict, plan, manifest, figures: dict, vtk: Path) -> None:
+    from postproc.report import report_markdown
+
+    rel = {k: str(Path(p).relative_to(path.parent)) for k, p in figures.items()}
+    rel["vtk"] = str(vtk.relative_to(path.parent))
+    path.write_text(report_markdown(metrics, plan, manifest, rel))
+
+
+def _is_dump(path: Path) -> bool:
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(16)
+    except OSError:
+        return False
+    return head.startswith(b"ITEM: TIMESTEP") or head[:2] == b"\x1f\x8b"
+
+
+def analyze_spheres(path, box=None, json_out=None, plots=True, contacts_path=None) -> dict:
+    """Metrics of any specimen: a sphere CSV (x, y, z, r in m) or a LIGGGHTS/LAMMPS custom dump (last frame).
+
+    ``box`` is XMIN XMAX YMIN YMAX ZMIN of the walled container; a dump's own box bounds are
+    used when it is not given. ``contacts_path`` is an optional sievepack contact dump
+    (dump local, CONTACT_COLUMNS); without it contacts come from geometry. Writes, beside
+    ``json_out`` (default FILE.metrics.json): STEM-plots/, STEM.vtk and STEM.report.md.
+    Nothing existing is overwritten.
+    """
+    path = Path(path)
+    dump = _is_dump(path)
+    frame = last_frame(path) if dump else read_spheres_csv(path)
+    if box is None:
+        if not dump:
+            raise SievepackError(f"{path}: a sphere CSV needs --box XMIN XMAX YMIN YMAX ZMIN")
+        box = (*frame.box[0], *frame.box[1], frame.box[2][0])
     xmin, xmax, ymin, ymax, zmin = box
     if not (xmax > xmin and ymax > ymin):
-        raise SievepackError(f"--box {box}: need XMIN < XMAX and YMIN < YMAX")
-    frame = read_spheres_csv(path)
+        raise SievepackError(f"--box {list(box)}: need XMIN < XMAX and YMIN < YMAX")
+    if not frame.has("radius"):
+        raise SievepackError(f"{path}: the dump has no radius column (columns: {', '.join(frame.columns)})")
     footprint = ((xmin, xmax), (ymin, ymax))
     outside = (frame["x"] < xmin) | (frame["x"] > xmax) | (frame["y"] < ymin) | (frame["y"] > ymax) | (frame["z"] < zmin)
     if np.any(outside):
-        k = int(np.flatnonzero(outside)[0]) + 2
-        raise SievepackError(f"{path}: line {k}: sphere centre outside --box {box}")
-    metrics, arrays = specimen_metrics(frame, footprint, zmin, False, None, None)
+        k = int(np.flatnonzero(outside)[0])
+        where = f"atom id {int(frame['id'][k])}" if dump and frame.has("id") else f"line {k + 2}"
+        raise SievepackError(f"{path}: {where}: sphere centre outside the box {list(box)}")
+    contacts = read_contacts(contacts_path) if contacts_path else None
+    if contacts is not None and not frame.has("id"):
+        raise SievepackError(f"{contacts_path}: contacts name sphere ids, but {path} has no id column")
+    metrics, arrays = specimen_metrics(frame, footprint, zmin, False, contacts, None)
     metrics["gsd"] = _gsd_section(2 * frame["radius"], None)
     metrics["source"] = str(path)
-    out = Path(json_out) if json_out else Path(path).with_suffix(".metrics.json")
-    if out.exists():
-        raise SievepackError(f"{out}: exists already; pass --json OUT to write elsewhere (results are never overwritten)")
+    out = Path(json_out) if json_out else path.with_suffix(".metrics.json")
+    stem = out.name[:-len(".metrics.json")] if out.name.endswith(".metrics.json") else out.stem
+    vtk, report, plot_dir = out.with_name(stem + ".vtk"), out.with_name(stem + ".report.md"), out.with_name(stem + "-plots")
+    for target in (out, vtk, report, plot_dir):
+        if target.exists():
+            raise SievepackError(f"{target}: exists already; pass --json OUT to write elsewhere "
+                                 f"(results are never overwritten)")
+    metrics["vtk"] = str(write_specimen_vtk(vtk, frame, contacts))
     if plots:
         from postproc.plots import run_plots
-        metrics["plots"] = [str(p) for p in run_plots(out.parent / (out.stem + "-plots"), metrics, arrays, None, None)]
+        figures = run_plots(plot_dir, metrics, arrays, None, None, frame, footprint, zmin)
+        metrics["plots"] = [str(p) for p in figures.values()]
+        metrics["report"] = str(report)
+        _write_report(report, metrics, None, None, figures, vtk)
     out.write_text(json.dumps(metrics, indent=2))
     return metrics
 

@@ -68,10 +68,14 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def run_plots(out_dir: str | Path, metrics: dict, arrays: dict, history, plan) -> list[Path]:
-    """The specimen's figures: porosity profile, RDF, fabric, grading and S_c history (when known)."""
+def run_plots(out_dir: str | Path, metrics: dict, arrays: dict, history, plan, frame, footprint,
+              floor_z: float) -> dict[str, Path]:
+    """The specimen's figures, name -> PNG: porosity profile, RDF, fabric, grading, S_c history
+    (when the log is known), and the section and plan pictures of :mod:`postproc.pictures`."""
+    from postproc.pictures import plan_picture, section_picture
+
     out_dir = Path(out_dir)
-    paths = []
+    paths = {}
     fig, ax = plt.subplots(figsize=(4.5, 5))
     ax.plot(arrays["profile_porosity"], arrays["profile_z"], "k-")
     ax.axhline(metrics["h_ave_m"], color="C1", ls="--", label=f"h_ave (tops) = {metrics['h_ave_m']:.3g} m")
@@ -80,7 +84,7 @@ def run_plots(out_dir: str | Path, metrics: dict, arrays: dict, history, plan) -
     ax.set_xlim(0, 1)
     ax.legend(fontsize=8)
     ax.set_title(f"porosity profile, paper {metrics['porosity_paper']:.3f}")
-    paths.append(_save(fig, out_dir / "porosity_profile.png"))
+    paths["porosity_profile"] = _save(fig, out_dir / "porosity_profile.png")
 
     g = arrays["rdf"]
     fig, ax = plt.subplots(figsize=(6, 4))
@@ -91,7 +95,7 @@ def run_plots(out_dir: str | Path, metrics: dict, arrays: dict, history, plan) -
     ax.set_xlabel("r / mean diameter")
     ax.set_ylabel("g(r)")
     ax.set_title("radial distribution (dotted: d, sqrt(3) d, 2 d)")
-    paths.append(_save(fig, out_dir / "rdf.png"))
+    paths["rdf"] = _save(fig, out_dir / "rdf.png")
 
     fab = metrics["fabric"]
     if fab["tensor"] is not None:
@@ -101,13 +105,15 @@ def run_plots(out_dir: str | Path, metrics: dict, arrays: dict, history, plan) -
         ax.axhline(1 / 3, color="k", ls="--", lw=0.8, label="isotropic 1/3")
         ax.set_title(f"fabric: vertical {fab['anisotropy_vertical']:.3f}, horizontal {fab['anisotropy_horizontal']:.4f}")
         ax.legend(fontsize=8)
-        paths.append(_save(fig, out_dir / "fabric.png"))
+        paths["fabric"] = _save(fig, out_dir / "fabric.png")
 
     gsd = metrics.get("gsd", {})
     if "table" in gsd:
         from gsd.table import load_table
-        paths.append(grading_plot(load_table(gsd["table"]), out_dir / "gsd.png",
-                                  np.asarray(arrays["diameters"]) / gsd.get("size_scale", 1.0), label="specimen"))
+        paths["gsd"] = grading_plot(load_table(gsd["table"]), out_dir / "gsd.png",
+                                    np.asarray(arrays["diameters"]) / gsd.get("size_scale", 1.0), label="specimen")
+    else:
+        paths["gsd"] = specimen_grading_plot(np.asarray(arrays["diameters"]), out_dir / "gsd.png")
 
     if history:
         h = np.asarray(history, float)
@@ -122,5 +128,27 @@ def run_plots(out_dir: str | Path, metrics: dict, arrays: dict, history, plan) -
         a2.semilogy(h[live, 0], h[live, 3], "k-", lw=0.8)
         a2.set_ylabel("kinetic energy (J)")
         a2.set_xlabel("step")
-        paths.append(_save(fig, out_dir / "stability.png"))
+        paths["stability"] = _save(fig, out_dir / "stability.png")
+
+    x, y, z, r = frame["x"], frame["y"], frame["z"], frame["radius"]
+    paths["section"] = Path(section_picture(out_dir / "section.png", x, y, z, r, footprint, floor_z)["path"])
+    paths["plan"] = Path(plan_picture(out_dir / "plan.png", x, y, z, r, footprint, floor_z, metrics["h_ave_m"])["path"])
     return paths
+
+
+def specimen_grading_plot(diameters_m: np.ndarray, out: str | Path) -> Path:
+    """Percent passing by mass and by number of a specimen without a sieve table (one size or a mix)."""
+    lo, hi = float(diameters_m.min()), float(diameters_m.max())
+    d = np.geomspace(lo * 0.8, hi * 1.25, 300)
+    pm, pn = passing_curve(diameters_m, d)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(d * 1e3, pm, "C3-", label="specimen, by mass")
+    ax.plot(d * 1e3, pn, "C0--", label="specimen, by number")
+    ax.set_xscale("log")
+    ax.set_xlabel("diameter (mm)")
+    ax.set_ylabel("percent passing")
+    ax.set_ylim(-2, 102)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title("grading of the specimen (no sieve table to compare with)")
+    return _save(fig, Path(out))

@@ -85,15 +85,16 @@ def _cmd_analyze(args) -> int:
     from postproc.analyze import analyze_run, analyze_spheres
 
     if args.spheres:
-        if args.box is None:
-            raise_error("--spheres needs --box XMIN XMAX YMIN YMAX ZMIN")
-        metrics = analyze_spheres(args.spheres, args.box, json_out=args.json, plots=not args.no_plots)
+        metrics = analyze_spheres(args.spheres, args.box, json_out=args.json, plots=not args.no_plots,
+                                  contacts_path=args.contacts)
     else:
         if not args.run_dir:
-            raise_error("give a RUN_DIR or --spheres FILE.csv --box ...")
+            raise_error("give a RUN_DIR, or --spheres FILE (a sphere CSV with --box, or a custom dump)")
+        if args.contacts or args.box:
+            raise_error("--box and --contacts go with --spheres; a run directory has its own")
         metrics = analyze_run(args.run_dir, json_out=args.json, plots=not args.no_plots)
     print(json.dumps({k: metrics[k] for k in ("n_particles", "porosity_paper", "porosity_core",
-                                               "coordination_mean", "stability_ratio") if k in metrics}, indent=2))
+                                               "coordination_mean", "stability_ratio", "report", "vtk") if k in metrics}, indent=2))
     return 0
 
 
@@ -163,8 +164,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     a = sub.add_parser("analyze", help="specimen metrics from a run directory or a sphere CSV")
     a.add_argument("run_dir", nargs="?")
-    a.add_argument("--spheres", help="CSV with x,y,z,r columns (m)")
-    a.add_argument("--box", type=float, nargs=5, metavar=("XMIN", "XMAX", "YMIN", "YMAX", "ZMIN"))
+    a.add_argument("--spheres", help="a specimen: CSV with x,y,z,r columns (m), or a LIGGGHTS/LAMMPS custom dump "
+                   "with x y z radius (last frame)")
+    a.add_argument("--box", type=float, nargs=5, metavar=("XMIN", "XMAX", "YMIN", "YMAX", "ZMIN"),
+                   help="walled container of --spheres (default for a dump: its box bounds)")
+    a.add_argument("--contacts", help="sievepack contact dump (dump local) belonging to a --spheres dump")
     a.add_argument("--json", help="where to write metrics.json")
     a.add_argument("--no-plots", action="store_true")
     return p

@@ -29,12 +29,16 @@ def main() -> int:
         if metrics_file.exists() and json.loads(metrics_file.read_text()).get("stable"):
             print(f"the demo specimen is already there (remove {run_dir} to redo it)")
             metrics = json.loads(metrics_file.read_text())
+            if not (run_dir / "report.md").exists():  # a specimen from before reports existed
+                from postproc.analyze import analyze_run
+                metrics = analyze_run(run_dir)
         else:
             metrics = run_scene(SCENE, [], out=run_dir, force=run_dir.exists())
         print(f"specimen: {metrics['n_particles']} spheres, porosity (Eq. 15, sphere tops) "
               f"{metrics['porosity_paper']:.3f}, mean coordination {metrics['coordination_mean']:.2f}, "
               f"S_c {metrics['stability_ratio']:.3g}")
-        print(f"results: {run_dir} (metrics.json, plots/, specimen.data for your next simulation)")
+        print(f"results: {run_dir} (metrics.json, plots/, paraview.vtk, specimen.data for your next simulation)")
+        print(f"report: {run_dir / 'report.md'}")
         if not metrics["stable"]:
             print(f"sievepack: error: {metrics['problem']}", file=sys.stderr)
             return 3

@@ -32,7 +32,7 @@ def test_sphere_outside_the_box_is_named(tmp_path, capsys):
     csv = tmp_path / "o.csv"
     csv.write_text("x,y,z,r\n0.5,0.5,0.5,0.1\n2.0,0.5,0.5,0.1\n")
     assert main(["analyze", "--spheres", str(csv), "--box", "0", "1", "0", "1", "0", "--no-plots"]) == 2
-    assert "line 3: sphere centre outside --box" in capsys.readouterr().err
+    assert "line 3: sphere centre outside the box" in capsys.readouterr().err
 
 
 @pytest.mark.solver

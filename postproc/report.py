@@ -1,0 +1,182 @@
+"""The one-page run report, runs/NAME/report.md: pure text from metrics.json, plan.json and manifest.json.
+
+Every number is printed by :func:`fmt` from the same metrics.json value, and each quantity
+row names its metrics.json key in backticks, so a reader (or a test) can check one against
+the other. :func:`warnings_for` holds the rules of the warning box.
+"""
+from __future__ import annotations
+
+import math
+
+# Thresholds of the warning box; each is explained where it is used.
+RATTLER_WARN = 0.05
+THIN_BED_DIAMETERS = 5.0
+
+
+def fmt(x, digits: int = 4) -> str:
+    """A number as the report prints it: 4 significant digits, '-' when missing."""
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "-"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, int):
+        return str(x)
+    return f"{x:.{digits}g}"
+
+
+def warnings_for(metrics: dict, plan: dict | None) -> list[str]:
+    """Anything odd about the run or the specimen, one sentence each."""
+    out = []
+    if metrics.get("stable") is False:
+        out.append(metrics.get("problem") or "the run ended without reaching the stability threshold")
+    if metrics.get("insertion_warnings"):
+        out.append(f"LIGGGHTS inserted fewer spheres than asked in {len(metrics['insertion_warnings'])} batch(es); "
+                   "later batches made the total up (final count "
+                   f"{metrics.get('n_particles')} of {metrics.get('n_requested')}), but those batches fell denser "
+                   "or later than planned")
+    rattlers = metrics.get("rattler_fraction")
+    if rattlers is not None and rattlers > RATTLER_WARN:
+        # A stable packing carries its load through nearly every sphere; many rattlers mean a
+        # bed that is mostly a single layer, or fines loose in the voids of a coarse skeleton.
+        out.append(f"{100 * rattlers:.1f} % of the spheres are rattlers (fewer than 2 sphere contacts), "
+                   f"above {100 * RATTLER_WARN:.0f} %")
+    h, d = metrics.get("h_ave_m"), metrics.get("d_mean_m")
+    if h and d and h / d < THIN_BED_DIAMETERS:
+        # Below a few diameters the wall and surface layers are the whole bed: porosity then
+        # depends on how the surface is defined more than on the packing.
+        out.append(f"the bed is {h / d:.1f} mean diameters deep (under {THIN_BED_DIAMETERS:.0f}): porosity here "
+                   "is mostly wall and surface effect, and the surface definitions disagree")
+    if metrics.get("porosity_core") is None and metrics.get("core_box_note"):
+        out.append(f"no core-box porosity: {metrics['core_box_note']}")
+    for w in metrics.get("timestep_warnings") or []:
+        out.append(f"time step: {w}")
+    if plan is not None and metrics.get("dt") and metrics.get("dt_critical"):
+        frac = metrics["dt"] / metrics["dt_critical"]
+        if frac > plan.get("dt_check_fraction", 0.2) + 1e-12:
+            out.append(f"the time step is {frac:.2f} of the critical step, above the safe "
+                       f"{plan.get('dt_check_fraction', 0.2)}")
+    sc, sc_re = metrics.get("stability_ratio"), metrics.get("stability_ratio_recomputed")
+    if sc and sc_re and abs(sc - sc_re) > 1e-6 * max(abs(sc), 1e-30) + 1e-12:
+        out.append(f"S_c from the deck ({fmt(sc)}) and from the dumps ({fmt(sc_re)}) disagree")
+    return out
+
+
+def _flatten(scene: dict) -> list[tuple[str, object]]:
+    rows = []
+    for section, values in scene.items():
+        if isinstance(values, dict):
+            rows += [(f"{section}.{k}", v) for k, v in values.items() if v is not None]
+    return rows
+
+
+def _row(label: str, key: str, value, definition: str, units: str = "-") -> str:
+    return f"| {label} | `{key}` | {fmt(value)} | {units} | {definition} |"
+
+
+def _get(d: dict, path: str):
+    for part in path.split("."):
+        if not isinstance(d, dict):
+            return None
+        d = d.get(part)
+    return d
+
+
+def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pictures: dict) -> str:
+    """The report's Markdown; ``pictures`` maps a name (section, plan, rdf, ...) to a path relative to it."""
+    name = (plan or {}).get("name") or metrics.get("source") or "specimen"
+    lines = [f"# Run report: {name}", ""]
+    warns = warnings_for(metrics, plan)
+    if warns:
+        lines += ["> **Warnings**", ">"] + [f"> - {w}" for w in warns] + [""]
+    else:
+        lines += ["> No warnings: stable, every sphere inserted, few rattlers, a bed deep enough to measure.", ""]
+
+    lines += ["## Run", "", "| quantity | key | value | units | definition |", "|---|---|---|---|---|"]
+    lines += [_row("spheres in the specimen", "n_particles", metrics.get("n_particles"), "count at the end"),
+              _row("stable", "stable", metrics.get("stable"), "S_c at or below the threshold before max_steps"),
+              _row("steps", "steps", metrics.get("steps"), "time steps run"),
+              _row("time step", "dt", metrics.get("dt"), "integration step", "s"),
+              _row("critical time step", "dt_critical", metrics.get("dt_critical"),
+                   "smallest of the spring, Rayleigh and Hertz time scales", "s"),
+              _row("solver wall time", "wall_s", metrics.get("wall_s"), "wall-clock time of the solver run", "s"),
+              _row("throughput", "particle_steps_per_s", metrics.get("particle_steps_per_s"),
+                   "spheres x steps / wall time", "1/s")]
+    if manifest:
+        lines += ["", f"Solver: {manifest.get('solver', '-')}, {manifest.get('np', 1)} rank(s), on "
+                      f"{manifest.get('host', '-')}, started {manifest.get('started', '-')}."]
+
+    lines += ["", "## Stability", "", "| quantity | key | value | units | definition |", "|---|---|---|---|---|",
+              _row("S_c at the final step", "stability_ratio", metrics.get("stability_ratio"),
+                   "unbalanced-force ratio, definition "
+                   f"'{metrics.get('stability_definition', '-')}' (README, Stability)"),
+              _row("S_c recomputed from the dumps", "stability_ratio_recomputed",
+                   metrics.get("stability_ratio_recomputed"), "the same ratio from atoms.dump and contacts.dump"),
+              _row("threshold", "stability_threshold", metrics.get("stability_threshold"), "stop when S_c is below")]
+    lines += _picture(pictures, "stability", "S_c and kinetic energy against the step")
+
+    lines += ["", "## Porosity", "", "| quantity | key | value | units | definition |", "|---|---|---|---|---|",
+              _row("Eq. 15, surface at sphere tops", "porosity_paper", metrics.get("porosity_paper"),
+                   "1 - V_s / (h_ave A), h_ave the mean height of the bed's top surface over a grid of columns"),
+              _row("Eq. 15, surface at sphere centres", "porosity_by_surface.centres.porosity",
+                   _get(metrics, "porosity_by_surface.centres.porosity"),
+                   "as above, the surface through the centre of the highest sphere of each column"),
+              _row("core box", "porosity_core", metrics.get("porosity_core"),
+                   "exact solid fraction of a box 2 d_max clear of walls, floor and surface"),
+              _row("h_ave (tops)", "h_ave_m", metrics.get("h_ave_m"), "bed height used by Eq. 15", "m"),
+              _row("mean diameter", "d_mean_m", metrics.get("d_mean_m"), "number mean", "m")]
+    lines += _picture(pictures, "porosity_profile", "porosity of horizontal slices d_mean/2 thick")
+
+    lines += ["", "## Contacts", "", "| quantity | key | value | units | definition |", "|---|---|---|---|---|",
+              _row("coordination number", "coordination_mean", metrics.get("coordination_mean"),
+                   f"2 N_c / N, sphere pairs only (from {metrics.get('coordination_source', '-')})"),
+              _row("with wall contacts", "coordination_with_walls", metrics.get("coordination_with_walls"),
+                   "wall and floor contacts counted too"),
+              _row("without rattlers", "coordination_no_rattlers", metrics.get("coordination_no_rattlers"),
+                   "mean over spheres with at least 2 sphere contacts"),
+              _row("rattler fraction", "rattler_fraction", metrics.get("rattler_fraction"),
+                   "share of spheres with fewer than 2 sphere contacts"),
+              _row("sphere-sphere contacts", "n_contacts", metrics.get("n_contacts"), "N_c")]
+    fab = metrics.get("fabric") or {}
+    if fab.get("tensor") is not None:
+        t = fab["tensor"]
+        lines += [_row("fabric F_xx", "fabric.tensor[0][0]", t[0][0], "Eq. 14, mean n_x n_x over contacts"),
+                  _row("fabric F_yy", "fabric.tensor[1][1]", t[1][1], "mean n_y n_y"),
+                  _row("fabric F_zz", "fabric.tensor[2][2]", t[2][2], "mean n_z n_z (gravity axis)"),
+                  _row("vertical anisotropy", "fabric.anisotropy_vertical", fab.get("anisotropy_vertical"),
+                       "F_zz - (F_xx + F_yy)/2"),
+                  _row("horizontal anisotropy", "fabric.anisotropy_horizontal", fab.get("anisotropy_horizontal"),
+                       "abs(F_xx - F_yy)")]
+    lines += _picture(pictures, "fabric", "diagonal of the fabric tensor")
+
+    peaks = metrics.get("rdf_peaks") or {}
+    lines += ["", "## Radial distribution function", "", "| peak | key | r / d | g |", "|---|---|---|---|"]
+    for key, label in (("first", "first (contact)"), ("second_sqrt3", "second, sqrt(3) d part"),
+                       ("second_2", "second, 2 d part")):
+        p = peaks.get(key) or {}
+        lines.append(f"| {label} | `rdf_peaks.{key}` | {fmt(p.get('r_over_d'))} | {fmt(p.get('g'))} |")
+    lines += ["", "Eq. 13 with bin 0.001 m; r in mean diameters; the figure marks d, sqrt(3) d and 2 d."]
+    lines += _picture(pictures, "rdf", "g(r)")
+
+    gsd = metrics.get("gsd") or {}
+    lines += ["", "## Grading", "", "| quantity | target | achieved | units |", "|---|---|---|---|"]
+    tgt, ach = gsd.get("target") or {}, gsd.get("achieved") or {}
+    for key, units in (("D10", "m"), ("D30", "m"), ("D50", "m"), ("D60", "m"), ("Cu", "-"), ("Cc", "-")):
+        lines.append(f"| {key} (`gsd.achieved.{key}`) | {fmt(tgt.get(key))} | {fmt(ach.get(key))} | {units} |")
+    if gsd.get("size_scale", 1.0) != 1.0:
+        lines.append(f"\nSizes graded at the table's scale (the specimen is x{fmt(gsd['size_scale'])}).")
+    lines += _picture(pictures, "gsd", "percent passing, target against the specimen")
+
+    lines += ["", "## Pictures", ""]
+    lines += _picture(pictures, "section", "vertical section at mid-depth, each cut sphere at its cut radius")
+    lines += _picture(pictures, "plan", "plan view of the top slab")
+    if "vtk" in pictures:
+        lines += ["", f"ParaView: open `{pictures['vtk']}` (spheres and contact network; see README, Viewing)."]
+
+    if manifest and manifest.get("scene"):
+        lines += ["", "## Scene", "", "| key | value |", "|---|---|"]
+        lines += [f"| {k} | {v} |" for k, v in _flatten(manifest["scene"])]
+    return "\n".join(lines) + "\n"
+
+
+def _picture(pictures: dict, key: str, caption: str) -> list[str]:
+    return ["", f"![{caption}]({pictures[key]})"] if key in pictures else []
