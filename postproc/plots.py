@@ -1,6 +1,8 @@
 """Matplotlib figures, drawn without a display (Agg). Each function writes one PNG and returns its path."""
 from __future__ import annotations
 
+import functools
+import threading
 from pathlib import Path
 
 import matplotlib
@@ -14,7 +16,19 @@ from gsd.curve import TargetCurve  # noqa: E402
 from gsd.grading import passing_curve  # noqa: E402
 from gsd.table import SieveTable  # noqa: E402
 
+# pyplot and its mathtext parser are not thread-safe, and studies analyse runs in threads.
+_PLOT_LOCK = threading.RLock()
 
+
+def serialised(fn):
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        with _PLOT_LOCK:
+            return fn(*args, **kwargs)
+    return wrapper
+
+
+@serialised
 def grading_plot(table: SieveTable, out: str | Path, diameters_m: np.ndarray | None = None,
                  label: str = "sample") -> Path:
     """Grading curves on a log size axis: by mass (left) and by number (right).
@@ -68,6 +82,7 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+@serialised
 def run_plots(out_dir: str | Path, metrics: dict, arrays: dict, history, plan, frame, footprint,
               floor_z: float) -> dict[str, Path]:
     """The specimen's figures, name -> PNG: porosity profile, RDF, fabric, grading, S_c history
@@ -136,6 +151,7 @@ def run_plots(out_dir: str | Path, metrics: dict, arrays: dict, history, plan, f
     return paths
 
 
+@serialised
 def specimen_grading_plot(diameters_m: np.ndarray, out: str | Path) -> Path:
     """Percent passing by mass and by number of a specimen without a sieve table (one size or a mix)."""
     lo, hi = float(diameters_m.min()), float(diameters_m.max())
