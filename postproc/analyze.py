@@ -96,7 +96,10 @@ def recompute_stability(frame: Frame, contacts: Frame, plan: dict, wall_n, wall_
     r = frame["radius"]
     youngs = plan["youngs_effective"]
     f = np.column_stack([frame["fx"], frame["fy"], frame["fz"]])
-    if plan["contact"]["model"] == "hooke/stiffness":
+    if plan.get("engine") == "lammps":  # the deck sums the pair style's normal force (spring and dashpot)
+        pair_fn = np.linalg.norm(np.column_stack([contacts["fnx"], contacts["fny"], contacts["fnz"]]), axis=1)
+        wall_fn = youngs * r * wall_delta
+    elif plan["contact"]["model"] == "hooke/stiffness":
         pair_fn = youngs / math.pi * contacts["area"]
         wall_fn = youngs * r * wall_delta
     else:
@@ -140,7 +143,7 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None) ->
     except FileNotFoundError:
         raise SievepackError(f"{run_dir}: no plan.json (not a sievepack run directory)") from None
     atoms = last_frame(run_dir / "atoms.dump")
-    contacts = read_contacts(run_dir / "contacts.dump")
+    contacts = read_contacts(run_dir / "contacts.dump", atoms)
     box = plan["box"]
     footprint = ((0.0, box["width"]), (0.0, box["depth"]))
     metrics, arrays = specimen_metrics(atoms, footprint, 0.0, plan["periodic"], contacts, plan)
@@ -211,7 +214,7 @@ def analyze_spheres(path, box=None, json_out=None, plots=True, contacts_path=Non
         k = int(np.flatnonzero(outside)[0])
         where = f"atom id {int(frame['id'][k])}" if dump and frame.has("id") else f"line {k + 2}"
         raise SievepackError(f"{path}: {where}: sphere centre outside the box {list(box)}")
-    contacts = read_contacts(contacts_path) if contacts_path else None
+    contacts = read_contacts(contacts_path, frame) if contacts_path else None
     if contacts is not None and not frame.has("id"):
         raise SievepackError(f"{contacts_path}: contacts name sphere ids, but {path} has no id column")
     metrics, arrays = specimen_metrics(frame, footprint, zmin, False, contacts, None)

@@ -203,11 +203,61 @@ CONTACT_COLUMNS = ["x1", "y1", "z1", "x2", "y2", "z2", "id1", "id2", "periodic",
                    "fx", "fy", "fz", "fnx", "fny", "fnz", "area", "delta"]
 
 
-def read_contacts(path: str | Path) -> Frame:
-    """The last frame of sievepack's contact dump, with its columns named per CONTACT_COLUMNS."""
+# Columns of the LAMMPS engine's contact dump (named in the dump): ids, normal force magnitude and
+# components on the first sphere, tangential force, x1 - x2, centre distance.
+LAMMPS_CONTACT_COLUMNS = ["id1", "id2", "fn", "fnx", "fny", "fnz", "ftx", "fty", "ftz", "dx", "dy", "dz", "dist"]
+
+
+def read_contacts(path: str | Path, atoms: Frame | None = None) -> Frame:
+    """The last frame of a sievepack contact dump, as columns CONTACT_COLUMNS whichever engine wrote it.
+
+    LIGGGHTS' dump holds those columns in that order. The LAMMPS deck names its own
+    (LAMMPS_CONTACT_COLUMNS); the centres, periodic flag, overlap and contact area are then
+    filled in from ``atoms`` (the atom dump of the same step), and the ids are checked
+    against the pair vectors.
+    """
+    path = Path(path)
     frame = last_frame(path)
+    if frame.columns == LAMMPS_CONTACT_COLUMNS:
+        if atoms is None:
+            raise DumpError(f"{path}: a LAMMPS contact dump needs the atom dump of the same step")
+        return _from_lammps(path, frame, atoms)
     if frame.data.shape[1] != len(CONTACT_COLUMNS):
         raise DumpError(f"{path}: {frame.data.shape[1]} columns per contact, expected {len(CONTACT_COLUMNS)} "
-                        f"({', '.join(CONTACT_COLUMNS)})")
+                        f"({', '.join(CONTACT_COLUMNS)}) or the LAMMPS deck's ({', '.join(LAMMPS_CONTACT_COLUMNS)})")
     frame.columns = list(CONTACT_COLUMNS)
     return frame
+
+
+def _from_lammps(path: Path, c: Frame, atoms: Frame) -> Frame:
+    ids = atoms["id"].astype(np.int64)
+    index = np.full(int(ids.max()) + 1, -1, dtype=np.int64)
+    index[ids] = np.arange(len(ids))
+    id1, id2 = c["id1"].astype(np.int64), c["id2"].astype(np.int64)
+    if np.any(id1 > ids.max()) or np.any(id2 > ids.max()) or np.any(index[id1] < 0) or np.any(index[id2] < 0):
+        raise DumpError(f"{path}: contacts name sphere ids that are not in the atom dump")
+    i, j = index[id1], index[id2]
+    pos = np.column_stack([atoms["x"], atoms["y"], atoms["z"]])
+    x1 = pos[i]
+    d = np.column_stack([c["dx"], c["dy"], c["dz"]])
+    x2 = x1 - d  # the partner's image that touches sphere 1 (differs from its position across a periodic side)
+    lengths = atoms.box[:, 1] - atoms.box[:, 0]
+    wrap = np.array([b.startswith("p") for b in atoms.boundary] + [False] * (3 - len(atoms.boundary)))[:3]
+    shift = np.zeros_like(d)
+    diff = x2 - pos[j]
+    shift[:, wrap] = np.round(diff[:, wrap] / lengths[wrap])
+    residual = np.abs(diff - shift * lengths)
+    tol = 1e-9 * max(float(np.max(lengths)), 1e-12)
+    if np.any(residual > tol):
+        k = int(np.flatnonzero(np.any(residual > tol, axis=1))[0])
+        raise DumpError(f"{path}: entry {k + 1}: ids {id1[k]} and {id2[k]} do not match the pair's separation "
+                        f"(the id and force computes disagree)")
+    periodic = np.any(shift != 0, axis=1)
+    r1, r2 = atoms["radius"][i], atoms["radius"][j]
+    dist = c["dist"]
+    # Geometric overlap circle: a^2 = r1^2 - ((dist^2 + r1^2 - r2^2) / (2 dist))^2.
+    a2 = np.maximum(r1 ** 2 - ((dist ** 2 + r1 ** 2 - r2 ** 2) / (2 * dist)) ** 2, 0.0)
+    fn = np.column_stack([c["fnx"], c["fny"], c["fnz"]])
+    ft = np.column_stack([c["ftx"], c["fty"], c["ftz"]])
+    data = np.column_stack([x1, x2, id1, id2, periodic.astype(float), fn + ft, fn, np.pi * a2, r1 + r2 - dist])
+    return Frame(c.timestep, c.box, c.boundary, list(CONTACT_COLUMNS), data)

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from sievepack import __version__
+from sievepack.batches import batch_clearance_time, draw_batches
 from sievepack.distribution import distribution_context
 from sievepack.errors import SievepackError
 from sievepack.physics import (G, contact_tables, effective_modulus, hooke_kn, impact_speed, sphere_mass,
@@ -151,9 +152,11 @@ def deck_plan(scene: Scene) -> dict:
     else:
         wall_force = f"{youngs:.10g}*c_rad*v_wdel"
     restitution_table = np.full((k + 1, k + 1), tables.restitution)
+    engine = scene["engine"]["name"]
+    lammps = _lammps_context(scene, tables, thickness, d_max, interval * dt) if engine == "lammps" else None
     return {
-        "version": __version__, "name": scene.name, "source": display_path(src),
-        "periodic": periodic,
+        "version": __version__, "name": scene.name, "source": display_path(src), "engine": engine,
+        "periodic": periodic, "lammps": lammps,
         "box": {"width": box["width"], "depth": box["depth"], "height": height},
         "k": k, "ntypes": k + 1, "n": n, "batch": batch, "n_batches": n_batches, "interval_steps": interval,
         "fall_steps": fall_steps,
@@ -176,10 +179,43 @@ def deck_plan(scene: Scene) -> dict:
         "max_checks": max_checks, "min_contacts": stop["min_contacts_per_sphere"] * n, "max_steps": stop["max_steps"], "thermo_every": scene["output"]["thermo_every"],
         "vtk": scene["output"]["vtk"], "youngs_effective": youngs, "soft_particles": youngs < 5e6, "local_damping": mat["damping"] if mat["damping_model"] == "local" else 0.0,
         "poisson": mat["poisson"], "wall_poisson": mat["wall_poisson"],
+        "batch_include": "batches/batch_${batch}.lmp" if engine == "lammps" else None,
         "sizes": {"radii": r.tolist(), "number_fractions": sizes.number_fractions.tolist(),
                   "mass_fractions": sizes.mass_fractions.tolist(), "source": sizes.source,
                   "fidelity": sizes.fidelity},
     }
+
+
+def _lammps_context(scene: Scene, tables, thickness: float, d_max: float, interval_s: float) -> dict:
+    """pair_coeff and wall coefficients of the linear law for LAMMPS' granular styles; checks what LAMMPS cannot do.
+
+    LAMMPS multiplies the hooke damping coefficient by m_eff (damping mass_velocity), as LIGGGHTS
+    does gamman, so gamma_n carries over unchanged; its tangential dashpot is x_gamma gamma_n,
+    so x_gamma = gammat/gamman.
+    """
+    src = scene.source
+    if scene["contact"]["model"] != "hooke/stiffness":
+        raise SievepackError(f"{src}: contact.model = {scene['contact']['model']!r} is LIGGGHTS' material-based "
+                             f"Hooke law; with engine.name = 'lammps' use contact.model = 'hooke/stiffness' (the paper's law)")
+    if scene["output"]["vtk"]:
+        raise SievepackError(f"{src}: output.vtk asks for LIGGGHTS' VTK dump, which the LAMMPS wheel lacks; "
+                             f"drop it (paraview.vtk is written for every run of either engine)")
+    clearance = batch_clearance_time(thickness, d_max)
+    if interval_s < clearance:
+        raise SievepackError(
+            f"{src}: with engine.name = 'lammps' each batch is drawn before the run, so it must fall clear of the "
+            f"insertion region before the next one is created there: the interval is {interval_s:.4g} s, the batch "
+            f"needs {clearance:.4g} s; raise insertion.interval_steps (or interval_s) or lower the batch size")
+    k = tables.kn.shape[0] - 1
+
+    def coeffs(i, j):
+        x = tables.gammat[i, j] / tables.gamman[i, j] if tables.gamman[i, j] > 0 else 0.0
+        return {"kn": f"{tables.kn[i, j]:.10g}", "gn": f"{tables.gamman[i, j]:.10g}", "kt": f"{tables.kt[i, j]:.10g}",
+                "xg": f"{x:.10g}", "mu": f"{tables.mu[i, j]:.10g}"}
+
+    pairs = [{"i": i + 1, "j": j + 1, **coeffs(i, j)} for i in range(k) for j in range(i, k)]
+    walls = [{"type": i + 1, **coeffs(i, k)} for i in range(k)]
+    return {"pairs": pairs, "walls": walls, "clearance_s": clearance}
 
 
 def _dist_context(sizes: SizeClasses, seed: int) -> dict:
@@ -189,8 +225,31 @@ def _dist_context(sizes: SizeClasses, seed: int) -> dict:
                                 fid.get("sup_deviation_pp", 0.0))
 
 
+TEMPLATES = {"liggghts": "deposit.lmp.j2", "lammps": "lammps/deposit.lmp.j2"}
+
+
 def render_deck(plan: dict) -> str:
-    return render("deposit.lmp.j2", **plan)
+    return render(TEMPLATES[plan["engine"]], **plan)
+
+
+def batch_files(plan: dict) -> dict[str, str]:
+    """LAMMPS only: file name -> text of each batch's create_atoms file (positions drawn by sievepack.batches)."""
+    ins, dist = plan["ins"], plan["dist"]
+    radii = [c["radius"] for c in dist["classes"]]
+    region = (ins["xlo"], ins["xhi"], ins["ylo"], ins["yhi"], ins["zlo"], ins["zhi"])
+    out = {}
+    drawn = draw_batches(plan["n"], plan["batch"], radii, [c["number_fraction"] for c in dist["classes"]],
+                         region, ins["seed"])
+    for b, (types, centres) in enumerate(drawn, start=1):
+        lines = [f"# batch {b} of {len(drawn)}: {len(types)} spheres at rest, overlap-free (sievepack.batches)"]
+        lines += [f"create_atoms {t + 1} single {x:.10g} {y:.10g} {z:.10g} units box" for t, (x, y, z) in zip(types, centres)]
+        lines.append("# sizes and density per class (the spheres created before keep the same values)")
+        for c in dist["classes"]:
+            lines.append(f"set type {c['type']} diameter {2 * c['radius']:.10g}")
+            lines.append(f"set type {c['type']} density {plan['density']:.10g}")
+            lines.append(f"group class{c['type']} type {c['type']}")
+        out[f"batches/batch_{b}.lmp"] = "\n".join(lines) + "\n"
+    return out
 
 
 def render_scene(scene_path, overrides=None, out=None, force: bool = False) -> Path:
@@ -207,6 +266,10 @@ def render_scene(scene_path, overrides=None, out=None, force: bool = False) -> P
 
 def write_deck(out: Path, scene: Scene, plan: dict) -> None:
     (out / "in.deposit").write_text(render_deck(plan))
+    if plan["engine"] == "lammps":
+        (out / "batches").mkdir(exist_ok=True)
+        for name, text in batch_files(plan).items():
+            (out / name).write_text(text)
     (out / "plan.json").write_text(json.dumps({k: v for k, v in plan.items() if k != "contact"} |
                                               {"contact": {"model": plan["contact"]["model"],
                                                            "restitution": plan["contact"]["restitution"],

@@ -1,17 +1,14 @@
-"""Launching LIGGGHTS on a rendered deck, following its progress, and judging the outcome.
+"""Launching the solver (LIGGGHTS or LAMMPS) on a rendered deck, following its progress, and judging the outcome.
 
 A run directory holds: in.deposit (the deck), scene.resolved.toml, plan.json, manifest.json
-(scene, seeds, versions, command, times), log.liggghts and stdout.txt (what the solver
+(scene, seeds, versions, command, times), log.liggghts or log.lammps and stdout.txt (what the solver
 printed), the specimen (atoms.dump, contacts.dump, specimen.data, specimen.restart) and
 metrics.json. Failures keep every partial output and raise SievepackError saying why.
 """
 from __future__ import annotations
 
 import json
-import os
 import platform
-import shlex
-import shutil
 import subprocess
 import time
 from datetime import datetime, timezone
@@ -19,34 +16,10 @@ from pathlib import Path
 
 from sievepack import __version__
 from sievepack.deck import deck_plan, write_deck
+from sievepack.engines import ENGINES
 from sievepack.errors import SievepackError
 from sievepack.logparse import BATCH_RE, CHECK_RE, LogSummary, parse_log
 from sievepack.scene import REPO, load_scene
-
-SOLVER = "liggghts"
-
-
-def default_launcher(np_ranks: int) -> list[str]:
-    if np_ranks <= 1:
-        return []
-    cmd = ["mpirun", "-np", str(np_ranks)]
-    if hasattr(os, "geteuid") and os.geteuid() == 0:
-        cmd.insert(1, "--allow-run-as-root")  # OpenMPI refuses root without it
-    return cmd
-
-
-def solver_version() -> str:
-    exe = shutil.which(SOLVER)
-    if not exe:
-        return "missing"
-    try:
-        out = subprocess.run(["dpkg-query", "-W", "-f=${Version}", "liggghts"], capture_output=True, text=True, timeout=10)
-        if out.returncode == 0 and out.stdout:
-            return f"LIGGGHTS {out.stdout.strip()} (Debian)"
-    except (OSError, subprocess.SubprocessError):
-        pass
-    return exe
-
 
 def prepare_run_dir(out: Path, force: bool) -> Path:
     """Create the run directory; an existing one is kept aside (renamed), never deleted."""
@@ -66,23 +39,23 @@ def run_scene(scene_path=None, overrides=None, out=None, np_ranks: int = 1, forc
     """Render, run, judge and measure one scene; returns the contents of metrics.json."""
     scene = load_scene(scene_path, overrides)
     plan = deck_plan(scene)
-    if shutil.which(SOLVER) is None:
-        raise SievepackError(f"'{SOLVER}' is not on PATH; install it with `make setup` (Debian package liggghts)")
+    engine = ENGINES[plan["engine"]]
+    engine.executable()  # a missing solver is reported before anything is written
     run_dir = Path(out) if out else REPO / "runs" / scene.name
     run_dir = prepare_run_dir(run_dir, force)
     write_deck(run_dir, scene, plan)
     if np_ranks < 1:
         raise SievepackError(f"--np must be at least 1, got {np_ranks}")
-    prefix = shlex.split(launcher.format(np=np_ranks)) if launcher else default_launcher(np_ranks)
-    cmd = prefix + [SOLVER, "-in", "in.deposit", "-log", "log.liggghts", "-echo", "none"]
+    cmd = engine.command(np_ranks, launcher)
     manifest = {
-        "sievepack_version": __version__, "solver": solver_version(), "command": cmd, "np": np_ranks,
+        "sievepack_version": __version__, "engine": engine.name, "solver": engine.version(), "command": cmd,
+        "np": np_ranks,
         "scene_source": scene.source, "scene": scene.values, "seed": scene["insertion"]["seed"],
         "host": platform.node(), "started": datetime.now(timezone.utc).isoformat(timespec="seconds"),
     }
     (run_dir / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))
     t0 = time.perf_counter()
-    summary = _launch(cmd, run_dir, plan, progress)
+    summary = _launch(cmd, run_dir, plan, progress, engine.env())
     wall = time.perf_counter() - t0
     manifest.update({"finished": datetime.now(timezone.utc).isoformat(timespec="seconds"), "wall_s": wall})
     (run_dir / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))
@@ -95,7 +68,7 @@ def run_scene(scene_path=None, overrides=None, out=None, np_ranks: int = 1, forc
     return result
 
 
-def _launch(cmd: list[str], run_dir: Path, plan: dict, progress: bool) -> LogSummary:
+def _launch(cmd: list[str], run_dir: Path, plan: dict, progress: bool, env: dict) -> LogSummary:
     bar = None
     if progress:
         from tqdm import tqdm
@@ -105,7 +78,7 @@ def _launch(cmd: list[str], run_dir: Path, plan: dict, progress: bool) -> LogSum
     with open(run_dir / "stdout.txt", "w") as sink:
         try:
             proc = subprocess.Popen(cmd, cwd=run_dir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                    stdin=subprocess.DEVNULL, text=True, errors="replace", bufsize=1)
+                                    stdin=subprocess.DEVNULL, text=True, errors="replace", bufsize=1, env=env)
         except OSError as exc:
             raise SievepackError(f"cannot start {' '.join(cmd)}: {exc}") from None
         for line in proc.stdout:
@@ -131,16 +104,17 @@ def judge(s: LogSummary, plan: dict, run_dir: Path, wall: float) -> dict:
     run that ended unstable at max_steps is a result with ``stable`` false and a ``problem``.
     """
     where = f"{run_dir}"
+    solver = "LAMMPS" if plan.get("engine") == "lammps" else "LIGGGHTS"
     if s.errors:
-        raise SievepackError(f"{where}: LIGGGHTS stopped with {s.errors[0]} (see stdout.txt; partial outputs kept)")
+        raise SievepackError(f"{where}: {solver} stopped with {s.errors[0]} (see stdout.txt; partial outputs kept)")
     if s.returncode != 0 or not s.ended:
-        raise SievepackError(f"{where}: LIGGGHTS exited with status {s.returncode} before the end "
+        raise SievepackError(f"{where}: {solver} exited with status {s.returncode} before the end "
                              f"of the deck (see stdout.txt; partial outputs kept)")
     if s.nan:
         raise SievepackError(f"{where}: NaN in the thermo output or S_c: the run blew up; lower the time step "
                              f"(time.dt_fraction) and check the scene")
     if s.lost_atoms or (s.final_atoms is not None and s.final_atoms < plan["n"] and not s.insertion_shortfall):
-        raise SievepackError(f"{where}: LIGGGHTS lost atoms ({s.final_atoms} of {plan['n']} left): a sphere left "
+        raise SievepackError(f"{where}: {solver} lost atoms ({s.final_atoms} of {plan['n']} left): a sphere left "
                              f"the domain, which means the run blew up; lower the time step (time.dt_fraction) "
                              f"(partial outputs kept)")
     if s.final_atoms is not None and s.final_atoms < plan["n"]:

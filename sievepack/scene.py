@@ -64,7 +64,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
         "name": ("base", "str", _name, "run name; the run directory is runs/NAME"),
     },
     "engine": {
-        "name": ("liggghts", "choice:liggghts", None, "solver (LIGGGHTS 3.8)"),
+        "name": ("liggghts", "choice:liggghts|lammps", None, "solver: LIGGGHTS 3.8 (Debian) or LAMMPS with GRANULAR (PyPI lammps)"),
     },
     "box": {
         "width": (1.0, "float", _pos, "footprint along x, m"),
