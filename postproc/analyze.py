@@ -91,6 +91,24 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
     return out, arrays
 
 
+def voronoi_section(frame: Frame, metrics: dict, periodic: bool) -> dict:
+    """Local porosity from the radical Voronoi tessellation (postproc.voronoi), over the core box."""
+    core = metrics.get("core_box_m")
+    if core is None:
+        return {"note": "no core box (bed too thin), so no cell is clear of the walls and the surface"}
+    from postproc.voronoi import local_porosity
+
+    pos = np.column_stack([frame["x"], frame["y"], frame["z"]])
+    r = frame["radius"]
+    (x0, x1), (y0, y1) = metrics["footprint_m"]
+    z0 = metrics["floor_z_m"]
+    box = ((x0, x1), (y0, y1), (min(z0, float(np.min(pos[:, 2] - r))), float(np.max(pos[:, 2] + r))))
+    try:
+        return local_porosity(pos, r, box, core, periodic)
+    except SievepackError as exc:
+        return {"note": str(exc)}
+
+
 def recompute_stability(frame: Frame, contacts: Frame, plan: dict, wall_n, wall_delta) -> float:
     """S_c from the dumps, with the deck's own definitions (see templates/deposit.lmp.j2)."""
     r = frame["radius"]
@@ -148,6 +166,7 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None) ->
     footprint = ((0.0, box["width"]), (0.0, box["depth"]))
     metrics, arrays = specimen_metrics(atoms, footprint, 0.0, plan["periodic"], contacts, plan)
     metrics["gsd"] = _gsd_section(2 * atoms["radius"], plan)
+    metrics["voronoi"] = voronoi_section(atoms, metrics, plan["periodic"])
     result = dict(base or {})
     result.update(metrics)
     result["vtk"] = str(write_specimen_vtk(run_dir / "paraview.vtk", atoms, contacts))
@@ -219,6 +238,7 @@ def analyze_spheres(path, box=None, json_out=None, plots=True, contacts_path=Non
         raise SievepackError(f"{contacts_path}: contacts name sphere ids, but {path} has no id column")
     metrics, arrays = specimen_metrics(frame, footprint, zmin, False, contacts, None)
     metrics["gsd"] = _gsd_section(2 * frame["radius"], None)
+    metrics["voronoi"] = voronoi_section(frame, metrics, False)
     metrics["source"] = str(path)
     out = Path(json_out) if json_out else path.with_suffix(".metrics.json")
     stem = out.name[:-len(".metrics.json")] if out.name.endswith(".metrics.json") else out.stem

@@ -122,6 +122,11 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
                    "as above, the surface through the centre of the highest sphere of each column"),
               _row("core box", "porosity_core", metrics.get("porosity_core"),
                    "exact solid fraction of a box 2 d_max clear of walls, floor and surface"),
+              _row("local porosity, radical Voronoi, mean", "voronoi.porosity_mean",
+                   _get(metrics, "voronoi.porosity_mean"),
+                   "mean over core-box spheres of 1 - V_sphere / V_cell (LAMMPS voronoi/atom with radii)"),
+              _row("local porosity, spread", "voronoi.porosity_std", _get(metrics, "voronoi.porosity_std"),
+                   "standard deviation of the per-sphere values"),
               _row("h_ave (tops)", "h_ave_m", metrics.get("h_ave_m"), "bed height used by Eq. 15", "m"),
               _row("mean diameter", "d_mean_m", metrics.get("d_mean_m"), "number mean", "m")]
     lines += _picture(pictures, "porosity_profile", "porosity of horizontal slices d_mean/2 thick")

@@ -102,3 +102,4 @@ def test_surface_choice_changes_porosity():
     tops = M.porosity_paper(*pos.T, r, fp, 0.0, "tops")[0]
     centres = M.porosity_paper(*pos.T, r, fp, 0.0, "centres")[0]
     assert centres < tops
+

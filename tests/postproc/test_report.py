@@ -12,7 +12,9 @@ ROW = re.compile(r"^\| [^|]+ \| `([^`]+)` \| ([^|]+) \|")
 def lookup(metrics, key):
     value = metrics
     for part in re.findall(r"[^.\[\]]+", key):
-        value = value[int(part)] if isinstance(value, list) else value[part]
+        value = value[int(part)] if isinstance(value, list) else value.get(part)
+        if value is None:  # a metric this specimen has none of (the report prints '-')
+            return None
     return value
 
 

@@ -16,6 +16,8 @@ SCENES = {
     "small-frictionless": (REPO / "scenes" / "small.toml", ["material.friction_deg=0"]),
     "table2-demo": (REPO / "scenes" / "table2-demo.toml", []),
     "base": (None, []),
+    "small-lammps": (REPO / "scenes" / "small.toml", ["engine.name=lammps"]),
+    "table2-demo-lammps": (REPO / "scenes" / "table2-demo.toml", ["engine.name=lammps", "insertion.interval_s=0.2"]),
 }
 
 
