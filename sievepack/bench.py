@@ -1,4 +1,4 @@
-"""`make bench`: the paper's base case on 1 and 2 MPI ranks, and the post-processing at 10^6 spheres.
+"""`make bench`: the paper's base case in both engines on 1 and 2 MPI ranks, and the post-processing at 10^6 spheres.
 
 Prints one table and writes it to docs/bench.md. Numbers are measurements on this machine
 in one run (compare ratios, not absolute times, across machines).
@@ -16,20 +16,25 @@ import numpy as np
 from sievepack.scene import REPO
 
 
-def _solver_rows(np_list=(1, 2)) -> list[dict]:
+def _solver_rows(np_list=(1, 2), engines=("liggghts", "lammps")) -> list[dict]:
     from sievepack.runner import run_scene
 
     rows = []
-    for np_ranks in np_list:
-        with tempfile.TemporaryDirectory() as tmp:
-            t0 = time.perf_counter()
-            res = run_scene(None, [], out=Path(tmp) / "base", np_ranks=np_ranks, progress=False, analyze=False)
-            total = time.perf_counter() - t0
-        rows.append({"what": f"base case, N {res['n_particles']}, {np_ranks} rank(s)", "wall_s": total,
-                     "solver_s": res["wall_s"], "steps": res["steps"], "stable": res["stable"],
-                     "particle_steps_per_s": res["particle_steps_per_s"],
-                     "overhead_pct": 100.0 * (total - res["wall_s"]) / total})
+    for engine in engines:
+        for np_ranks in np_list:
+            with tempfile.TemporaryDirectory() as tmp:
+                t0 = time.perf_counter()
+                res = run_scene(None, [f"engine.name={engine}"], out=Path(tmp) / "base", np_ranks=np_ranks,
+                                progress=False, analyze=False)
+                total = time.perf_counter() - t0
+            rows.append(_solver_row(engine, np_ranks, res, total))
     return rows
+
+
+def _solver_row(engine: str, np_ranks: int, res: dict, total: float) -> dict:
+    return {"what": f"base case, {engine}, N {res['n_particles']}, {np_ranks} rank(s)", "wall_s": total,
+            "solver_s": res["wall_s"], "steps": res["steps"], "stable": res["stable"],
+            "particle_steps_per_s": res["particle_steps_per_s"], "overhead_pct": 100.0 * (total - res["wall_s"]) / total}
 
 
 def _postproc_rows(n=1_000_000) -> list[dict]:
@@ -65,6 +70,11 @@ def _postproc_rows(n=1_000_000) -> list[dict]:
     specimen_metrics(frame, ((0, side), (0, side)), 0.0, False, None, None, rdf_dr=0.02, tolerance=0.05)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 ** 2
     rows.append({"what": f"all metrics of {len(x)} spheres", "wall_s": time.perf_counter() - t0, "peak_rss_gb": peak})
+    from postproc.voronoi import cell_volumes
+    m = 100_000
+    t0 = time.perf_counter()
+    cell_volumes(pos[:m], r[:m], ((0, side), (0, side), (0, side)))
+    rows.append({"what": f"radical Voronoi cells of {m} spheres (LAMMPS in-process)", "wall_s": time.perf_counter() - t0})
     return rows
 
 

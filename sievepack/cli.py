@@ -99,9 +99,19 @@ def _cmd_analyze(args) -> int:
 
 
 def _cmd_study(args) -> int:
-    from sievepack.study import run_study
+    from sievepack import study as S
 
-    result = run_study(args.study, scale=args.scale, jobs=args.jobs, progress=not args.quiet)
+    if args.emit and args.collect:
+        raise_error("--emit and --collect are two steps: emit, run the array on the cluster, then collect")
+    if args.emit:
+        script = S.emit_slurm(args.study, scale=args.scale, np_ranks=args.np)
+        print(f"wrote {script} and {script.parent / 'points.txt'}; submit with: cd {script.parent} && sbatch "
+              f"{script.name}; afterwards: sievepack study {args.study} --scale {args.scale} --collect")
+        return 0
+    if args.collect:
+        result = S.collect(args.study, scale=args.scale)
+    else:
+        result = S.run_study(args.study, scale=args.scale, jobs=args.jobs, progress=not args.quiet)
     print(f"wrote {result['dir']}/report.md and summary.csv")
     return 0 if all(r["stable"] for r in result["rows"]) else 3
 
@@ -161,6 +171,9 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--scale", choices=["full", "quick"], default="full", help="quick: the study's [quick] settings")
     st.add_argument("--jobs", type=int, default=1, help="solver runs at once")
     st.add_argument("--quiet", action="store_true", help="no progress bar")
+    st.add_argument("--emit", choices=["slurm"], help="render the points and write a Slurm array script instead")
+    st.add_argument("--np", type=int, default=1, help="with --emit: MPI ranks (srun tasks) per point")
+    st.add_argument("--collect", action="store_true", help="judge and measure points a cluster ran; write the report")
 
     a = sub.add_parser("analyze", help="specimen metrics from a run directory or a sphere CSV")
     a.add_argument("run_dir", nargs="?")

@@ -59,6 +59,15 @@ def run_scene(scene_path=None, overrides=None, out=None, np_ranks: int = 1, forc
     wall = time.perf_counter() - t0
     manifest.update({"finished": datetime.now(timezone.utc).isoformat(timespec="seconds"), "wall_s": wall})
     (run_dir / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))
+    return conclude(run_dir, plan, summary, wall, analyze)
+
+
+def conclude(run_dir: Path, plan: dict, summary: LogSummary, wall: float, analyze: bool = True) -> dict:
+    """Judge a finished solver run and measure its specimen; writes and returns metrics.json.
+
+    Shared by `sievepack run` and by `sievepack study --collect`, which concludes runs a
+    cluster made from the same rendered decks.
+    """
     result = judge(summary, plan, run_dir, wall)
     if analyze:
         from postproc.analyze import analyze_run

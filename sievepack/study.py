@@ -107,22 +107,158 @@ def run_or_reuse(scene, overrides: list[str], out: Path, np_ranks: int = 1, reus
 
 def estimate(study: dict) -> dict:
     """Runs still to do, spheres per run, and an estimated time from the throughput of this study's runs so far."""
-    from sievepack.deck import deck_plan
-    from sievepack.scene import load_scene
-
     todo, cost, rates = 0, 0.0, []
     for v in study["values"]:
-        plan = deck_plan(load_scene(study["scene"], study["set"] + [f"{study['key']}={_toml(v)}"]))
-        steps = plan["n_batches"] * plan["interval_steps"] + plan["fall_steps"] + 20 * plan["check_every"]
+        _, point_cost = _plan_cost(study, v)
         for s in study["seeds"]:
             done = _complete(study_dir(study) / f"{point_name(v)}-s{s}")
             if done:
                 rates.append(done["particle_steps_per_s"])
             else:
                 todo += 1
-                cost += plan["n"] * steps
+                cost += point_cost
     rate = float(np.median(rates)) if rates else THROUGHPUT_GUESS
-    return {"runs": len(study["values"]) * len(study["seeds"]), "todo": todo, "estimated_s": cost / rate}
+    return {"runs": len(study["values"]) * len(study["seeds"]), "todo": todo, "estimated_s": cost / rate,
+            "rate": rate}
+
+
+def _point_overrides(study: dict, v, s) -> list[str]:
+    return study["set"] + [f"{study['key']}={_toml(v)}", f"insertion.seed={s}", f"scene.name={study['name']}"]
+
+
+def _plan_cost(study: dict, v) -> tuple[dict, float]:
+    """The deck plan of a value and its particle-steps before the settling checks start."""
+    from sievepack.deck import deck_plan
+    from sievepack.scene import load_scene
+
+    plan = deck_plan(load_scene(study["scene"], study["set"] + [f"{study['key']}={_toml(v)}"]))
+    steps = plan["n_batches"] * plan["interval_steps"] + plan["fall_steps"] + 20 * plan["check_every"]
+    return plan, plan["n"] * steps
+
+
+def emit_slurm(path, scale: str = "full", np_ranks: int = 1) -> Path:
+    """Render every point still to do and write STUDY_DIR/study.sbatch, a Slurm array running them.
+
+    Each array task runs one point's deck with ``srun`` in that point's directory, exactly as
+    `sievepack run` would, and records its start, end and exit status in cluster-run.txt.
+    `sievepack study FILE --collect` then judges and measures them. Finished points are not
+    rendered again, and nothing existing is overwritten (a partial point is renamed aside).
+    """
+    from sievepack.deck import deck_plan, write_deck
+    from sievepack.engines import ENGINES
+    from sievepack.runner import prepare_run_dir
+    from sievepack.scene import load_scene
+
+    study = load_study(path, scale)
+    if np_ranks < 1:
+        raise SievepackError(f"--np must be at least 1, got {np_ranks}")
+    out = study_dir(study)
+    out.mkdir(parents=True, exist_ok=True)
+    rate = estimate(study)["rate"]
+    lines, longest = [], 0.0
+    for v in study["values"]:
+        _, cost = _plan_cost(study, v)
+        for s in study["seeds"]:
+            point = f"{point_name(v)}-s{s}"
+            if _complete(out / point):
+                continue
+            scene = load_scene(study["scene"], _point_overrides(study, v, s))
+            plan = deck_plan(scene)
+            engine = ENGINES[plan["engine"]]
+            run_dir = prepare_run_dir(out / point, force=True)
+            write_deck(run_dir, scene, plan)
+            solver = "lmp" if engine.name == "lammps" else "liggghts"
+            manifest = {"engine": engine.name, "solver": f"{solver} on the cluster", "np": np_ranks,
+                        "command": ["srun", solver, "-in", "in.deposit", "-log", engine.log, "-echo", "none"],
+                        "scene_source": scene.source, "scene": scene.values, "seed": s, "host": "slurm"}
+            (run_dir / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))
+            lines.append(f"{point} {solver} {engine.log}")
+            longest = max(longest, cost / rate)
+    if not lines:
+        raise SievepackError(f"{out}: every point of {study['name']} is complete already; nothing to submit")
+    (out / "points.txt").write_text("\n".join(lines) + "\n")
+    limit = int(3 * longest / np_ranks + 600)  # three times the estimate, plus ten minutes
+    script = SBATCH.format(name=study["name"], scale=scale, n=len(lines), np=np_ranks,
+                           time=f"{limit // 3600:02d}:{limit % 3600 // 60:02d}:00", source=study["source"])
+    target = out / "study.sbatch"
+    if target.exists():
+        target.rename(out / f"study.sbatch.replaced-{_stamp()}")
+    target.write_text(script)
+    return target
+
+
+def _stamp() -> str:
+    from datetime import datetime
+    return datetime.now().strftime("%Y%m%d-%H%M%S")
+
+
+SBATCH = """#!/bin/bash
+# sievepack study {name} ({scale} scale): {n} points, one Slurm array task each.
+# Each task runs one rendered deck (its directory is named in points.txt) with srun, as
+# `sievepack run` would. Submit from this directory, then gather the results:
+#     cd runs/<study dir> && sbatch study.sbatch
+#     sievepack study {source} --scale {scale} --collect
+# Solvers: LIGGGHTS as `liggghts`, LAMMPS as `lmp` on the compute nodes' PATH (module load ...).
+#SBATCH --job-name=sievepack-{name}
+#SBATCH --array=1-{n}
+#SBATCH --ntasks={np}
+#SBATCH --time={time}
+#SBATCH --output=slurm-%A_%a.out
+set -euo pipefail
+cd "${{SLURM_SUBMIT_DIR:-.}}"
+read -r point solver log < <(sed -n "${{SLURM_ARRAY_TASK_ID}}p" points.txt)
+cd "$point"
+start=$(date +%s.%N)
+status=0
+srun "$solver" -in in.deposit -log "$log" -echo none > stdout.txt 2>&1 || status=$?
+echo "$start $(date +%s.%N) $status" > cluster-run.txt
+exit "$status"
+"""
+
+
+def collect(path, scale: str = "full") -> dict:
+    """Judge and measure the points a cluster ran (cluster-run.txt present), then write the study report."""
+    from sievepack.errors import USER_ERRORS as _errors
+    from sievepack.logparse import parse_log
+    from sievepack.runner import conclude
+
+    study = load_study(path, scale)
+    out = study_dir(study)
+    rows = []
+    for v in study["values"]:
+        for s in study["seeds"]:
+            point_dir = out / f"{point_name(v)}-s{s}"
+            m = _complete(point_dir)
+            marker = point_dir / "cluster-run.txt"
+            if m is None and marker.exists():
+                try:
+                    start, end, status = marker.read_text().split()
+                    summary = parse_log((point_dir / "stdout.txt").read_text())
+                    summary.returncode = int(status)
+                    plan = json.loads((point_dir / "plan.json").read_text())
+                    m = conclude(point_dir, plan, summary, float(end) - float(start))
+                except (ValueError, FileNotFoundError) as exc:
+                    m = {"stable": False, "failed": f"{point_dir}: cannot read the cluster's outputs ({exc})"}
+                except _errors as exc:
+                    m = {"stable": False, "failed": str(exc)}
+            elif m is None:
+                m = {"stable": False, "failed": f"{point_dir}: not run yet (no cluster-run.txt)"}
+            rows.append(_row(study, v, s, m))
+    return _finish(study, rows, out)
+
+
+def _row(study: dict, v, s, m: dict) -> dict:
+    return {"value": v, "seed": s, "stable": m.get("stable", False), "failed": m.get("failed", ""),
+            "wall_s": m.get("wall_s"), **{k: m.get(k) for k in study["metrics"]}}
+
+
+def _finish(study: dict, rows: list[dict], out: Path) -> dict:
+    rows.sort(key=lambda r: (study["values"].index(r["value"]), r["seed"]))
+    for r in rows:
+        r["value"] = point_name(r["value"]) if isinstance(r["value"], list) else r["value"]
+    summary = summarise(study, rows)
+    write_outputs(study, rows, summary, out)
+    return {"dir": str(out), "rows": rows, "summary": summary}
 
 
 def run_study(path, scale: str = "full", jobs: int = 1, progress: bool = True) -> dict:
@@ -137,9 +273,7 @@ def run_study(path, scale: str = "full", jobs: int = 1, progress: bool = True) -
     points = [(v, s) for v in study["values"] for s in study["seeds"]]
 
     def one(v, s):
-        overrides = study["set"] + [f"{study['key']}={_toml(v)}", f"insertion.seed={s}",
-                                    f"scene.name={study['name']}"]
-        return v, s, run_or_reuse(study["scene"], overrides, out / f"{point_name(v)}-s{s}")
+        return v, s, run_or_reuse(study["scene"], _point_overrides(study, v, s), out / f"{point_name(v)}-s{s}")
 
     rows = []
     bar = None
@@ -149,18 +283,12 @@ def run_study(path, scale: str = "full", jobs: int = 1, progress: bool = True) -
     with ThreadPoolExecutor(max_workers=jobs) as pool:
         for fut in as_completed([pool.submit(one, v, s) for v, s in points]):
             v, s, m = fut.result()
-            rows.append({"value": v, "seed": s, "stable": m.get("stable", False), "failed": m.get("failed", ""),
-                         "wall_s": m.get("wall_s"), **{k: m.get(k) for k in study["metrics"]}})
+            rows.append(_row(study, v, s, m))
             if bar is not None:
                 bar.update()
     if bar is not None:
         bar.close()
-    rows.sort(key=lambda r: (study["values"].index(r["value"]), r["seed"]))
-    for r in rows:
-        r["value"] = point_name(r["value"]) if isinstance(r["value"], list) else r["value"]
-    summary = summarise(study, rows)
-    write_outputs(study, rows, summary, out)
-    return {"dir": str(out), "rows": rows, "summary": summary}
+    return _finish(study, rows, out)
 
 
 def paper_values(study: dict) -> dict:

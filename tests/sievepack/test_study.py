@@ -45,3 +45,40 @@ def test_shipped_studies_validate_at_both_scales(name):
         st = S.load_study(REPO / "studies" / f"{name}.toml", scale)
         assert st["values"] and st["seeds"]
     assert len(S.load_study(REPO / "studies" / f"{name}.toml", "full")["seeds"]) >= 3
+
+
+@pytest.mark.solver
+def test_slurm_array_script_runs_the_rendered_decks_and_collect_reports_them(tmp_path, monkeypatch):
+    import os
+    import re
+    import subprocess
+
+    monkeypatch.setattr(S, "study_dir", lambda st: tmp_path / st["name"])
+    script = S.emit_slurm(REPO / "studies" / "batch.toml", scale="quick", np_ranks=1)
+    text = script.read_text()
+    assert subprocess.run(["bash", "-n", str(script)]).returncode == 0
+    directives = dict(re.findall(r"^#SBATCH --([a-z-]+)=(\S+)$", text, re.M))
+    points = (script.parent / "points.txt").read_text().split("\n")[:-1]
+    assert directives["array"] == f"1-{len(points)}" and len(points) == 4
+    assert re.fullmatch(r"\d\d:\d\d:00", directives["time"]) and directives["ntasks"] == "1"
+    for line in points:
+        point, solver, log = line.split()
+        assert (script.parent / point / "in.deposit").exists() and solver == "liggghts" and log == "log.liggghts"
+    # Play the cluster: the same script per array task, with an srun that just runs its command.
+    shim = tmp_path / "bin"
+    shim.mkdir()
+    (shim / "srun").write_text('#!/bin/sh\nexec "$@"\n')
+    (shim / "srun").chmod(0o755)
+    env = dict(os.environ, PATH=f"{shim}:{os.environ['PATH']}", SLURM_SUBMIT_DIR=str(script.parent))
+    for task in (1, 2, 3):  # the fourth task "has not run yet"
+        subprocess.run(["bash", str(script)], env=dict(env, SLURM_ARRAY_TASK_ID=str(task)), check=True,
+                       cwd=tmp_path)
+    result = S.collect(REPO / "studies" / "batch.toml", scale="quick")
+    rows = result["rows"]
+    assert sum(r["stable"] for r in rows) == 3
+    assert [r for r in rows if not r["stable"]][0]["failed"].endswith("not run yet (no cluster-run.txt)")
+    assert "| 2 |" in (script.parent / "report.md").read_text()
+    # Emitting again renders only the point still to do.
+    again = S.emit_slurm(REPO / "studies" / "batch.toml", scale="quick")
+    assert len((again.parent / "points.txt").read_text().split()) == 3
+    assert list(script.parent.glob("study.sbatch.replaced-*"))
