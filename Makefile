@@ -9,7 +9,8 @@ SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 JOBS    ?= 1
 export MPLBACKEND := Agg
 
-.PHONY: setup solver test demo bench clean-runs study-accuracy study-batch study-count study-height study-ratio
+.PHONY: setup solver test demo bench clean-runs study-accuracy study-batch study-count study-height study-ratio \
+        study-gsd paper
 SCALE   ?= full
 
 setup: $(STAMP) solver
@@ -43,5 +44,11 @@ study-accuracy: setup
 	$(BIN)/python -m sievepack.accuracy
 
 # Paper studies: `make study-batch SCALE=quick JOBS=2`; finished points are reused on a rerun.
-study-batch study-count study-height study-ratio: setup
+study-batch study-count study-height study-ratio study-gsd: setup
 	$(BIN)/sievepack study studies/$(@:study-%=%).toml --scale $(SCALE) --jobs $(JOBS)
+
+# All studies, then one report in docs/paper[-quick]/: `make paper SCALE=quick JOBS=2` runs end to end
+# in minutes; the full scale takes hours (README, Studies). A failed point does not stop the others.
+paper: setup
+	-$(MAKE) -k --no-print-directory study-batch study-count study-height study-ratio study-gsd SCALE=$(SCALE) JOBS=$(JOBS)
+	$(BIN)/sievepack paper --scale $(SCALE)

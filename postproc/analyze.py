@@ -151,6 +151,14 @@ def _gsd_section(diameters, plan: dict | None) -> dict:
             "table": str(source), "size_scale": scale}
 
 
+def grading_deviation(gsd: dict) -> float | None:
+    """Largest |achieved - target| percent passing by mass over the target's sieves, percentage points."""
+    target, achieved = gsd.get("target", {}).get("sieves"), gsd.get("achieved", {}).get("sieves")
+    if not target or not achieved:
+        return None
+    return float(max(abs(a["passing_mass"] - t["passing_mass"]) for t, a in zip(target, achieved)))
+
+
 def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None) -> dict:
     """Metrics of a finished run directory; writes metrics.json (merged with ``base``) and plots/."""
     run_dir = Path(run_dir)
@@ -166,6 +174,7 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None) ->
     footprint = ((0.0, box["width"]), (0.0, box["depth"]))
     metrics, arrays = specimen_metrics(atoms, footprint, 0.0, plan["periodic"], contacts, plan)
     metrics["gsd"] = _gsd_section(2 * atoms["radius"], plan)
+    metrics["grading_max_deviation_pp"] = grading_deviation(metrics["gsd"])
     metrics["voronoi"] = voronoi_section(atoms, metrics, plan["periodic"])
     result = dict(base or {})
     result.update(metrics)

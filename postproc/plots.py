@@ -168,3 +168,67 @@ def specimen_grading_plot(diameters_m: np.ndarray, out: str | Path) -> Path:
     ax.legend(fontsize=8)
     ax.set_title("grading of the specimen (no sieve table to compare with)")
     return _save(fig, Path(out))
+
+
+@serialised
+def study_plot(out, key: str, metric: str, summary: list[dict], paper: dict | None = None, log_x: bool = False,
+               labels: list[str] | None = None) -> Path:
+    """One study's metric against the swept value: ours as mean +- std over seeds, the paper's printed values."""
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    numeric = all(isinstance(r["value"], (int, float)) for r in summary)
+    xs = [r["value"] for r in summary] if numeric else list(range(len(summary)))
+    ys = [r[metric + "_mean"] for r in summary]
+    es = [r[metric + "_std"] or 0.0 for r in summary]
+    ok = [y is not None for y in ys]
+    ax.errorbar([x for x, k in zip(xs, ok) if k], [y for y, k in zip(ys, ok) if k],
+                yerr=[e for e, k in zip(es, ok) if k], fmt="o-", color="C3", capsize=3, label="sievepack (mean +- std)")
+    if paper:
+        px = [float(k) for k in paper] if numeric else [i for i, r in enumerate(summary) if str(r["value"]) in paper]
+        py = list(paper.values()) if numeric else [paper[str(r["value"])] for r in summary if str(r["value"]) in paper]
+        ax.plot(px, py, "ks", mfc="none", ms=8, label="paper (printed values)")
+    if not numeric:
+        ax.set_xticks(xs)
+        ax.set_xticklabels(labels or [str(r["value"]) for r in summary], fontsize=8)
+    if log_x:
+        ax.set_xscale("log")
+    ax.set_xlabel(key)
+    ax.set_ylabel(metric)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, Path(out))
+
+
+@serialised
+def rdf_overlay_plot(out, curves: dict[str, tuple[np.ndarray, np.ndarray]]) -> Path:
+    """g(r) of several specimens on one axis, with the d, sqrt(3) d and 2 d marks."""
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for k, (label, (x, g)) in enumerate(curves.items()):
+        ax.plot(x, g, lw=0.9, color=f"C{k}", label=label)
+    for mark in (1.0, np.sqrt(3), 2.0):
+        ax.axvline(mark, color="0.4", ls=":", lw=0.8)
+    ax.axhline(1.0, color="0.6", lw=0.6)
+    ax.set_xlim(0.5, 3.0)
+    ax.set_xlabel("r / mean diameter")
+    ax.set_ylabel("g(r)")
+    ax.legend(fontsize=8)
+    ax.set_title("radial distribution (dotted: d, sqrt(3) d, 2 d)")
+    return _save(fig, Path(out))
+
+
+@serialised
+def grading_overlay_plot(out, soils: dict[str, tuple[SieveTable, list[np.ndarray]]]) -> Path:
+    """Percent passing by mass, target (sieves) against every seed's specimen, one panel per soil."""
+    fig, axes = plt.subplots(1, len(soils), figsize=(4.2 * len(soils), 3.8), squeeze=False, sharey=True)
+    for ax, (label, (table, specimens)) in zip(axes[0], soils.items()):
+        d = np.geomspace(table.d_min * 0.8, table.d_max * 1.25, 300)
+        ax.plot(table.sizes_m * 1e3, table.passing_mass, "ks-", lw=1.0, label="target (sieves)")
+        for k, diam in enumerate(specimens):
+            pm, _ = passing_curve(diam, d)
+            ax.plot(d * 1e3, pm, color="C3", alpha=0.7, lw=0.9, label="specimens (one per seed)" if k == 0 else None)
+        ax.set_xscale("log")
+        ax.set_xlabel("diameter at the table's scale (mm)")
+        ax.set_title(label)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7, loc="upper left")
+    axes[0][0].set_ylabel("percent passing by mass")
+    return _save(fig, Path(out))

@@ -116,6 +116,13 @@ def _cmd_study(args) -> int:
     return 0 if all(r["stable"] for r in result["rows"]) else 3
 
 
+def _cmd_paper(args) -> int:
+    from sievepack.paper import build_paper
+
+    print(f"wrote {build_paper(args.scale)}")
+    return 0
+
+
 def raise_error(msg: str):
     from sievepack.errors import SievepackError
 
@@ -175,6 +182,9 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--np", type=int, default=1, help="with --emit: MPI ranks (srun tasks) per point")
     st.add_argument("--collect", action="store_true", help="judge and measure points a cluster ran; write the report")
 
+    pp = sub.add_parser("paper", help="gather every study's finished points into one report against the paper")
+    pp.add_argument("--scale", choices=["full", "quick"], default="full")
+
     a = sub.add_parser("analyze", help="specimen metrics from a run directory or a sphere CSV")
     a.add_argument("run_dir", nargs="?")
     a.add_argument("--spheres", help="a specimen: CSV with x,y,z,r columns (m), or a LIGGGHTS/LAMMPS custom dump "
@@ -190,7 +200,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     handler = {"gsd": _cmd_gsd, "render": _cmd_render, "run": _cmd_run, "analyze": _cmd_analyze,
-               "study": _cmd_study}[args.cmd]
+               "study": _cmd_study, "paper": _cmd_paper}[args.cmd]
     try:
         return handler(args)
     except USER_ERRORS as exc:

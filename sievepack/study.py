@@ -63,9 +63,10 @@ def load_study(path: str | Path, scale: str = "full") -> dict:
         study["set"] = study["set"] + list(q.get("set", []))
     if len(study["seeds"]) < 1 or not study["values"]:
         raise SievepackError(f"{path}: a study needs at least one value and one seed")
-    from sievepack.scene import load_scene  # validate every point before running any
+    from sievepack.deck import deck_plan  # validate every point, deck checks included, before running any
+    from sievepack.scene import load_scene
     for v in study["values"]:
-        load_scene(study["scene"], study["set"] + [f"{study['key']}={_toml(v)}"])
+        deck_plan(load_scene(study["scene"], study["set"] + [f"{study['key']}={_toml(v)}"]))
     return study
 
 
@@ -74,9 +75,11 @@ def _toml(v) -> str:
 
 
 def point_name(v) -> str:
-    """A folder name for a swept value: 20 -> '20', [0.012, 0.015] -> '0.012_0.015'."""
+    """A folder name for a swept value: 20 -> '20', [0.012, 0.015] -> '0.012_0.015', '../data/x.csv' -> 'x'."""
     if isinstance(v, list):
         return "_".join(point_name(x) for x in v)
+    if isinstance(v, str) and ("/" in v or v.endswith(".csv")):
+        v = Path(v).stem
     return "".join(c if c.isalnum() or c in ".-" else "_" for c in str(v))
 
 
@@ -249,7 +252,17 @@ def collect(path, scale: str = "full") -> dict:
 
 def _row(study: dict, v, s, m: dict) -> dict:
     return {"value": v, "seed": s, "stable": m.get("stable", False), "failed": m.get("failed", ""),
-            "wall_s": m.get("wall_s"), **{k: m.get(k) for k in study["metrics"]}}
+            "wall_s": m.get("wall_s"), **{k: metric_value(m, k) for k in study["metrics"]}}
+
+
+def metric_value(metrics: dict, key: str):
+    """A metrics.json value by key; a dotted key reaches into a section ('fabric.anisotropy_horizontal')."""
+    value = metrics
+    for part in key.split("."):
+        if not isinstance(value, dict):
+            return None
+        value = value.get(part)
+    return value
 
 
 def _finish(study: dict, rows: list[dict], out: Path) -> dict:

@@ -1,0 +1,209 @@
+"""`make paper`: the results of every study gathered into one report, set against the paper.
+
+`sievepack paper [--scale full|quick]` reads the finished points of studies/{batch,count,
+height,ratio,gsd}.toml (it runs nothing: `make paper` runs the studies first) and writes
+docs/paper[-quick]/: report.md, one PNG per study and metric (ours as mean +- std over
+seeds, the paper's printed values on the same axes), the RDF and grading overlays, and
+points.csv with every point and seed. Points not run yet are listed as missing, not hidden.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import platform
+import time
+from datetime import datetime
+from pathlib import Path
+
+import numpy as np
+
+from sievepack.errors import SievepackError
+from sievepack.scene import REPO
+from sievepack.study import (PAPER_RESULTS, _complete, _row, load_study, paper_values, point_name, study_dir,
+                             summarise)
+
+STUDY_FILES = ["batch", "count", "height", "ratio", "gsd"]
+
+# Why our numbers differ from the paper's, per study; the report adds the measured figures.
+METHOD_NOTES = {
+    "study-batch": (
+        "Same trend as the paper: porosity rises with the batch size. Our level is lower throughout; "
+        "the notes under the summary table give the causes shared by every study."),
+    "study-count": (
+        "The paper's porosity falls with N; ours (Eq. 15 with h_ave the mean height of the sphere tops) rises. "
+        "The trend turns with the definition of h_ave: with the single highest sphere top ('max' surface) ours "
+        "falls with N as the paper's does, because surface roughness is a large share of a thin bed. At N = 1000 "
+        "the paper's 1.0 x 0.3 m box holds a bed only about 2.4 diameters deep, so no definition of a bed "
+        "height is neutral there. The core-box and Voronoi porosities, which ignore the surface, are the bulk "
+        "values. Coordination agrees with the paper within the seed spread."),
+    "study-height": (
+        "The paper reports only a trend (porosity falls as the drop height rises) and prints no values."),
+    "study-ratio": (
+        "The paper prints only trends for two-size mixes. Its size ratios are written as 4:5, 3:5 and 2:4; "
+        "we take them as small:large radius with the large radius at the paper's mean radius."),
+    "study-gsd": (
+        "The achieved grading is limited by counting, not by the solver: spheres are never lost or resized, "
+        "so the specimen's curve differs from the target only through the random draw of sizes by number. "
+        "The coarsest interval holds 20-70 % of the mass in fewer than 1 % of the spheres, so at 3000 spheres "
+        "a few coarse grains more or less move the curve by several percentage points."),
+}
+
+COMMON_NOTES = """\
+Causes shared by every study, with what each is measured to do:
+
+- **h_ave (Eq. 15).** The paper does not define the "average height of the specimen". We take the mean
+  height of the bed's top surface over a grid of columns (sphere tops). The 'max' column uses the single
+  highest sphere top instead; the 'core' and 'Voronoi' columns avoid the surface altogether.
+- **Damping.** YADE's local damping (0.2 on forces and moments) is replaced by contact dashpots with the
+  same restitution (0.816), because LIGGGHTS has no local damping. Local damping also slows spheres in free
+  fall and while they roll. On 2000 spheres `material.damping_model = "local"` gave porosity 0.421 against
+  0.402 with dashpots (docs/accuracy.md), so this accounts for about 0.02 of the gap.
+- **Walls.** The box is frictionless, as in the paper (Table 1). Mono spheres on a flat floor and
+  frictionless walls order in layers near them; the core box is 2 d_max clear of them.
+- **Moment damping and rolling.** No rolling resistance in either code; YADE's moment damping has no
+  counterpart here.
+"""
+
+
+def _gather(study: dict) -> tuple[list[dict], dict]:
+    """Rows of every point (missing ones marked) and the study's time bookkeeping."""
+    out = study_dir(study)
+    rows, wall, starts, ends = [], 0.0, [], []
+    for v in study["values"]:
+        for s in study["seeds"]:
+            point = out / f"{point_name(v)}-s{s}"
+            m = _complete(point) or {"stable": False, "failed": "not run yet"}
+            rows.append(_row(study, v, s, m))
+            wall += m.get("wall_s") or 0.0
+            man = point / "manifest.json"
+            if m.get("stable") and man.exists():
+                info = json.loads(man.read_text())
+                if info.get("started") and info.get("finished"):
+                    starts.append(datetime.fromisoformat(info["started"]))
+                    ends.append(datetime.fromisoformat(info["finished"]))
+    for r in rows:
+        r["value"] = point_name(r["value"]) if isinstance(r["value"], list) else r["value"]
+    span = (max(ends) - min(starts)).total_seconds() if starts else 0.0
+    return rows, {"solver_s": wall, "span_s": span, "done": sum(bool(r["stable"]) for r in rows), "total": len(rows)}
+
+
+def _fmt(x, f=".3f") -> str:
+    return "" if x is None else format(x, f)
+
+
+def _rdf_curves(study: dict) -> dict:
+    from postproc.dumps import last_frame
+    from postproc.metrics import rdf
+
+    curves = {}
+    for v in study["values"]:
+        for s in study["seeds"]:
+            point = study_dir(study) / f"{point_name(v)}-s{s}"
+            m = _complete(point)
+            if not m:
+                continue
+            fr = last_frame(point / "atoms.dump")
+            pos = np.column_stack([fr["x"], fr["y"], fr["z"]])
+            (x0, x1), (y0, y1) = m["footprint_m"]
+            g = rdf(pos, fr["radius"], ((x0, x1), (y0, y1)), m["floor_z_m"], m["floor_z_m"] + m["h_ave_m"])
+            curves[f"N = {v}, seed {s}"] = (g["r_over_d"], g["g"])
+            break
+    return curves
+
+
+def _grading_sets(study: dict) -> dict:
+    from gsd.table import load_table
+    from postproc.dumps import last_frame
+
+    soils = {}
+    for v in study["values"]:
+        table, specimens = None, []
+        for s in study["seeds"]:
+            point = study_dir(study) / f"{point_name(v)}-s{s}"
+            m = _complete(point)
+            if not m or "table" not in m.get("gsd", {}):
+                continue
+            table = table or load_table(m["gsd"]["table"])
+            specimens.append(2 * last_frame(point / "atoms.dump")["radius"] / m["gsd"].get("size_scale", 1.0))
+        if table is not None:
+            soils[point_name(v)] = (table, specimens)
+    return soils
+
+
+def build_paper(scale: str = "full", out: Path | None = None) -> Path:
+    """Write the combined report; returns the path of report.md."""
+    from postproc.plots import grading_overlay_plot, rdf_overlay_plot, study_plot
+
+    t0 = time.perf_counter()
+    out = Path(out) if out else REPO / "docs" / ("paper" if scale == "full" else "paper-quick")
+    out.mkdir(parents=True, exist_ok=True)
+    all_rows, sections, comparison, bookkeeping = [], [], [], {}
+    for name in STUDY_FILES:
+        study = load_study(REPO / "studies" / f"{name}.toml", scale)
+        rows, book = _gather(study)
+        bookkeeping[study["name"]] = book
+        summary = summarise(study, rows)
+        paper = paper_values(study)
+        for r in rows:
+            all_rows.append({"study": study["name"], **r})
+        lines = [f"## {study['name']}: {study['key']}", "",
+                 f"{book['done']} of {book['total']} points complete ({len(study['seeds'])} seeds per value); "
+                 f"solver time {book['solver_s'] / 60:.1f} min.", ""]
+        numeric = all(isinstance(r["value"], (int, float)) for r in summary)
+        for metric in study["metrics"]:
+            if all(r[metric + "_mean"] is None for r in summary):
+                continue
+            png = study_plot(out / f"{study['name']}-{metric}.png", study["key"], metric, summary, paper.get(metric),
+                             log_x=numeric and name == "count")
+            lines += [f"![{metric} against {study['key']}]({png.name})", ""]
+        lines += ["| value | " + " | ".join(study["metrics"]) + " | stable |",
+                  "|---" * (len(study["metrics"]) + 2) + "|"]
+        for r in summary:
+            cells = [f"{_fmt(r[m + '_mean'], '.4g')} +- {_fmt(r[m + '_std'], '.2g')}" for m in study["metrics"]]
+            lines.append(f"| {r['value']} | " + " | ".join(cells) + f" | {r['stable']}/{r['runs']} |")
+            for metric, ref in ((m, r[m + "_paper"]) for m in study["metrics"]):
+                if ref is not None:
+                    comparison.append((study["name"], metric, r["value"], ref, r[metric + "_mean"],
+                                       r[metric + "_std"], r[metric + "_diff"]))
+        if name == "count" and book["done"]:
+            png = rdf_overlay_plot(out / "study-count-rdf.png", _rdf_curves(study))
+            lines += ["", f"![g(r) per N]({png.name})", "",
+                      "The paper (Fig. 8) finds the split second peak at sqrt(3) d and 2 d and no clear difference "
+                      "between N = 1000 and 20000."]
+        if name == "gsd" and book["done"]:
+            png = grading_overlay_plot(out / "study-gsd-grading.png", _grading_sets(study))
+            lines += ["", f"![grading, target against specimens]({png.name})"]
+        lines += ["", METHOD_NOTES.get(study["name"], ""), ""]
+        sections += lines
+
+    with open(out / "points.csv", "w", newline="") as fh:
+        keys = []
+        for r in all_rows:
+            keys += [k for k in r if k not in keys]
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        w.writerows(all_rows)
+
+    solver = sum(b["solver_s"] for b in bookkeeping.values())
+    done = sum(b["done"] for b in bookkeeping.values())
+    total = sum(b["total"] for b in bookkeeping.values())
+    head = [f"# sievepack against Dang & Meguid, Section 4 ({scale} scale)", "",
+            f"Built {time.strftime('%Y-%m-%d %H:%M')} on {platform.node()}. {done} of {total} points complete; "
+            f"solver time summed over runs {solver / 3600:.2f} h "
+            f"(runs went two at a time on 2 cores, so the wall-clock time was about half). "
+            f"Paper values: {PAPER_RESULTS.name if PAPER_RESULTS.exists() else 'not found'} "
+            "(only the numbers printed in the paper's text; Figures 2-10 are not given as data).", "",
+            "## Ours against the paper's printed values", "",
+            "| study | quantity | value | paper | ours (mean +- std) | difference |", "|---|---|---|---|---|---|"]
+    for st, metric, value, ref, mean, std, diff in comparison:
+        head.append(f"| {st} | {metric} | {value} | {ref:.4g} | {_fmt(mean, '.4g')} +- {_fmt(std, '.2g')} | "
+                    f"{_fmt(diff, '+.3f')} |")
+    head += ["", COMMON_NOTES, "Definitions of every column: README, Metrics. Every point and seed: "
+             "[points.csv](points.csv).", ""]
+    report = out / "report.md"
+    report.write_text("\n".join(head + sections) + f"\n_Report built in {time.perf_counter() - t0:.1f} s._\n")
+    if not done:
+        raise SievepackError(f"{report}: written, but no study has a finished point yet; run `make paper` "
+                             f"(or the study targets) first")
+    return report
+
