@@ -19,8 +19,10 @@ pytestmark = pytest.mark.solver
 
 TABLE2 = REPO / "scenes" / "table2-demo.toml"
 CASES = {
-    # Table 2 curve, size ratio 16 (upscaled x10, stiff grains, as in the demo scene).
+    # Table 2 curve, size ratio 16 (upscaled x20, E = 100 MPa, as in the demo scene).
     "wide-grading": (TABLE2, ["particles.count=400"]),
+    # The same in LAMMPS: 14 size classes, so 14 pair-coefficient rows per class and 14 sets of walls.
+    "wide-grading-lammps": (TABLE2, ["particles.count=400", "engine.name=lammps", "insertion.interval_s=0.3"]),
     # 164 diameters of fall (the paper's upper end) for 4 mm spheres.
     "tall-drop": (SMALL_SCENE, ["gsd.radius=0.002", "box.width=0.04", "box.depth=0.04",
                                 "insertion.drop_height=0.656", "insertion.interval_steps=4000"]),
@@ -46,7 +48,7 @@ def test_hard_case_stays_stable(name, tmp_path):
     assert result["n_particles"] == n  # all inserted, none lost
     atoms = last_frame(out / "atoms.dump")
     assert len(atoms) == n and np.all(np.isfinite(atoms.data))
-    contacts = read_contacts(out / "contacts.dump")
+    contacts = read_contacts(out / "contacts.dump", atoms)
     if len(contacts):
         index = {int(i): k for k, i in enumerate(atoms["id"])}
         r = atoms["radius"]
