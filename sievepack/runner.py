@@ -97,7 +97,7 @@ def _launch(cmd: list[str], run_dir: Path, plan: dict, progress: bool, env: dict
                 if m := BATCH_RE.match(line):
                     bar.update(int(m.group(1)) - bar.n)
                 elif m := CHECK_RE.match(line):
-                    bar.set_postfix_str(f"step {m.group(1)} S_c {float(m.group(2)):.3g}")
+                    bar.set_postfix_str(f"step {m.group(1)} S_c {float(m.group(2)):.3g}", refresh=False)
         proc.wait()
     if bar is not None:
         bar.close()
