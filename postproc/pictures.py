@@ -54,26 +54,32 @@ def draw_section(ax, x, y, z, r, plane_y: float, footprint, floor_z=0.0) -> Patc
     coll = PatchCollection(circles, cmap="viridis", norm=norm, edgecolor="k", linewidth=0.2)
     coll.set_array(d_mm[idx])
     ax.add_collection(coll)
-    (x0, x1), _ = footprint
     top = float(np.max(np.asarray(z)[idx] + rho)) if len(idx) else floor_z + 1e-3
-    ax.add_patch(Rectangle((x0, floor_z), x1 - x0, top - floor_z, fill=False, lw=0.8, ec="0.4"))
-    ax.set_xlim(x0 - 0.01 * (x1 - x0), x1 + 0.01 * (x1 - x0))
-    ax.set_ylim(floor_z - 0.02 * (top - floor_z), top + 0.05 * (top - floor_z))
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("z (m)")
+    _outline(ax, footprint[0], (floor_z, top), ("x (m)", "z (m)"))
     return coll
+
+
+def _outline(ax, horizontal, vertical, labels) -> None:
+    """The container's outline, equal axes with a small margin, axis labels."""
+    (a0, a1), (b0, b1) = horizontal, vertical
+    ax.add_patch(Rectangle((a0, b0), a1 - a0, b1 - b0, fill=False, lw=0.8, ec="0.4"))
+    ax.set_xlim(a0 - 0.01 * (a1 - a0), a1 + 0.01 * (a1 - a0))
+    ax.set_ylim(b0 - 0.02 * (b1 - b0), b1 + 0.05 * (b1 - b0))
+    ax.set_aspect("equal")
+    ax.set_xlabel(labels[0])
+    ax.set_ylabel(labels[1])
+
+
+def _figure(width_m: float, height_m: float):
+    """A figure 10 inches wide whose height follows the picture's aspect, within 2.5-8 inches."""
+    return plt.subplots(figsize=(10.0, min(8.0, max(2.5, 10.0 * height_m / width_m + 1.2))))
 
 
 def section_picture(out: str | Path, x, y, z, r, footprint, floor_z=0.0, plane_y=None) -> dict:
     """PNG of the vertical section y = plane_y (default: mid-depth); returns path, plane and cut count."""
     (_, _), (y0, y1) = footprint
     plane_y = 0.5 * (y0 + y1) if plane_y is None else float(plane_y)
-    width = footprint[0][1] - footprint[0][0]
-    height = float(np.max(np.asarray(z) + np.asarray(r)) - floor_z)
-    fig_w = 10.0
-    fig_h = min(8.0, max(2.5, fig_w * height / width + 1.2))
-    fig, ax = plt.subplots(figsize=(fig_w, fig_h))
+    fig, ax = _figure(footprint[0][1] - footprint[0][0], float(np.max(np.asarray(z) + np.asarray(r)) - floor_z))
     coll = draw_section(ax, x, y, z, r, plane_y, footprint, floor_z)
     n_cut = len(coll.get_paths())
     fig.colorbar(coll, ax=ax, label="sphere diameter (mm)", shrink=0.8)
@@ -88,19 +94,13 @@ def plan_picture(out: str | Path, x, y, z, r, footprint, floor_z: float, h_ave: 
     depth = 2.0 * float(np.max(r)) if depth is None else float(depth)
     idx = top_slab(z, r, floor_z, h_ave, depth)
     (x0, x1), (y0, y1) = footprint
-    fig_w = 10.0
-    fig, ax = plt.subplots(figsize=(fig_w, min(8.0, max(2.5, fig_w * (y1 - y0) / (x1 - x0) + 1.0))))
+    fig, ax = _figure(x1 - x0, y1 - y0)
     coll = PatchCollection([Circle((x[i], y[i]), r[i]) for i in idx], cmap="cividis", edgecolor="k",
                            linewidth=0.2)
     tops = z[idx] + r[idx]
     coll.set_array(tops)
     ax.add_collection(coll)
-    ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, lw=0.8, ec="0.4"))
-    ax.set_xlim(x0 - 0.01 * (x1 - x0), x1 + 0.01 * (x1 - x0))
-    ax.set_ylim(y0 - 0.02 * (y1 - y0), y1 + 0.02 * (y1 - y0))
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
+    _outline(ax, (x0, x1), (y0, y1), ("x (m)", "y (m)"))
     fig.colorbar(coll, ax=ax, label="height of sphere top (m)", shrink=0.8)
     ax.set_title(f"plan view of the top {depth:.3g} m ({len(idx)} spheres; lower ones drawn first)")
     out = _save(fig, out)
