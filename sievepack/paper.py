@@ -200,6 +200,9 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
                     f"{_fmt(diff, '+.3f')} |")
     head += ["", COMMON_NOTES, "Definitions of every column: README, Metrics. Every point and seed: "
              "[points.csv](points.csv).", ""]
+    notes = out / "notes.md"  # hand-written notes on this build (how it was run), kept across rebuilds
+    if notes.exists():
+        sections += ["## Notes on this build", "", notes.read_text().strip(), ""]
     report = out / "report.md"
     report.write_text("\n".join(head + sections) + f"\n_Report built in {time.perf_counter() - t0:.1f} s._\n")
     if not done:
