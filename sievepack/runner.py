@@ -21,15 +21,18 @@ from sievepack.errors import SievepackError
 from sievepack.logparse import BATCH_RE, CHECK_RE, LogSummary, parse_log
 from sievepack.scene import REPO, load_scene
 
+def keep_aside(path: Path) -> None:
+    """Rename an existing file or directory to NAME.replaced-DATE, so that nothing is ever overwritten."""
+    if path.exists():
+        path.rename(path.with_name(f"{path.name}.replaced-{datetime.now().strftime('%Y%m%d-%H%M%S')}"))
+
+
 def prepare_run_dir(out: Path, force: bool) -> Path:
     """Create the run directory; an existing one is kept aside (renamed), never deleted."""
-    if out.exists():
-        if not force:
-            raise SievepackError(f"{out}: a run directory exists already; choose --out or pass --force "
-                                 f"(the old one is then renamed, not deleted)")
-        stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-        aside = out.with_name(f"{out.name}.replaced-{stamp}")
-        out.rename(aside)
+    if out.exists() and not force:
+        raise SievepackError(f"{out}: a run directory exists already; choose --out or pass --force "
+                             f"(the old one is then renamed, not deleted)")
+    keep_aside(out)
     out.mkdir(parents=True)
     return out
 

@@ -63,10 +63,8 @@ def load_study(path: str | Path, scale: str = "full") -> dict:
         study["set"] = study["set"] + list(q.get("set", []))
     if len(study["seeds"]) < 1 or not study["values"]:
         raise SievepackError(f"{path}: a study needs at least one value and one seed")
-    from sievepack.deck import deck_plan  # validate every point, deck checks included, before running any
-    from sievepack.scene import load_scene
-    for v in study["values"]:
-        deck_plan(load_scene(study["scene"], study["set"] + [f"{study['key']}={_toml(v)}"]))
+    for v in study["values"]:  # every point's deck is checked before any runs
+        _value_plan(study, v)
     return study
 
 
@@ -112,7 +110,7 @@ def estimate(study: dict) -> dict:
     """Runs still to do, spheres per run, and an estimated time from the throughput of this study's runs so far."""
     todo, cost, rates = 0, 0.0, []
     for v in study["values"]:
-        _, point_cost = _plan_cost(study, v)
+        point_cost = _plan_cost(_value_plan(study, v))
         for s in study["seeds"]:
             done = _complete(study_dir(study) / f"{point_name(v)}-s{s}")
             if done:
@@ -129,14 +127,16 @@ def _point_overrides(study: dict, v, s) -> list[str]:
     return study["set"] + [f"{study['key']}={_toml(v)}", f"insertion.seed={s}", f"scene.name={study['name']}"]
 
 
-def _plan_cost(study: dict, v) -> tuple[dict, float]:
-    """The deck plan of a value and its particle-steps before the settling checks start."""
+def _plan_cost(plan: dict) -> float:
+    """Particle-steps of a deck plan up to twenty settling checks (most runs stop within them)."""
+    return plan["n"] * (plan["n_batches"] * plan["interval_steps"] + plan["fall_steps"] + 20 * plan["check_every"])
+
+
+def _value_plan(study: dict, v) -> dict:
     from sievepack.deck import deck_plan
     from sievepack.scene import load_scene
 
-    plan = deck_plan(load_scene(study["scene"], study["set"] + [f"{study['key']}={_toml(v)}"]))
-    steps = plan["n_batches"] * plan["interval_steps"] + plan["fall_steps"] + 20 * plan["check_every"]
-    return plan, plan["n"] * steps
+    return deck_plan(load_scene(study["scene"], study["set"] + [f"{study['key']}={_toml(v)}"]))
 
 
 def emit_slurm(path, scale: str = "full", np_ranks: int = 1) -> Path:
@@ -149,7 +149,7 @@ def emit_slurm(path, scale: str = "full", np_ranks: int = 1) -> Path:
     """
     from sievepack.deck import deck_plan, write_deck
     from sievepack.engines import ENGINES
-    from sievepack.runner import prepare_run_dir
+    from sievepack.runner import keep_aside, prepare_run_dir
     from sievepack.scene import load_scene
 
     study = load_study(path, scale)
@@ -160,7 +160,6 @@ def emit_slurm(path, scale: str = "full", np_ranks: int = 1) -> Path:
     rate = estimate(study)["rate"]
     lines, longest = [], 0.0
     for v in study["values"]:
-        _, cost = _plan_cost(study, v)
         for s in study["seeds"]:
             point = f"{point_name(v)}-s{s}"
             if _complete(out / point):
@@ -176,7 +175,7 @@ def emit_slurm(path, scale: str = "full", np_ranks: int = 1) -> Path:
                         "scene_source": scene.source, "scene": scene.values, "seed": s, "host": "slurm"}
             (run_dir / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))
             lines.append(f"{point} {solver} {engine.log}")
-            longest = max(longest, cost / rate)
+            longest = max(longest, _plan_cost(plan) / rate)
     if not lines:
         raise SievepackError(f"{out}: every point of {study['name']} is complete already; nothing to submit")
     (out / "points.txt").write_text("\n".join(lines) + "\n")
@@ -184,15 +183,9 @@ def emit_slurm(path, scale: str = "full", np_ranks: int = 1) -> Path:
     script = SBATCH.format(name=study["name"], scale=scale, n=len(lines), np=np_ranks,
                            time=f"{limit // 3600:02d}:{limit % 3600 // 60:02d}:00", source=study["source"])
     target = out / "study.sbatch"
-    if target.exists():
-        target.rename(out / f"study.sbatch.replaced-{_stamp()}")
+    keep_aside(target)
     target.write_text(script)
     return target
-
-
-def _stamp() -> str:
-    from datetime import datetime
-    return datetime.now().strftime("%Y%m%d-%H%M%S")
 
 
 SBATCH = """#!/bin/bash
