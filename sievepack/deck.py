@@ -241,14 +241,9 @@ def batch_files(plan: dict) -> dict[str, str]:
     drawn = draw_batches(plan["n"], plan["batch"], radii, [c["number_fraction"] for c in dist["classes"]],
                          region, ins["seed"])
     for b, (types, centres) in enumerate(drawn, start=1):
-        lines = [f"# batch {b} of {len(drawn)}: {len(types)} spheres at rest, overlap-free (sievepack.batches)"]
-        lines += [f"create_atoms {t + 1} single {x:.10g} {y:.10g} {z:.10g} units box" for t, (x, y, z) in zip(types, centres)]
-        lines.append("# sizes and density per class (the spheres created before keep the same values)")
-        for c in dist["classes"]:
-            lines.append(f"set type {c['type']} diameter {2 * c['radius']:.10g}")
-            lines.append(f"set type {c['type']} density {plan['density']:.10g}")
-            lines.append(f"group class{c['type']} type {c['type']}")
-        out[f"batches/batch_{b}.lmp"] = "\n".join(lines) + "\n"
+        spheres = [{"type": int(t) + 1, "x": x, "y": y, "z": z} for t, (x, y, z) in zip(types, centres)]
+        out[f"batches/batch_{b}.lmp"] = render("lammps/batch.lmp.j2", b=b, n_batches=len(drawn), spheres=spheres,
+                                               classes=dist["classes"], density=plan["density"])
     return out
 
 
