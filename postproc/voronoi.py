@@ -11,9 +11,15 @@ spheres inside the core box (2 d_max clear of all of them) are reported.
 """
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 from postproc.geometry import sphere_volume
+
+# One LAMMPS instance at a time: studies analyse runs in threads, and the library's MPI set-up
+# is not made for two instances at once in one process.
+_LAMMPS_LOCK = threading.Lock()
 
 
 def cell_volumes(pos: np.ndarray, r: np.ndarray, box, periodic_xy: bool = False) -> np.ndarray:
@@ -21,6 +27,11 @@ def cell_volumes(pos: np.ndarray, r: np.ndarray, box, periodic_xy: bool = False)
     from sievepack.engines import import_lammps
 
     lammps = import_lammps()
+    with _LAMMPS_LOCK:
+        return _cell_volumes(lammps, pos, r, box, periodic_xy)
+
+
+def _cell_volumes(lammps, pos, r, box, periodic_xy) -> np.ndarray:
     lmp = lammps.lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite"])
     try:
         (x0, x1), (y0, y1), (z0, z1) = box
