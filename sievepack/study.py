@@ -108,9 +108,11 @@ def run_or_reuse(scene, overrides: list[str], out: Path, np_ranks: int = 1, reus
 
 def estimate(study: dict) -> dict:
     """Runs still to do, spheres per run, and an estimated time from the throughput of this study's runs so far."""
-    todo, cost, rates = 0, 0.0, []
+    todo, cost, rates, spheres = 0, 0.0, [], []
     for v in study["values"]:
-        point_cost = _plan_cost(_value_plan(study, v))
+        plan = _value_plan(study, v)
+        spheres.append(plan["n"])
+        point_cost = _plan_cost(plan)
         for s in study["seeds"]:
             done = _complete(study_dir(study) / f"{point_name(v)}-s{s}")
             if done:
@@ -120,7 +122,7 @@ def estimate(study: dict) -> dict:
                 cost += point_cost
     rate = float(np.median(rates)) if rates else THROUGHPUT_GUESS
     return {"runs": len(study["values"]) * len(study["seeds"]), "todo": todo, "estimated_s": cost / rate,
-            "rate": rate}
+            "rate": rate, "spheres": (min(spheres), max(spheres))}
 
 
 def _point_overrides(study: dict, v, s) -> list[str]:
@@ -272,8 +274,10 @@ def run_study(path, scale: str = "full", jobs: int = 1, progress: bool = True) -
     if jobs < 1:
         raise SievepackError(f"--jobs must be at least 1, got {jobs}")
     est = estimate(study)
-    print(f"study {study['name']} ({scale}): {est['runs']} runs, {est['todo']} to do, "
-          f"about {est['estimated_s'] / max(jobs, 1) / 60:.1f} min with {jobs} job(s)", file=sys.stderr)
+    lo, hi = est["spheres"]
+    print(f"study {study['name']} ({scale}): {est['runs']} runs of {lo if lo == hi else f'{lo}-{hi}'} spheres, "
+          f"{est['todo']} to do, about {est['estimated_s'] / max(jobs, 1) / 60:.1f} min with {jobs} job(s) "
+          f"at {est['rate']:.3g} particle-steps/s per run", file=sys.stderr)
     out = study_dir(study)
     out.mkdir(parents=True, exist_ok=True)
     points = [(v, s) for v in study["values"] for s in study["seeds"]]
