@@ -193,6 +193,8 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
             f"(runs went two at a time on 2 cores, so the wall-clock time was about half). "
             f"Paper values: {PAPER_RESULTS.name if PAPER_RESULTS.exists() else 'not found'} "
             "(only the numbers printed in the paper's text; Figures 2-10 are not given as data).", "",
+            *(["**Quick scale:** every scene is shrunk (a few hundred spheres, a small box), so these numbers "
+               "check the pipeline and are not comparable with the paper's.", ""] if scale == "quick" else []),
             "## Ours against the paper's printed values", "",
             "| study | quantity | value | paper | ours (mean +- std) | difference |", "|---|---|---|---|---|---|"]
     for st, metric, value, ref, mean, std, diff in comparison:
