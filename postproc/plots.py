@@ -6,6 +6,7 @@ import threading
 from pathlib import Path
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -226,6 +227,7 @@ def grading_overlay_plot(out, soils: dict[str, tuple[SieveTable, list[np.ndarray
             pm, _ = passing_curve(diam, d)
             ax.plot(d * 1e3, pm, color="C3", alpha=0.7, lw=0.9, label="specimens (one per seed)" if k == 0 else None)
         ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())  # narrow ranges crowd minor labels
         ax.set_xlabel("diameter at the table's scale (mm)")
         ax.set_title(label)
         ax.grid(True, which="both", alpha=0.3)
