@@ -85,3 +85,37 @@ def test_lammps_deck_holds_pre_drawn_batches(tmp_path):
 def test_what_the_lammps_engine_cannot_do_is_refused(overrides, message):
     with pytest.raises(SievepackError, match=message):
         deck_plan(load_scene(REPO / "scenes" / "small.toml", ["engine.name=lammps"] + overrides))
+
+
+@pytest.mark.solver
+def test_rendered_lammps_deck_runs_by_hand_to_the_same_specimen(tmp_path):
+    import subprocess
+
+    from postproc.metrics import porosity_paper
+    from sievepack.engines import ENGINES
+
+    run = run_scene(REPO / "scenes" / "small.toml", ["engine.name=lammps"], out=tmp_path / "run", progress=False)
+    hand = render_scene(REPO / "scenes" / "small.toml", ["engine.name=lammps"], tmp_path / "hand")
+    lmp = ENGINES["lammps"].executable()
+    proc = subprocess.run([lmp, "-in", "in.deposit"], cwd=hand, env=ENGINES["lammps"].env(), capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0 and "SIEVEPACK END" in proc.stdout
+    a, b = last_frame(tmp_path / "run" / "atoms.dump"), last_frame(hand / "atoms.dump")
+    assert len(a) == len(b) == run["n_particles"] == 300
+    fp = ((0, 0.2), (0, 0.2))
+    assert porosity_paper(a["x"], a["y"], a["z"], a["radius"], fp)[0] == pytest.approx(
+        porosity_paper(b["x"], b["y"], b["z"], b["radius"], fp)[0], abs=1e-9)
+
+
+@pytest.mark.solver
+def test_missing_lammps_is_explained(tmp_path, monkeypatch, capsys):
+    from sievepack import engines
+    from sievepack.cli import main
+
+    monkeypatch.setattr(engines, "VENV_BIN", tmp_path)
+    monkeypatch.setenv("PATH", str(tmp_path))
+    code = main(["run", str(REPO / "scenes" / "small.toml"), "--set", "engine.name=lammps",
+                 "--out", str(tmp_path / "m"), "--quiet"])
+    assert code == 2
+    assert "LAMMPS' 'lmp' is not installed" in capsys.readouterr().err
+    assert not (tmp_path / "m").exists()
