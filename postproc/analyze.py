@@ -130,7 +130,10 @@ def recompute_stability(frame: Frame, contacts: Frame, plan: dict, wall_n, wall_
         m = plan["density"] * 4 / 3 * math.pi * r ** 3
         y_pw = effective_modulus(youngs, plan["poisson"], youngs, plan["wall_poisson"])
         wall_fn = hooke_kn(r, m, y_pw, v) * wall_delta
-    return M.stability_ratio(f, pair_fn, wall_fn, len(contacts), int(np.sum(wall_n)), plan["sc_definition"])
+    # The deck counts pair contacts per sphere (contact/atom), which also sees pairs that first touch
+    # in the final step and are not in the pair style's contact list yet (a few in 10^4); count as it does.
+    n_pairs = int(round(float(np.sum(frame["c_ncon"])) / 2)) if frame.has("c_ncon") else len(contacts)
+    return M.stability_ratio(f, pair_fn, wall_fn, n_pairs, int(np.sum(wall_n)), plan["sc_definition"])
 
 
 def _gsd_section(diameters, plan: dict | None) -> dict:
