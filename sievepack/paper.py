@@ -24,29 +24,52 @@ from sievepack.study import (PAPER_RESULTS, _complete, _row, load_study, paper_v
 
 STUDY_FILES = ["batch", "count", "height", "ratio", "gsd"]
 
-# Why our numbers differ from the paper's, per study; the report adds the measured figures.
+# Why our numbers differ from the paper's, per study: what the method explains; _trend adds the measured figures.
 METHOD_NOTES = {
     "study-batch": (
-        "Same trend as the paper: porosity rises with the batch size. Our level is lower throughout; "
-        "the notes under the summary table give the causes shared by every study."),
+        "Same trend as the paper: porosity rises with the batch size (arching of spheres dropped together). "
+        "Our Eq. 15 level (h_ave from the mean height of the sphere tops) is about 0.06 below the paper's; with "
+        "h_ave at the highest sphere top ('max') ours matches the paper's 1 % point within 0.01. So the paper's "
+        "h_ave behaves like the top of the bed, not its mean surface; see the common notes."),
     "study-count": (
-        "The paper's porosity falls with N; ours (Eq. 15 with h_ave the mean height of the sphere tops) rises. "
-        "The trend turns with the definition of h_ave: with the single highest sphere top ('max' surface) ours "
-        "falls with N as the paper's does, because surface roughness is a large share of a thin bed. At N = 1000 "
-        "the paper's 1.0 x 0.3 m box holds a bed only about 2.4 diameters deep, so no definition of a bed "
-        "height is neutral there. The core-box and Voronoi porosities, which ignore the surface, are the bulk "
-        "values. Coordination agrees with the paper within the seed spread."),
+        "The paper's porosity falls with N; ours with h_ave at the mean height of the sphere tops rises, and "
+        "with h_ave at the highest sphere top it falls, as the paper's does: surface roughness is a large "
+        "share of a thin bed (at N = 1000 the 1.0 x 0.3 m box holds a bed about 2.4 diameters deep), so the "
+        "definition decides the trend there. With the highest top, ours is within 0.01 of the paper's at "
+        "N = 5000 and 0.03 below it at 20000, where the mean-top value is 0.04 below. "
+        "The bulk (core-box and Voronoi) porosity rises slowly with N: the 4 m drop height is fixed, so the "
+        "deeper the bed the shorter the last batches fall onto it (the height study shows that shorter falls "
+        "pack looser). Coordination agrees with the paper within the seed spread. At N = 1000 the RDF shows "
+        "crystal peaks (sqrt(2), sqrt(3), 2, sqrt(5) d): mono spheres order on the flat floor, and a bed that "
+        "thin is mostly that floor layer. The horizontal fabric anisotropy is 2-4x the paper's and falls with N "
+        "as the paper's does; the 0.3 m deep box puts about 40 % of the spheres within two diameters of a "
+        "y-wall, where frictionless walls layer them, and we take every contact into the tensor (the paper does "
+        "not say whether it excluded the walls' neighbourhood). That explanation is a likely cause, not measured."),
     "study-height": (
-        "The paper reports only a trend (porosity falls as the drop height rises) and prints no values."),
+        "The paper reports only a trend (porosity falls as the drop height rises, no threshold over 40-164 "
+        "diameters) and prints no values."),
     "study-ratio": (
         "The paper prints only trends for two-size mixes. Its size ratios are written as 4:5, 3:5 and 2:4; "
-        "we take them as small:large radius with the large radius at the paper's mean radius."),
+        "we take them as small:large radius with the large radius at the paper's mean radius, half and half "
+        "by number. The paper also varies N per ratio; this study keeps N = 5000."),
     "study-gsd": (
         "The achieved grading is limited by counting, not by the solver: spheres are never lost or resized, "
         "so the specimen's curve differs from the target only through the random draw of sizes by number. "
         "The coarsest interval holds 20-70 % of the mass in fewer than 1 % of the spheres, so at 3000 spheres "
         "a few coarse grains more or less move the curve by several percentage points."),
 }
+
+
+def _trend(study: dict, summary: list[dict]) -> str:
+    """One measured sentence per metric: its value at the first and the last swept value."""
+    first, last = summary[0], summary[-1]
+    parts = []
+    for m in study["metrics"]:
+        a, b = first[m + "_mean"], last[m + "_mean"]
+        if a is not None and b is not None:
+            parts.append(f"{m} {a:.4g} at {first['value']} and {b:.4g} at {last['value']}")
+    return ("Measured: " + "; ".join(parts) + ".") if parts else ""
+
 
 COMMON_NOTES = """\
 Causes shared by every study, with what each is measured to do:
@@ -173,7 +196,7 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
         if name == "gsd" and book["done"]:
             png = grading_overlay_plot(out / "study-gsd-grading.png", _grading_sets(study))
             lines += ["", f"![grading, target against specimens]({png.name})"]
-        lines += ["", METHOD_NOTES.get(study["name"], ""), ""]
+        lines += ["", _trend(study, summary), "", METHOD_NOTES.get(study["name"], ""), ""]
         sections += lines
 
     with open(out / "points.csv", "w", newline="") as fh:
