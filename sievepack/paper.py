@@ -28,9 +28,10 @@ STUDY_FILES = ["batch", "count", "height", "ratio", "gsd"]
 METHOD_NOTES = {
     "study-batch": (
         "Same trend as the paper: porosity rises with the batch size (arching of spheres dropped together). "
-        "Our Eq. 15 level (h_ave from the mean height of the sphere tops) is about 0.06 below the paper's; with "
-        "h_ave at the highest sphere top ('max') ours matches the paper's 1 % point within 0.01. So the paper's "
-        "h_ave behaves like the top of the bed, not its mean surface; see the common notes."),
+        "Our Eq. 15 level (h_ave from the mean height of the sphere tops) is 0.06 below the paper's at both "
+        "printed points; with h_ave at the highest sphere top ('max') ours is within 0.005 of both (1 % and "
+        "20 %). So the paper's h_ave behaves like the top of the bed, not its mean surface; see the common "
+        "notes. Coordination falls with the batch size, as in the paper's Fig. 6."),
     "study-count": (
         "The paper's porosity falls with N; ours with h_ave at the mean height of the sphere tops rises, and "
         "with h_ave at the highest sphere top it falls, as the paper's does: surface roughness is a large "
