@@ -75,13 +75,16 @@ def _trend(study: dict, summary: list[dict]) -> str:
 COMMON_NOTES = """\
 Causes shared by every study, with what each is measured to do:
 
-- **h_ave (Eq. 15).** The paper does not define the "average height of the specimen". We take the mean
-  height of the bed's top surface over a grid of columns (sphere tops). The 'max' column uses the single
-  highest sphere top instead; the 'core' and 'Voronoi' columns avoid the surface altogether.
+- **h_ave (Eq. 15)** explains most of the gap. The paper does not define the "average height of the
+  specimen". Our `porosity_paper` takes the mean height of the bed's top surface over a grid of columns
+  (sphere tops); `porosity_by_surface.max.porosity` takes the single highest sphere top. With the latter,
+  ours is within 0.005 of the paper's two batch points and 0.01 of its N = 5000 point, so the paper's
+  numbers behave like a bed height taken at its top. The core-box and Voronoi porosities avoid the
+  surface altogether and are the bulk values a user should quote.
 - **Damping.** YADE's local damping (0.2 on forces and moments) is replaced by contact dashpots with the
   same restitution (0.816), because LIGGGHTS has no local damping. Local damping also slows spheres in free
   fall and while they roll. On 2000 spheres `material.damping_model = "local"` gave porosity 0.421 against
-  0.402 with dashpots (docs/accuracy.md), so this accounts for about 0.02 of the gap.
+  0.402 with dashpots (docs/accuracy.md): a second-order difference here, looser by 0.02.
 - **Walls.** The box is frictionless, as in the paper (Table 1). Mono spheres on a flat floor and
   frictionless walls order in layers near them; the core box is 2 d_max clear of them.
 - **Moment damping and rolling.** No rolling resistance in either code; YADE's moment damping has no
