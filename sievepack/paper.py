@@ -20,7 +20,7 @@ import numpy as np
 from sievepack.errors import SievepackError
 from sievepack.scene import REPO
 from sievepack.study import (PAPER_RESULTS, _complete, _row, load_study, paper_values, point_name, study_dir,
-                             summarise)
+                             summarise, value_label)
 
 STUDY_FILES = ["batch", "count", "height", "ratio", "gsd"]
 
@@ -109,7 +109,7 @@ def _gather(study: dict) -> tuple[list[dict], dict]:
                     starts.append(datetime.fromisoformat(info["started"]))
                     ends.append(datetime.fromisoformat(info["finished"]))
     for r in rows:
-        r["value"] = point_name(r["value"]) if isinstance(r["value"], list) else r["value"]
+        r["value"] = value_label(r["value"])
     span = (max(ends) - min(starts)).total_seconds() if starts else 0.0
     return rows, {"solver_s": wall, "span_s": span, "done": sum(bool(r["stable"]) for r in rows), "total": len(rows)}
 

@@ -72,6 +72,11 @@ def _toml(v) -> str:
     return json.dumps(v) if isinstance(v, str) else repr(v)
 
 
+def value_label(v):
+    """How a swept value appears in tables: numbers as they are, lists and paths by their folder name."""
+    return point_name(v) if isinstance(v, (list, str)) else v
+
+
 def point_name(v) -> str:
     """A folder name for a swept value: 20 -> '20', [0.012, 0.015] -> '0.012_0.015', '../data/x.csv' -> 'x'."""
     if isinstance(v, list):
@@ -263,7 +268,7 @@ def metric_value(metrics: dict, key: str):
 def _finish(study: dict, rows: list[dict], out: Path) -> dict:
     rows.sort(key=lambda r: (study["values"].index(r["value"]), r["seed"]))
     for r in rows:
-        r["value"] = point_name(r["value"]) if isinstance(r["value"], list) else r["value"]
+        r["value"] = value_label(r["value"])
     summary = summarise(study, rows)
     write_outputs(study, rows, summary, out)
     return {"dir": str(out), "rows": rows, "summary": summary}
@@ -317,7 +322,7 @@ def summarise(study: dict, rows: list[dict]) -> list[dict]:
     paper = paper_values(study)
     out = []
     for v in study["values"]:
-        v = point_name(v) if isinstance(v, list) else v
+        v = value_label(v)
         pts = [r for r in rows if r["value"] == v]
         row = {"value": v, "runs": len(pts), "stable": sum(bool(r["stable"]) for r in pts)}
         for k in study["metrics"]:
