@@ -10,21 +10,11 @@ import sys
 from gsd.table import load_table
 from sievepack.errors import USER_ERRORS
 from sievepack.gsd_commands import format_convert, gsd_convert, gsd_plot
-from sievepack.runner import run_scene
-from sievepack.scene import REPO
+from sievepack.runner import made_from, run_scene
+from sievepack.scene import REPO, load_scene
 
 TABLE = REPO / "data" / "table2.csv"
 SCENE = REPO / "scenes" / "table2-demo.toml"
-
-
-def _same_scene(run_dir) -> bool:
-    """Whether the run in ``run_dir`` was made from the demo scene as it reads now (else it is redone)."""
-    from sievepack.deck import resolved_toml
-    from sievepack.scene import load_scene
-
-    done = run_dir / "scene.resolved.toml"
-    body = lambda text: text.split("\n", 1)[1] if "\n" in text else text  # noqa: E731  (line 1 names the source)
-    return done.exists() and body(done.read_text()) == body(resolved_toml(load_scene(SCENE)))
 
 
 def main() -> int:
@@ -37,7 +27,7 @@ def main() -> int:
         run_dir = REPO / "runs" / "table2-demo"
         metrics_file = run_dir / "metrics.json"
         if (metrics_file.exists() and json.loads(metrics_file.read_text()).get("stable")
-                and _same_scene(run_dir)):
+                and made_from(run_dir, load_scene(SCENE))):
             print(f"the demo specimen is already there, from the same scene (remove {run_dir} to redo it)")
             metrics = json.loads(metrics_file.read_text())
             if not (run_dir / "report.md").exists():  # a specimen from before reports existed

@@ -19,7 +19,7 @@ import numpy as np
 
 from sievepack.errors import SievepackError
 from sievepack.scene import REPO
-from sievepack.study import (PAPER_RESULTS, _complete, _row, load_study, paper_values, point_name, study_dir,
+from sievepack.study import (PAPER_RESULTS, _row, load_study, paper_values, point_name, point_result, study_dir,
                              summarise, value_label)
 
 STUDY_FILES = ["batch", "count", "height", "ratio", "gsd"]
@@ -99,7 +99,7 @@ def _gather(study: dict) -> tuple[list[dict], dict]:
     for v in study["values"]:
         for s in study["seeds"]:
             point = out / f"{point_name(v)}-s{s}"
-            m = _complete(point) or {"stable": False, "failed": "not run yet"}
+            m = point_result(study, v, s) or {"stable": False, "failed": "not run yet (or made from another scene)"}
             rows.append(_row(study, v, s, m))
             wall += m.get("wall_s") or 0.0
             man = point / "manifest.json"
@@ -126,7 +126,7 @@ def _rdf_curves(study: dict) -> dict:
     for v in study["values"]:
         for s in study["seeds"]:
             point = study_dir(study) / f"{point_name(v)}-s{s}"
-            m = _complete(point)
+            m = point_result(study, v, s)
             if not m:
                 continue
             fr = last_frame(point / "atoms.dump")
@@ -147,7 +147,7 @@ def _grading_sets(study: dict) -> dict:
         table, specimens = None, []
         for s in study["seeds"]:
             point = study_dir(study) / f"{point_name(v)}-s{s}"
-            m = _complete(point)
+            m = point_result(study, v, s)
             if not m or "table" not in m.get("gsd", {}):
                 continue
             table = table or load_table(m["gsd"]["table"])

@@ -21,6 +21,15 @@ from sievepack.errors import SievepackError
 from sievepack.logparse import BATCH_RE, CHECK_RE, LogSummary, parse_log
 from sievepack.scene import REPO, load_scene
 
+def made_from(run_dir: Path, scene) -> bool:
+    """Whether the run in ``run_dir`` was made from ``scene`` (its resolved scene reads the same)."""
+    from sievepack.deck import resolved_toml
+
+    done = run_dir / "scene.resolved.toml"
+    body = lambda text: text.split("\n", 1)[-1]  # noqa: E731  (the first line names the source file)
+    return done.exists() and body(done.read_text()) == body(resolved_toml(scene))
+
+
 def keep_aside(path: Path) -> None:
     """Rename an existing file or directory to NAME.replaced-DATE, so that nothing is ever overwritten."""
     if path.exists():

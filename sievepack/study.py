@@ -98,12 +98,27 @@ def _complete(point_dir: Path) -> dict | None:
     return m if m.get("stable") and "porosity_paper" in m else None
 
 
+def point_result(study: dict, v, s) -> dict | None:
+    """The metrics of a finished point of the study, or None (not run, failed, or made from another scene)."""
+    from sievepack.runner import made_from
+    from sievepack.scene import load_scene
+
+    point = study_dir(study) / f"{point_name(v)}-s{s}"
+    done = _complete(point)
+    return done if done and made_from(point, load_scene(study["scene"], _point_overrides(study, v, s))) else None
+
+
 def run_or_reuse(scene, overrides: list[str], out: Path, np_ranks: int = 1, reuse=_complete) -> dict:
-    """The metrics of one point: reused when ``reuse(out)`` finds them, else run; a failure is a result."""
-    from sievepack.runner import run_scene
+    """The metrics of one point: reused when ``reuse(out)`` finds them for the same scene, else run.
+
+    A failure is a result too. A finished run made from a different scene (a study or scene file
+    edited since) is redone, its directory kept aside.
+    """
+    from sievepack.runner import made_from, run_scene
+    from sievepack.scene import load_scene
 
     done = reuse(out)
-    if done:
+    if done and made_from(out, load_scene(scene, overrides)):
         return done
     try:
         return run_scene(scene, overrides, out=out, np_ranks=np_ranks, force=out.exists(), progress=False)
@@ -119,7 +134,7 @@ def estimate(study: dict) -> dict:
         spheres.append(plan["n"])
         point_cost = _plan_cost(plan)
         for s in study["seeds"]:
-            done = _complete(study_dir(study) / f"{point_name(v)}-s{s}")
+            done = point_result(study, v, s)
             if done:
                 rates.append(done["particle_steps_per_s"])
             else:
@@ -169,7 +184,7 @@ def emit_slurm(path, scale: str = "full", np_ranks: int = 1) -> Path:
     for v in study["values"]:
         for s in study["seeds"]:
             point = f"{point_name(v)}-s{s}"
-            if _complete(out / point):
+            if point_result(study, v, s):
                 continue
             scene = load_scene(study["scene"], _point_overrides(study, v, s))
             plan = deck_plan(scene)
@@ -231,7 +246,7 @@ def collect(path, scale: str = "full") -> dict:
     for v in study["values"]:
         for s in study["seeds"]:
             point_dir = out / f"{point_name(v)}-s{s}"
-            m = _complete(point_dir)
+            m = point_result(study, v, s)
             marker = point_dir / "cluster-run.txt"
             if m is None and marker.exists():
                 try:

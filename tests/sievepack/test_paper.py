@@ -29,6 +29,7 @@ def test_paper_report_from_a_quick_study(tmp_path, monkeypatch):
 def test_paper_report_with_nothing_run_says_so(tmp_path, monkeypatch):
     from sievepack.errors import SievepackError
 
+    monkeypatch.setattr(S, "study_dir", lambda st: tmp_path / "runs" / st["name"])
     monkeypatch.setattr(P, "study_dir", lambda st: tmp_path / "runs" / st["name"])
     with pytest.raises(SievepackError, match="no study has a finished point yet"):
         P.build_paper("quick", out=tmp_path / "paper")
