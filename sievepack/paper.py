@@ -99,7 +99,7 @@ def _gather(study: dict) -> tuple[list[dict], dict]:
     for v in study["values"]:
         for s in study["seeds"]:
             point = out / f"{point_name(v)}-s{s}"
-            m = point_result(study, v, s) or {"stable": False, "failed": "not run yet (or made from another scene)"}
+            m = point_result(study, v, s) or {"stable": False, "failed": _why_missing(point)}
             rows.append(_row(study, v, s, m))
             wall += m.get("wall_s") or 0.0
             man = point / "manifest.json"
@@ -112,6 +112,24 @@ def _gather(study: dict) -> tuple[list[dict], dict]:
         r["value"] = value_label(r["value"])
     span = (max(ends) - min(starts)).total_seconds() if starts else 0.0
     return rows, {"solver_s": wall, "span_s": span, "done": sum(bool(r["stable"]) for r in rows), "total": len(rows)}
+
+
+def _why_missing(point: Path) -> str:
+    """Why a point has no result: the solver's verdict when it ran (judged again from its log), else not run."""
+    from sievepack.errors import USER_ERRORS
+    from sievepack.logparse import parse_log
+    from sievepack.runner import judge
+
+    if not (point / "stdout.txt").exists() or not (point / "plan.json").exists():
+        return "not run yet"
+    summary = parse_log((point / "stdout.txt").read_text())
+    if not summary.ended and not summary.errors:
+        return "not finished: still running, or stopped before the end of its deck"
+    try:
+        judge(summary, json.loads((point / "plan.json").read_text()), point, 0.0)
+    except USER_ERRORS as exc:
+        return str(exc)
+    return "ran, but its metrics are missing or from another scene; rerun the study"
 
 
 def _fmt(x, f=".3f") -> str:
@@ -200,6 +218,10 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
         if name == "gsd" and book["done"]:
             png = grading_overlay_plot(out / "study-gsd-grading.png", _grading_sets(study))
             lines += ["", f"![grading, target against specimens]({png.name})"]
+        failed = [r for r in rows if not r["stable"]]
+        if failed:
+            lines += ["", "Points without a result:", ""] + [f"- {r['value']} seed {r['seed']}: {r['failed']}"
+                                                           for r in failed]
         lines += ["", _trend(study, summary), "", METHOD_NOTES.get(study["name"], ""), ""]
         sections += lines
 

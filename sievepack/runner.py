@@ -134,10 +134,14 @@ def judge(s: LogSummary, plan: dict, run_dir: Path, wall: float) -> dict:
     if s.nan:
         raise SievepackError(f"{where}: NaN in the thermo output or S_c: the run blew up; lower the time step "
                              f"(time.dt_fraction) and check the scene")
-    if s.lost_atoms or (s.final_atoms is not None and s.final_atoms < plan["n"] and not s.insertion_shortfall):
+    peak = max((h[2] for h in s.history), default=0)  # spheres in the domain at the fullest
+    short = s.final_atoms is not None and s.final_atoms < plan["n"]
+    if s.lost_atoms or (short and (not s.insertion_shortfall or peak >= plan["n"])):
         raise SievepackError(f"{where}: {solver} lost atoms ({s.final_atoms} of {plan['n']} left): a sphere left "
-                             f"the domain, which means the run blew up; lower the time step (time.dt_fraction) "
-                             f"(partial outputs kept)")
+                             f"the domain ({peak} were in it at the fullest). Either the run blew up (lower time.dt_fraction) "
+                             f"or, in a wide grading, a coarse grain landing on a fine one pushed it through the "
+                             f"floor or a wall (the overlap at impact grows as (r_coarse/r_fine)^1.5; lower the "
+                             f"drop height or stiffen the grains) (partial outputs kept)")
     if s.final_atoms is not None and s.final_atoms < plan["n"]:
         raise SievepackError(f"{where}: only {s.final_atoms} of {plan['n']} spheres were inserted (LIGGGHTS: "
                              f"'Less insertions than requested'); enlarge the insertion region "
