@@ -54,10 +54,13 @@ METHOD_NOTES = {
         "we take them as small:large radius with the large radius at the paper's mean radius, half and half "
         "by number. The paper also varies N per ratio; this study keeps N = 5000."),
     "study-gsd": (
-        "The achieved grading is limited by counting, not by the solver: spheres are never lost or resized, "
-        "so the specimen's curve differs from the target only through the random draw of sizes by number. "
-        "The coarsest interval holds 20-70 % of the mass in fewer than 1 % of the spheres, so at 3000 spheres "
-        "a few coarse grains more or less move the curve by several percentage points."),
+        "The achieved grading is limited by counting, not by the solver: spheres keep their sizes, and a "
+        "finished run keeps every sphere (a run that lost one fails and is listed above), so the specimen's "
+        "curve differs from the target only through the random draw of sizes by number. The coarsest "
+        "interval holds 20-70 % of the mass in fewer than 1 % of the spheres, so at 3000 spheres a few "
+        "coarse grains more or less move the curve by several percentage points, and the error varies more "
+        "between seeds than between soils. The beds are 2-3 coarse diameters deep with 8-13 % rattlers: "
+        "grading specimens, not yet representative volumes."),
 }
 
 
