@@ -60,7 +60,7 @@ METHOD_NOTES = {
         "interval holds 20-70 % of the mass in fewer than 1 % of the spheres, so at 3000 spheres a few "
         "coarse grains more or less move the curve by several percentage points, and the error varies more "
         "between seeds than between soils. The beds are thinner than the largest grain (h_ave 0.3-0.6 d_max, "
-        "about 3 mean diameters) with 8-13 % rattlers: "
+        "3-5 mean diameters) with 7-13 % rattlers: "
         "grading specimens, not yet representative volumes."),
 }
 
