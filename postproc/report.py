@@ -40,6 +40,11 @@ def warnings_for(metrics: dict, plan: dict | None) -> list[str]:
         # bed that is mostly a single layer, or fines loose in the voids of a coarse skeleton.
         out.append(f"{100 * rattlers:.1f} % of the spheres are rattlers (fewer than 2 sphere contacts), "
                    f"above {100 * RATTLER_WARN:.0f} %")
+    free = metrics.get("spheres_without_contact")
+    if free:
+        # S_c <= threshold with one contact per sphere on average still lets a few light spheres bounce.
+        out.append(f"{free} sphere(s) touch nothing at the stop, so they are in flight: the stop criterion "
+                   "(a mean ratio) tolerates a few bouncing spheres; lower stop.stability_ratio to wait for them")
     h, d = metrics.get("h_ave_m"), metrics.get("d_mean_m")
     if h and d and h / d < THIN_BED_DIAMETERS:
         # Below a few diameters the wall and surface layers are the whole bed: porosity then
@@ -140,7 +145,9 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
                    "mean over spheres with at least 2 sphere contacts"),
               _row("rattler fraction", "rattler_fraction", metrics.get("rattler_fraction"),
                    "share of spheres with fewer than 2 sphere contacts"),
-              _row("sphere-sphere contacts", "n_contacts", metrics.get("n_contacts"), "N_c")]
+              _row("sphere-sphere contacts", "n_contacts", metrics.get("n_contacts"), "N_c"),
+              _row("spheres touching nothing", "spheres_without_contact", metrics.get("spheres_without_contact"),
+                   "no sphere or wall contact at the stop: in flight")]
     fab = metrics.get("fabric") or {}
     if fab.get("tensor") is not None:
         t = fab["tensor"]
