@@ -176,7 +176,7 @@ def deck_plan(scene: Scene) -> dict:
         "dist": _dist_context(sizes, ins["seed"]),
         "sc_definition": stop["definition"], "wall_overlap": wall_overlap, "wall_count": wall_count,
         "wall_force": wall_force, "threshold": stop["stability_ratio"], "check_every": stop["check_every"],
-        "max_checks": max_checks, "min_contacts": stop["min_contacts_per_sphere"] * n, "max_steps": stop["max_steps"], "thermo_every": scene["output"]["thermo_every"],
+        "max_checks": max_checks, "min_contacts": stop["min_contacts_per_sphere"] * n, "all_in_contact": stop["all_in_contact"], "max_steps": stop["max_steps"], "thermo_every": scene["output"]["thermo_every"],
         "vtk": scene["output"]["vtk"], "youngs_effective": youngs, "soft_particles": youngs < 5e6, "local_damping": mat["damping"] if mat["damping_model"] == "local" else 0.0,
         "poisson": mat["poisson"], "wall_poisson": mat["wall_poisson"],
         "batch_include": "batches/batch_${batch}.lmp" if engine == "lammps" else None,

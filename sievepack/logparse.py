@@ -47,7 +47,7 @@ def _float(text: str) -> float:
 def parse_log(text: str) -> LogSummary:
     """Summarise a LIGGGHTS screen or log.liggghts text written by a sievepack deck."""
     s = LogSummary()
-    in_thermo = False
+    in_thermo, width = False, 6
     for raw in text.splitlines():
         line = raw.strip()
         if not line:
@@ -68,10 +68,10 @@ def parse_log(text: str) -> LogSummary:
                 s.ended = True
             continue
         parts = line.split()
-        if parts[:4] == THERMO_HEADER and len(parts) == 6:
-            in_thermo = True
+        if parts[:4] == THERMO_HEADER and len(parts) in (6, 7):  # a 7th column: spheres in flight
+            in_thermo, width = True, len(parts)
             continue
-        if in_thermo and len(parts) == 6 and parts[0].isdigit():
+        if in_thermo and len(parts) == width and parts[0].isdigit():
             row = (int(parts[0]), _float(parts[1]), int(float(parts[2])), _float(parts[3]), _float(parts[4]), _float(parts[5]))
             if any(isinstance(v, float) and not math.isfinite(v) for v in row):
                 s.nan = True

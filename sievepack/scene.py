@@ -127,6 +127,9 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
         "min_contacts_per_sphere": (1.0, "float", _nonneg,
                                     "also require at least this many contacts (pairs and walls) per sphere, so a "
                                     "bouncing gas with one momentary contact is never called stable"),
+        "all_in_contact": (False, "bool", None,
+                           "also wait until every sphere touches a sphere or a wall: none left in flight (the "
+                           "mean-based S_c lets a few light spheres bounce)"),
     },
     "output": {
         "thermo_every": (1000, "int", _pos, "steps between lines of the S_c and energy history"),

@@ -141,3 +141,13 @@ def test_material_hooke_model_and_vtk_output(tmp_path):
     assert result["stability_ratio_recomputed"] == pytest.approx(result["stability_ratio"], rel=1e-4)
     vtk = (tmp_path / "h" / "specimen.vtk").read_text()
     assert "POINTS 300" in vtk
+
+
+def test_stop_can_wait_for_every_sphere_to_touch_something(tmp_path):
+    out = tmp_path / "a"
+    result = run_scene(SMALL_SCENE, ["stop.all_in_contact=true"], out=tmp_path / "a", progress=False)
+    assert result["stable"] and result["spheres_without_contact"] == 0
+    deck = (out / "in.deposit").read_text()
+    assert '&& ${nfree} == 0" then "jump SELF stable"' in deck
+    history = parse_log((out / "stdout.txt").read_text()).history
+    assert history and len(history[-1]) == 6  # the history still parses with the extra column
