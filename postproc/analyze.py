@@ -79,7 +79,8 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
         out["coordination_source"] = "geometry"
     out.update(coord)
     arrays["z_per_sphere"] = zw
-    # Under gravity a sphere at rest touches something: one with no contact at all is in flight.
+    # Under gravity a sphere at rest touches something: one with no contact at all is bouncing,
+    # in flight above the bed or rattling in a cage of its neighbours.
     out["spheres_without_contact"] = int(np.sum(zw == 0))
     out["fabric"] = M.fabric_tensor(normals)
     top = z0 + out["h_ave_m"]

@@ -43,8 +43,9 @@ def warnings_for(metrics: dict, plan: dict | None) -> list[str]:
     free = metrics.get("spheres_without_contact")
     if free:
         # S_c <= threshold with one contact per sphere on average still lets a few light spheres bounce.
-        out.append(f"{free} sphere(s) touch nothing at the stop, so they are in flight: the stop criterion "
-                   "(a mean ratio) tolerates a few bouncing spheres; lower stop.stability_ratio to wait for them")
+        out.append(f"{free} sphere(s) touch nothing at the final step: they are bouncing, in flight or rattling "
+                   "in a cage (the mean-based S_c stop tolerates a few light ones); stop.all_in_contact = true "
+                   "waits until none is at a check")
     h, d = metrics.get("h_ave_m"), metrics.get("d_mean_m")
     if h and d and h / d < THIN_BED_DIAMETERS:
         # Below a few diameters the wall and surface layers are the whole bed: porosity then
@@ -147,7 +148,7 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
                    "share of spheres with fewer than 2 sphere contacts"),
               _row("sphere-sphere contacts", "n_contacts", metrics.get("n_contacts"), "N_c"),
               _row("spheres touching nothing", "spheres_without_contact", metrics.get("spheres_without_contact"),
-                   "no sphere or wall contact at the stop: in flight")]
+                   "no sphere or wall contact at the final step: bouncing")]
     fab = metrics.get("fabric") or {}
     if fab.get("tensor") is not None:
         t = fab["tensor"]

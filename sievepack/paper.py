@@ -53,9 +53,10 @@ METHOD_NOTES = {
         "The paper prints only trends for two-size mixes. Its size ratios are written as 4:5, 3:5 and 2:4; "
         "we take them as small:large radius with the large radius at the paper's mean radius, half and half "
         "by number. The paper also varies N per ratio; this study keeps N = 5000. The 'max' porosity of the "
-        "smaller ratios is not a packing value: at the stop one or two small spheres were still bouncing "
-        "above the bed (`spheres_without_contact`), and the highest sphere top is theirs. The S_c stop, a ratio "
-        "of means as in YADE, lets a few light spheres fly; the run report warns when it happens."),
+        "smaller ratios is not a packing value: at the stop a small sphere was still flying above the bed "
+        "(`spheres_without_contact` counts the spheres touching nothing), and the highest top is its. The S_c "
+        "stop, a ratio of means as in YADE, lets a few light spheres bounce; `stop.all_in_contact` waits for "
+        "them (README, The stop)."),
     "study-gsd": (
         "The achieved grading is limited by counting, not by the solver: spheres keep their sizes, and a "
         "finished run keeps every sphere (a run that lost one fails and is listed above), so the specimen's "
