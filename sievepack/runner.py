@@ -22,12 +22,26 @@ from sievepack.logparse import BATCH_RE, CHECK_RE, LogSummary, parse_log
 from sievepack.scene import REPO, load_scene
 
 def made_from(run_dir: Path, scene) -> bool:
-    """Whether the run in ``run_dir`` was made from ``scene`` (its resolved scene reads the same)."""
+    """Whether the run in ``run_dir`` was made from ``scene``: its resolved scene has the same values.
+
+    A key the run's sievepack did not know yet counts as the same when the scene leaves it at
+    its default, so adding an option does not make every finished run look stale.
+    """
     from sievepack.deck import resolved_toml
+    from sievepack.scene import SCHEMA, tomllib
 
     done = run_dir / "scene.resolved.toml"
-    body = lambda text: text.split("\n", 1)[-1]  # noqa: E731  (the first line names the source file)
-    return done.exists() and body(done.read_text()) == body(resolved_toml(scene))
+    if not done.exists():
+        return False
+    old, new = tomllib.loads(done.read_text()), tomllib.loads(resolved_toml(scene))
+    for section, keys in new.items():
+        for key, value in keys.items():
+            if key in old.get(section, {}):
+                if old[section][key] != value:
+                    return False
+            elif value != SCHEMA.get(section, {}).get(key, (None,))[0]:
+                return False
+    return all(key in new.get(section, {}) for section, keys in old.items() for key in keys)
 
 
 def keep_aside(path: Path) -> None:

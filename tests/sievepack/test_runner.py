@@ -151,3 +151,16 @@ def test_stop_can_wait_for_every_sphere_to_touch_something(tmp_path):
     assert '&& ${nfree} == 0" then "jump SELF stable"' in deck
     history = parse_log((out / "stdout.txt").read_text()).history
     assert history and len(history[-1]) == 6  # the history still parses with the extra column
+
+
+def test_a_run_from_before_a_new_option_still_counts_as_the_same_scene(tmp_path):
+    from sievepack.deck import resolved_toml
+    from sievepack.runner import made_from
+    from sievepack.scene import load_scene
+
+    scene = load_scene(SMALL_SCENE)
+    text = resolved_toml(scene)
+    (tmp_path / "scene.resolved.toml").write_text(text.replace("all_in_contact = false\n", ""))
+    assert made_from(tmp_path, scene)  # the option did not exist yet and is left at its default
+    assert not made_from(tmp_path, load_scene(SMALL_SCENE, ["stop.all_in_contact=true"]))
+    assert not made_from(tmp_path, load_scene(SMALL_SCENE, ["insertion.seed=9"]))
