@@ -1,9 +1,11 @@
 """Grading metrics of a sieve curve or of a set of sphere diameters.
 
-D_x is the size at which x percent of the mass passes. For a sieve table it is
-interpolated linearly in log(size) between the sieves that bracket x (the usual
-semi-log reading of a grading chart); for a specimen it is read off the specimen's own
-mass-passing curve, spheres sorted by diameter. Cu = D60 / D10 (uniformity) and
+D_x is the size at which x percent of the mass passes, read the geotechnical way: linearly
+in log(size) between the two sieves that bracket x (the semi-log grading chart). A
+specimen graded against a table is read the same way, from its own mass passing at the
+table's sieves, so target and specimen values differ only where their passing does. A
+specimen without sieves (mono-sized, a mix) is read off its own mass-passing curve,
+spheres sorted by diameter. Cu = D60 / D10 (uniformity) and
 Cc = D30^2 / (D10 D60) (curvature) are dimensionless; sizes are metres.
 """
 from __future__ import annotations
@@ -27,8 +29,8 @@ def passing_curve(diameters_m: np.ndarray, sizes_m: np.ndarray) -> tuple[np.ndar
     return mass_passing, number_passing
 
 
-def _table_dx(table: SieveTable, x: float) -> float | None:
-    p, s = table.passing_mass, table.sizes_m
+def _semilog_dx(s: np.ndarray, p: np.ndarray, x: float) -> float | None:
+    """Size (m) at x percent passing from passing ``p`` (percent, ascending) at sieve sizes ``s`` (m)."""
     if x < p[0] or x > p[-1]:
         return None
     k = int(np.searchsorted(p, x, side="left"))
@@ -62,16 +64,19 @@ def grading_metrics(source: SieveTable | np.ndarray, sizes_m: np.ndarray | None 
     A D_x below the finest sieve of a table with fines is None (it cannot be read).
     """
     if isinstance(source, SieveTable):
-        dx = {f"D{x}": _table_dx(source, x) for x in PERCENTILES}
+        dx = {f"D{x}": _semilog_dx(source.sizes_m, source.passing_mass, x) for x in PERCENTILES}
         out = _summary(dx, source.d_min, source.d_max)
         out["sieves"] = [{"size_m": float(s), "passing_mass": float(p)} for s, p in zip(source.sizes_m, source.passing_mass)]
         return out
     d = np.sort(np.asarray(source, float))
-    dx = {f"D{x}": _specimen_dx(d, x) for x in PERCENTILES}
+    if sizes_m is not None:
+        pm, pn = passing_curve(d, sizes_m)
+        dx = {f"D{x}": _semilog_dx(np.asarray(sizes_m, float), pm, x) for x in PERCENTILES}
+    else:
+        dx = {f"D{x}": _specimen_dx(d, x) for x in PERCENTILES}
     out = _summary(dx, float(d[0]), float(d[-1]))
     out["n_spheres"] = int(d.size)
     if sizes_m is not None:
-        pm, pn = passing_curve(d, sizes_m)
         out["sieves"] = [{"size_m": float(s), "passing_mass": float(a), "passing_number": float(b)}
                          for s, a, b in zip(sizes_m, pm, pn)]
     return out

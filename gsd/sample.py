@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from gsd.convert import mean_cubed_diameter, number_fractions, within_shape
+from gsd.counts import class_counts, largest_remainder, passing_bound_pp, smallest_n
 from gsd.errors import GsdInputError
 from gsd.table import SieveTable
 
@@ -41,84 +42,39 @@ def sample_diameters(table: SieveTable, n: int, rng: np.random.Generator | int,
 
 
 def stratified_counts(table: SieveTable, n: int, rule: str = "uniform-diameter") -> np.ndarray:
-    """Integer sphere counts per interval whose mass shares are as close to the table's as integers allow.
+    """Integer sphere counts per interval whose mass passing at the sieves is as close to the table's as integers allow.
 
-    Counts are c_k = round(m_k M / w_k) for a total mass M chosen so the counts add up to
-    n (w_k = expected mass of one sphere of interval k), then single-sphere moves that
-    lower the worst relative mass-share error are applied until none helps.
+    :func:`gsd.counts.class_counts` with one class per interval, whose sphere mass is the
+    interval's expected one (E[d^3] under ``rule``); empty intervals get no sphere.
+    The ``paper`` rule's counts are its number column, rounded by largest remainder.
     """
     if n < 1:
         raise GsdInputError(f"a stratified sample needs at least 1 sphere, got {n}")
-    m = table.interval_mass_fractions
-    w = mean_cubed_diameter(table.sizes_m[:-1], table.sizes_m[1:], rule)
-    live = m > 0
     if rule == "paper":
-        # The paper's counts are defined by its number column, not by mass.
-        return _largest_remainder(number_fractions(table, rule) * n, n)
-    lo_m, hi_m = 0.0, n * w[live].max() * 2.0
-    for _ in range(200):
-        mid = 0.5 * (lo_m + hi_m)
-        total = np.rint(np.where(live, m * mid / w, 0.0)).sum()
-        if total < n:
-            lo_m = mid
-        else:
-            hi_m = mid
-    counts = np.rint(np.where(live, m * hi_m / w, 0.0)).astype(np.int64)
-    while counts.sum() > n:
-        counts[np.argmin(np.where(counts > 0, _share_error(counts, w, m, -1), np.inf))] -= 1
-    while counts.sum() < n:
-        counts[np.argmin(np.where(live, _share_error(counts, w, m, +1), np.inf))] += 1
-    return _improve(counts, w, m, live)
-
-
-def _worst(counts: np.ndarray, w: np.ndarray, m: np.ndarray) -> float:
-    mass = counts * w
-    return float(np.abs(mass / mass.sum() - m).max())
-
-
-def _improve(counts: np.ndarray, w: np.ndarray, m: np.ndarray, live: np.ndarray) -> np.ndarray:
-    """Move single spheres between intervals while that lowers the worst mass-share error."""
-    best = _worst(counts, w, m)
-    idx = np.flatnonzero(live)
-    for _ in range(20 * len(idx)):
-        move = None
-        for i in idx:
-            if counts[i] == 0:
-                continue
-            for j in idx:
-                if i == j:
-                    continue
-                counts[i] -= 1
-                counts[j] += 1
-                err = _worst(counts, w, m)
-                counts[i] += 1
-                counts[j] -= 1
-                if err < best - 1e-15:
-                    best, move = err, (i, j)
-        if move is None:
-            break
-        counts[move[0]] -= 1
-        counts[move[1]] += 1
+        return largest_remainder(number_fractions(table, rule) * n, n)
+    m = table.interval_mass_fractions
+    counts = np.zeros(len(m), np.int64)
+    live = m > 0
+    counts[live] = class_counts(m[live], _interval_masses(table, rule)[live], n)
     return counts
 
 
-def _share_error(counts: np.ndarray, w: np.ndarray, m: np.ndarray, step: int) -> np.ndarray:
-    """Worst |mass share - target| after adding ``step`` spheres to each interval in turn."""
-    out = np.empty(len(counts))
-    for k in range(len(counts)):
-        c = counts.copy()
-        c[k] += step
-        mass = c * w
-        out[k] = np.abs(mass / mass.sum() - m).max() if mass.sum() > 0 else np.inf
-    return out
+def _interval_masses(table: SieveTable, rule: str) -> np.ndarray:
+    return mean_cubed_diameter(table.sizes_m[:-1], table.sizes_m[1:], rule)
 
 
-def _largest_remainder(target: np.ndarray, n: int) -> np.ndarray:
-    counts = np.floor(target).astype(np.int64)
-    rest = n - counts.sum()
-    order = np.argsort(-(target - counts), kind="stable")
-    counts[order[:rest]] += 1
-    return counts
+def count_bound_pp(table: SieveTable, n: int, rule: str = "uniform-diameter") -> float:
+    """Worst mass-passing error at the sieves (pp) that ``n`` whole spheres allow, at expected sphere masses."""
+    m = table.interval_mass_fractions
+    live = m > 0
+    return passing_bound_pp(m[live], _interval_masses(table, rule)[live], n, 100.0 - table.fines_percent)
+
+
+def n_for_tolerance(table: SieveTable, tolerance_pp: float, rule: str = "uniform-diameter") -> int:
+    """The smallest N whose :func:`count_bound_pp` meets ``tolerance_pp`` (see gsd.counts.smallest_n)."""
+    m = table.interval_mass_fractions
+    live = m > 0
+    return smallest_n(m[live], _interval_masses(table, rule)[live], tolerance_pp, 100.0 - table.fines_percent)
 
 
 def stratified_diameters(table: SieveTable, n: int, rng: np.random.Generator | int,

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from postproc import metrics as M
+from postproc.order import order_metrics
 from postproc.dumps import DumpError, Frame, last_frame, read_contacts, read_spheres_csv
 from postproc.vtk import write_specimen_vtk
 from sievepack.errors import SievepackError
@@ -55,6 +56,7 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
         out["porosity_core"] = None
         out["core_box_note"] = (f"bed too thin for a measurement box {margin:.3g} m clear of walls, floor and "
                                 f"surface (h_ave {out['h_ave_m']:.3g} m)")
+    out["order"] = order_metrics(pos, r, core, lengths)
     zc, prof = M.porosity_profile(z, r, footprint, z0, z0 + float(np.max(z + r)), d_mean / 2)
     arrays = {"profile_z": zc, "profile_porosity": prof, "diameters": 2 * r}
     out["porosity_profile"] = {"z_m": zc.tolist(), "porosity": prof.tolist(), "dz_m": d_mean / 2}
@@ -140,21 +142,24 @@ def recompute_stability(frame: Frame, contacts: Frame, plan: dict, wall_n, wall_
 
 
 def _gsd_section(diameters, plan: dict | None) -> dict:
+    """Achieved grading, and against the plan's target table when it has one (read from the plan, not reloaded)."""
     from gsd.grading import grading_metrics
+    from gsd.table import table_from_records
 
-    source = (plan or {}).get("sizes", {}).get("source")
-    if not source or source in ("gsd.radius", "gsd.mix_radii"):
+    sizes = (plan or {}).get("sizes", {})
+    target = sizes.get("target")
+    if not target:
         return {"achieved": grading_metrics(diameters)}
-    from gsd.errors import GsdInputError
-    from gsd.table import load_table
-    try:
-        table = load_table(source)
-    except GsdInputError as exc:
-        return {"achieved": grading_metrics(diameters), "note": f"no comparison with the target: {exc}"}
-    scale = (plan or {}).get("sizes", {}).get("fidelity", {}).get("size_scale", 1.0)
-    # An upscaled specimen (gsd.scale) is graded at the table's own sizes.
-    return {"target": grading_metrics(table), "achieved": grading_metrics(diameters / scale, table.sizes_m),
-            "table": str(source), "size_scale": scale}
+    table = table_from_records([{"size_m": s, "passing": p} for s, p in zip(target["size_m"], target["passing_mass"])],
+                               str(sizes.get("source")))
+    scale = sizes.get("fidelity", {}).get("size_scale", 1.0)
+    out = {"target": grading_metrics(table), "achieved": grading_metrics(diameters / scale, table.sizes_m),
+           "table": str(sizes.get("source")), "size_scale": scale}
+    bound = (plan or {}).get("grading", {}).get("bound_at_sieves_pp")
+    if bound is not None:
+        # The class counts fix the specimen's grading: this is what they allow at the sieves.
+        out["bound_at_sieves_pp"] = bound
+    return out
 
 
 def grading_deviation(gsd: dict) -> float | None:

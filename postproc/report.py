@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import math
 
+from postproc.order import DEFINITIONS as ORDER_DEFINITIONS
+
 # Thresholds of the warning box; each is explained where it is used.
 RATTLER_WARN = 0.05
 THIN_BED_DIAMETERS = 5.0
@@ -54,6 +56,9 @@ def warnings_for(metrics: dict, plan: dict | None) -> list[str]:
                    "is mostly wall and surface effect, and the surface definitions disagree")
     if metrics.get("porosity_core") is None and metrics.get("core_box_note"):
         out.append(f"no core-box porosity: {metrics['core_box_note']}")
+    order = metrics.get("order") or {}
+    if order.get("warning"):
+        out.append(order["warning"])
     for w in metrics.get("timestep_warnings") or []:
         out.append(f"time step: {w}")
     if plan is not None and metrics.get("dt") and metrics.get("dt_critical"):
@@ -160,6 +165,19 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
                   _row("horizontal anisotropy", "fabric.anisotropy_horizontal", fab.get("anisotropy_horizontal"),
                        "abs(F_xx - F_yy)")]
     lines += _picture(pictures, "fabric", "diagonal of the fabric tensor")
+
+    order = metrics.get("order") or {}
+    lines += ["", "## Order: random or crystalline", "", "| quantity | key | value | units | definition |",
+              "|---|---|---|---|---|"]
+    for key, label in (("solid_fraction_core", "solid-like, core box"), ("solid_fraction", "solid-like, all spheres"),
+                       ("q6_mean_core", "mean q6, core box"), ("q6_mean", "mean q6, all spheres")):
+        value = order.get(key)
+        shown = _row(label, f"order.{key}", value, ORDER_DEFINITIONS[key])
+        if value is None and key.endswith("_core"):
+            shown = f"| {label} | `order.{key}` | n/a | - | not applicable: {order.get('core_note', 'no core box')} |"
+        lines.append(shown)
+    lines += ["", "A random packing reads a few percent solid-like at most (the paper's own code: about 1 % in the "
+                  "core); an FCC or HCP crystal 100 %. Definitions: README, \"Order\"."]
 
     peaks = metrics.get("rdf_peaks") or {}
     lines += ["", "## Radial distribution function", "", "| peak | key | r / d | g |", "|---|---|---|---|"]

@@ -1,14 +1,17 @@
 """Overlap-free batches of spheres in the insertion region, drawn before the run (pure, seeded).
 
-LIGGGHTS' fix insert/rate/region draws each batch inside the solver. LAMMPS' fix pour sets
-its own batch size and interval from the region's height and the fall time, which would
-change the protocol, so for LAMMPS sievepack draws the same batches here and the deck
-creates them with create_atoms every interval: same batch size, same interval, same region,
-same per-class number fractions, at rest.
+Both engines create the batches drawn here with create_atoms, one file per batch: the
+solvers' own insertion (LIGGGHTS' fix insert/rate/region, LAMMPS' fix pour) picks each
+sphere's class at random, so a specimen's grading would be left to chance. Here each batch
+holds a fixed number of spheres of every class (gsd.counts.batch_counts), so every specimen
+has exactly the class counts of its plan.
 
-Each batch is a random sequential addition: sphere classes are drawn by number fraction,
-placed largest first at uniform random points with the whole sphere inside the region, and
-a point closer than r_i + r_j to an accepted sphere is redrawn (up to ``max_attempts``).
+Each batch is a random sequential addition: spheres are placed largest first at uniform
+random points with the whole sphere inside the region, and a point closer than r_i + r_j
+to an accepted sphere is redrawn (up to ``max_attempts``). A batch released before the
+previous one has left the region avoids it where it will be at that moment (free fall from
+rest is exact in the velocity-Verlet integrators of both engines), and also the columns below
+its spheres, which fall faster and would otherwise catch up with the new ones.
 """
 from __future__ import annotations
 
@@ -19,18 +22,26 @@ import numpy as np
 from sievepack.errors import SievepackError
 
 
-def draw_types(n: int, number_fractions, rng: np.random.Generator) -> np.ndarray:
-    """``n`` class indices (0-based) drawn by number fraction."""
-    p = np.asarray(number_fractions, float)
-    return rng.choice(len(p), size=n, p=p / p.sum())
+SHADOW_MARGIN = 0.02  # extra clearance, as a fraction of r_i + r_j, from spheres of earlier batches
 
 
-def place_batch(radii: np.ndarray, region, rng: np.random.Generator, max_attempts: int = 500) -> np.ndarray:
-    """Centres (n x 3) for spheres of ``radii`` inside ``region`` = (xlo, xhi, ylo, yhi, zlo, zhi), no overlaps."""
+def place_batch(radii: np.ndarray, region, rng: np.random.Generator, max_attempts: int = 500,
+                falling: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """Centres (n x 3) for spheres of ``radii`` inside ``region`` = (xlo, xhi, ylo, yhi, zlo, zhi), no overlaps.
+
+    ``falling`` = (centres, radii) of spheres of earlier batches still in the region, where they
+    are when this batch is created. They fall faster than the new spheres (which start at rest),
+    so a new sphere is kept out of the column below each of them as well as clear of it: then no
+    earlier sphere ever catches up with a new one in the air, and each batch falls undisturbed.
+    """
     xlo, xhi, ylo, yhi, zlo, zhi = region
-    r_max = float(np.max(radii))
-    cell = 2.0 * r_max  # any overlapping pair sits in the same or a neighbouring cell
+    f_pos, f_r = falling if falling is not None else (np.zeros((0, 3)), np.zeros(0))
+    r_max = float(max(np.max(radii), np.max(f_r, initial=0.0)))
+    cell = 2.0 * r_max * (1.0 + SHADOW_MARGIN)  # any pair that can touch sits in the same or a neighbouring cell
     grid: dict[tuple[int, int, int], list[int]] = {}
+    columns: dict[tuple[int, int], list[int]] = {}
+    for j, c in enumerate(f_pos):
+        columns.setdefault((int(c[0] // cell), int(c[1] // cell)), []).append(j)
     out = np.empty((len(radii), 3))
     order = np.argsort(-radii, kind="stable")
     for count, i in enumerate(order):
@@ -41,40 +52,70 @@ def place_batch(radii: np.ndarray, region, rng: np.random.Generator, max_attempt
             raise SievepackError(f"the insertion region {region} is thinner than a sphere of radius {r:g} m")
         for _ in range(max_attempts):
             p = lo + rng.random(3) * (hi - lo)
-            key = tuple((p // cell).astype(int))
-            ok = True
-            for dx in (-1, 0, 1):
-                for dy in (-1, 0, 1):
-                    for dz in (-1, 0, 1):
-                        for j in grid.get((key[0] + dx, key[1] + dy, key[2] + dz), ()):
-                            if np.sum((out[j] - p) ** 2) < (radii[j] + r) ** 2:
-                                ok = False
-                                break
-                        if not ok:
-                            break
-                    if not ok:
-                        break
-                if not ok:
-                    break
-            if ok:
+            if _fits(p, r, out, radii, grid, cell) and _out_of_shadow(p, r, f_pos, f_r, columns, cell):
                 out[i] = p
-                grid.setdefault(key, []).append(i)
+                grid.setdefault(tuple((p // cell).astype(int)), []).append(i)
                 break
         else:
             raise SievepackError(f"could not place sphere {count + 1} of {len(radii)} of a batch without overlap "
-                                 f"after {max_attempts} attempts; lower insertion.volume_fraction")
+                                 f"after {max_attempts} attempts" + (
+                                     ", clear of the earlier batches still in the region" if len(f_r) else
+                                     "; lower insertion.volume_fraction"))
     return out
 
 
-def draw_batches(n: int, batch: int, radii, number_fractions, region, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
-    """All batches of an n-sphere deposition: a list of (class indices, centres); the last may be smaller."""
+def _fits(p, r, out, radii, grid, cell) -> bool:
+    kx, ky, kz = (p // cell).astype(int)
+    for dx in (-1, 0, 1):
+        for dy in (-1, 0, 1):
+            for dz in (-1, 0, 1):
+                for j in grid.get((kx + dx, ky + dy, kz + dz), ()):
+                    if np.sum((out[j] - p) ** 2) < (radii[j] + r) ** 2:
+                        return False
+    return True
+
+
+def _out_of_shadow(p, r, f_pos, f_r, columns, cell) -> bool:
+    kx, ky = int(p[0] // cell), int(p[1] // cell)
+    for dx in (-1, 0, 1):
+        for dy in (-1, 0, 1):
+            for j in columns.get((kx + dx, ky + dy), ()):
+                reach = (f_r[j] + r) * (1.0 + SHADOW_MARGIN)
+                if (f_pos[j, 0] - p[0]) ** 2 + (f_pos[j, 1] - p[1]) ** 2 < reach ** 2 and f_pos[j, 2] > p[2] - reach:
+                    return False
+    return True
+
+
+def place_batches(batch_class_counts, radii, region, seed: int, interval_s: float = math.inf,
+                  accel: float = 9.81) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Every batch of a deposition: a list of (class indices, centres), batch b holding
+    ``batch_class_counts[b][k]`` spheres of class k (radius ``radii[k]``).
+
+    Batches are created ``interval_s`` apart and fall from rest at ``accel`` (m/s^2: g, or
+    g (1 - alpha) under local damping), so where earlier ones are at each creation is known;
+    those still in the region are avoided (see :func:`place_batch`).
+    """
     rng = np.random.default_rng(seed)
     radii = np.asarray(radii, float)
-    types = draw_types(n, number_fractions, rng)
+    zlo = region[4]
     out = []
-    for start in range(0, n, batch):
-        t = types[start:start + batch]
-        out.append((t, place_batch(radii[t], region, rng)))
+    for b, row in enumerate(np.asarray(batch_class_counts, np.int64)):
+        types = np.repeat(np.arange(len(radii)), row)
+        rng.shuffle(types)
+        pos, rad = [], []
+        for back, (t_prev, c_prev) in enumerate(reversed(out), start=1):
+            drop = 0.5 * accel * (back * interval_s) ** 2
+            if not math.isfinite(drop):
+                break
+            z = c_prev[:, 2] - drop
+            r_prev = radii[t_prev]
+            inside = z + r_prev > zlo
+            if not np.any(inside):
+                break  # older batches are lower still
+            pos.append(np.column_stack([c_prev[inside, :2], z[inside]]))
+            rad.append(r_prev[inside])
+        falling = (np.concatenate(pos), np.concatenate(rad)) if pos else None
+        out.append((types, place_batch(radii[types], region, rng, falling=falling)))
     return out
 
 

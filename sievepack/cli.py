@@ -10,6 +10,9 @@ import json
 import sys
 
 from sievepack.errors import USER_ERRORS
+from sievepack.scene import SCHEMA
+
+DEFAULT_RULE = SCHEMA["gsd"]["rule"][0]
 
 
 def _add_table_args(p: argparse.ArgumentParser) -> None:
@@ -45,6 +48,8 @@ def _cmd_gsd(args) -> int:
             print("\n".join(f"{r:.9e}" for r in diam / 2))
         if worst is not None:
             print(f"# stratified: worst interval mass-share deviation {worst:.3f} percentage points", file=sys.stderr)
+        for line in g.sample_n_lines(table, args.n, args.rule, args.tolerance):
+            print(line, file=sys.stderr)
     elif args.gsd_cmd == "templates":
         disc, lines = g.gsd_templates(table, args.classes, args.tolerance, args.rule, args.density, args.seed)
         print(lines, end="")
@@ -52,6 +57,8 @@ def _cmd_gsd(args) -> int:
         print(f"# fidelity: {rep['classes']} classes; mass passing at the sieves within "
               f"{rep['max_deviation_at_sieves_pp']:.3g} pp of the target; staircase within "
               f"{rep['sup_deviation_pp']:.3g} pp of the target curve at every size")
+        for line in g.templates_n_lines(disc, table, args.grading_tolerance):
+            print(line)
     elif args.gsd_cmd == "plot":
         out = g.gsd_plot(table, args.output, args.radii)
         print(f"wrote {out}")
@@ -137,20 +144,28 @@ def build_parser() -> argparse.ArgumentParser:
     gs = g.add_subparsers(dest="gsd_cmd", required=True)
     c = gs.add_parser("convert", help="percent passing by mass and by number at every sieve")
     _add_table_args(c)
-    c.add_argument("--rule", default="paper", help="paper | uniform-diameter | uniform-mass (default paper)")
+    c.add_argument("--rule", default=DEFAULT_RULE,
+                   help=f"paper | uniform-diameter | uniform-mass (default {DEFAULT_RULE}, the rule a run deposits "
+                        f"by default; the paper's Table 2 is --rule paper)")
     c.add_argument("--json", action="store_true")
     s = gs.add_parser("sample", help="sample sphere radii per Eq. 11")
     _add_table_args(s)
     s.add_argument("-n", type=int, required=True, help="number of spheres")
     s.add_argument("--seed", type=int, required=True)
     s.add_argument("--stratified", action="store_true", help="integer counts per interval that hit its mass share")
-    s.add_argument("--rule", default="uniform-diameter")
+    s.add_argument("--rule", default=DEFAULT_RULE)
+    s.add_argument("--tolerance", type=float, action="append",
+                   help="also print the smallest N whose mass passing at the sieves is within T pp (repeatable; "
+                        "default 5, 2, 1 and 0.5)")
     s.add_argument("-o", "--output", help="radii CSV to write (never overwritten)")
     t = gs.add_parser("templates", help="LIGGGHTS particletemplate/particledistribution lines")
     _add_table_args(t)
     t.add_argument("--classes", type=int, help="number of size classes K")
     t.add_argument("--tolerance", type=float, help="pick the smallest K whose curve is within T percentage points")
-    t.add_argument("--rule", default="uniform-diameter")
+    t.add_argument("--grading-tolerance", type=float, action="append", metavar="PP",
+                   help="print the smallest N whose mass passing at the sieves is within PP with these classes "
+                        "(repeatable; default 5, 2, 1 and 0.5)")
+    t.add_argument("--rule", default=DEFAULT_RULE)
     t.add_argument("--density", type=float, default=2600.0, help="particle density, kg/m^3")
     t.add_argument("--seed", type=int, default=1)
     pl = gs.add_parser("plot", help="grading curves, target against a sample")

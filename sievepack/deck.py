@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from sievepack import __version__
-from sievepack.batches import batch_clearance_time, draw_batches
+from gsd.counts import batch_counts, class_counts, largest_remainder, passing_error, smallest_n
+from sievepack.batches import batch_clearance_time, place_batches
 from sievepack.distribution import distribution_context
 from sievepack.errors import SievepackError
 from sievepack.physics import (G, contact_tables, effective_modulus, hooke_kn, impact_speed, sphere_mass,
@@ -153,7 +154,11 @@ def deck_plan(scene: Scene) -> dict:
         wall_force = f"{youngs:.10g}*c_rad*v_wdel"
     restitution_table = np.full((k + 1, k + 1), tables.restitution)
     engine = scene["engine"]["name"]
-    lammps = _lammps_context(scene, tables, thickness, d_max, interval * dt) if engine == "lammps" else None
+    lammps = _lammps_context(scene, tables) if engine == "lammps" else None
+    # Local damping scales gravity on a falling sphere by (1 - alpha), so batches clear the region later.
+    fall_accel = G * (1.0 - (mat["damping"] if mat["damping_model"] == "local" else 0.0))
+    clearance = batch_clearance_time(thickness, d_max, fall_accel)
+    grading = _grading_plan(sizes, n, batch, n_batches, g_tol=scene["gsd"]["tolerance"])
     return {
         "version": __version__, "name": scene.name, "source": display_path(src), "engine": engine,
         "periodic": periodic, "lammps": lammps,
@@ -179,14 +184,39 @@ def deck_plan(scene: Scene) -> dict:
         "max_checks": max_checks, "min_contacts": stop["min_contacts_per_sphere"] * n, "all_in_contact": stop["all_in_contact"], "max_steps": stop["max_steps"], "thermo_every": scene["output"]["thermo_every"],
         "vtk": scene["output"]["vtk"], "youngs_effective": youngs, "soft_particles": youngs < 5e6, "local_damping": mat["damping"] if mat["damping_model"] == "local" else 0.0,
         "poisson": mat["poisson"], "wall_poisson": mat["wall_poisson"],
-        "batch_include": "batches/batch_${batch}.lmp" if engine == "lammps" else None,
+        "batch_include": "batches/batch_${batch}.lmp", "clearance_s": clearance, "fall_accel": fall_accel, "grading": grading,
         "sizes": {"radii": r.tolist(), "number_fractions": sizes.number_fractions.tolist(),
                   "mass_fractions": sizes.mass_fractions.tolist(), "source": sizes.source,
-                  "fidelity": sizes.fidelity},
+                  "fidelity": sizes.fidelity,
+                  # the target as loaded (units, normalisation and inline rows applied), at the table's own scale
+                  "target": None if sizes.table is None else {
+                      "size_m": sizes.table.sizes_m.tolist(), "passing_mass": sizes.table.passing_mass.tolist()}},
     }
 
 
-def _lammps_context(scene: Scene, tables, thickness: float, d_max: float, interval_s: float) -> dict:
+THROUGHPUT_GUESS = 1.0e7  # particle-steps per second of one run, for estimates before any run says better
+
+
+def plan_cost(plan: dict, n: int | None = None) -> float:
+    """Particle-steps of a deck plan up to twenty settling checks (most runs stop within them), for ``n`` spheres."""
+    n = plan["n"] if n is None else n
+    return n * (plan["n_batches"] * plan["interval_steps"] + plan["fall_steps"] + 20 * plan["check_every"])
+
+
+def grading_warning(plan: dict) -> str | None:
+    """One sentence when the plan's N cannot meet gsd.tolerance at the sieves: the N it needs and its cost."""
+    g = plan["grading"]
+    need = g.get("n_for_tolerance")
+    if need is None:
+        return None
+    cost = plan_cost(plan, need) / THROUGHPUT_GUESS
+    return (f"with {plan['n']} spheres the mass passing at the sieves can be off by up to "
+            f"{g['bound_at_sieves_pp']:.3g} pp, above gsd.tolerance = {g['tolerance_pp']:g} pp; "
+            f"{need} spheres would meet it (about {cost / 60:.0f} min of solver time at "
+            f"{THROUGHPUT_GUESS:.0e} particle-steps/s)")
+
+
+def _lammps_context(scene: Scene, tables) -> dict:
     """pair_coeff and wall coefficients of the linear law for LAMMPS' granular styles; checks what LAMMPS cannot do.
 
     LAMMPS multiplies the hooke damping coefficient by m_eff (damping mass_velocity), as LIGGGHTS
@@ -200,12 +230,6 @@ def _lammps_context(scene: Scene, tables, thickness: float, d_max: float, interv
     if scene["output"]["vtk"]:
         raise SievepackError(f"{src}: output.vtk asks for LIGGGHTS' VTK dump, which the LAMMPS wheel lacks; "
                              f"drop it (paraview.vtk is written for every run of either engine)")
-    clearance = batch_clearance_time(thickness, d_max)
-    if interval_s < clearance:
-        raise SievepackError(
-            f"{src}: with engine.name = 'lammps' each batch is drawn before the run, so it must fall clear of the "
-            f"insertion region before the next one is created there: the interval is {interval_s:.4g} s, the batch "
-            f"needs {clearance:.4g} s; raise insertion.interval_steps (or interval_s) or lower the batch size")
     k = tables.kn.shape[0] - 1
 
     def coeffs(i, j):
@@ -215,7 +239,33 @@ def _lammps_context(scene: Scene, tables, thickness: float, d_max: float, interv
 
     pairs = [{"i": i + 1, "j": j + 1, **coeffs(i, j)} for i in range(k) for j in range(i, k)]
     walls = [{"type": i + 1, **coeffs(i, k)} for i in range(k)]
-    return {"pairs": pairs, "walls": walls, "clearance_s": clearance}
+    return {"pairs": pairs, "walls": walls}
+
+
+def _grading_plan(sizes: SizeClasses, n: int, batch: int, n_batches: int, g_tol: float) -> dict:
+    """Whole-sphere counts per class and per batch, and the grading error at the sieves they allow.
+
+    Classes from a sieve table get the counts of gsd.counts.class_counts (mass passing closest to
+    the table's); a mix keeps its number fractions (largest remainder). Every batch carries its
+    share of every class (gsd.counts.batch_counts).
+    """
+    w = sizes.radii ** 3
+    if sizes.table is not None:
+        counts = class_counts(sizes.mass_fractions, w, n)
+    else:
+        counts = largest_remainder(sizes.number_fractions * n, n)
+    sizes_per_batch = [batch] * (n_batches - 1) + [n - batch * (n_batches - 1)]
+    out = {"class_counts": counts.tolist(), "batch_class_counts": batch_counts(counts, sizes_per_batch).tolist()}
+    if sizes.table is not None:
+        retained = 100.0 - sizes.table.fines_percent
+        count_pp = passing_error(counts, w, sizes.mass_fractions) * retained
+        disc_pp = sizes.fidelity.get("max_deviation_at_sieves_pp", 0.0)
+        out.update({"count_bound_pp": count_pp, "discretisation_at_sieves_pp": disc_pp,
+                    "bound_at_sieves_pp": count_pp + disc_pp, "tolerance_pp": g_tol})
+        if count_pp + disc_pp > g_tol:
+            need = smallest_n(sizes.mass_fractions, w, max(g_tol - disc_pp, 1e-3), retained)
+            out["n_for_tolerance"] = need
+    return out
 
 
 def _dist_context(sizes: SizeClasses, seed: int) -> dict:
@@ -233,44 +283,66 @@ def render_deck(plan: dict) -> str:
 
 
 def batch_files(plan: dict) -> dict[str, str]:
-    """LAMMPS only: file name -> text of each batch's create_atoms file (positions drawn by sievepack.batches)."""
+    """File name -> text of each batch's create_atoms file (positions drawn by sievepack.batches)."""
     ins, dist = plan["ins"], plan["dist"]
     radii = [c["radius"] for c in dist["classes"]]
     region = (ins["xlo"], ins["xhi"], ins["ylo"], ins["yhi"], ins["zlo"], ins["zhi"])
     out = {}
-    drawn = draw_batches(plan["n"], plan["batch"], radii, [c["number_fraction"] for c in dist["classes"]],
-                         region, ins["seed"])
+    interval_s = plan["interval_steps"] * plan["dt"]
+    try:
+        drawn = place_batches(plan["grading"]["batch_class_counts"], radii, region, ins["seed"], interval_s,
+                              plan["fall_accel"])
+    except SievepackError as exc:
+        if interval_s >= plan["clearance_s"]:
+            raise
+        raise SievepackError(
+            f"{plan['source']}: {exc}. Each batch takes {plan['clearance_s']:.4g} s to fall clear of the insertion "
+            f"region and a new one comes every {interval_s:.4g} s, so there is no room left for it: set "
+            f"insertion.interval_s >= {plan['clearance_s'] * 1.001:.4g} (or interval_steps >= "
+            f"{math.ceil(plan['clearance_s'] / plan['dt'])}), or lower insertion.batch_percent") from None
     for b, (types, centres) in enumerate(drawn, start=1):
         spheres = [{"type": int(t) + 1, "x": x, "y": y, "z": z} for t, (x, y, z) in zip(types, centres)]
-        out[f"batches/batch_{b}.lmp"] = render("lammps/batch.lmp.j2", b=b, n_batches=len(drawn), spheres=spheres,
-                                               classes=dist["classes"], density=plan["density"])
+        out[f"batches/batch_{b}.lmp"] = render("common/batch.lmp.j2", b=b, n_batches=len(drawn), spheres=spheres,
+                                               classes=dist["classes"], density=plan["density"],
+                                               groups=plan["engine"] == "lammps")
     return out
 
 
 def render_scene(scene_path, overrides=None, out=None, force: bool = False) -> Path:
-    """Render a scene's deck into ``out`` (deck, resolved scene, plan); nothing is run."""
+    """Render a scene's deck into ``out`` (deck, batch files, resolved scene, plan); nothing is run."""
     scene = load_scene(scene_path, overrides)
     plan = deck_plan(scene)
+    files = deck_files(scene, plan)  # everything is drawn and rendered before anything is written
     out = Path(out)
     if out.exists() and any(out.iterdir()) and not force:
         raise SievepackError(f"{out}: exists and is not empty; choose another directory or pass --force")
     out.mkdir(parents=True, exist_ok=True)
-    write_deck(out, scene, plan)
+    write_files(out, files)
     return out
 
 
+def deck_files(scene: Scene, plan: dict) -> dict[str, str]:
+    """Every file of a rendered deck, name -> text: in.deposit, batches/, plan.json, scene.resolved.toml."""
+    files = {"in.deposit": render_deck(plan)}
+    files.update(batch_files(plan))
+    files["plan.json"] = json.dumps({k: v for k, v in plan.items() if k != "contact"} |
+                                    {"contact": {"model": plan["contact"]["model"],
+                                                 "restitution": plan["contact"]["restitution"],
+                                                 "kn_matrix": plan["contact"]["kn_matrix"],
+                                                 "v_char": plan["contact"]["v_char"]}}, indent=2)
+    files["scene.resolved.toml"] = resolved_toml(scene)
+    return files
+
+
+def write_files(out: Path, files: dict[str, str]) -> None:
+    for name, text in files.items():
+        path = out / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+
+
 def write_deck(out: Path, scene: Scene, plan: dict) -> None:
-    (out / "in.deposit").write_text(render_deck(plan))
-    if plan["engine"] == "lammps":
-        (out / "batches").mkdir(exist_ok=True)
-        for name, text in batch_files(plan).items():
-            (out / name).write_text(text)
-    (out / "plan.json").write_text(json.dumps({k: v for k, v in plan.items() if k != "contact"} |
-                                              {"contact": {"model": plan["contact"]["model"],
-                                                           "restitution": plan["contact"]["restitution"],
-                                                           "kn_matrix": plan["contact"]["kn_matrix"],
-                                                           "v_char": plan["contact"]["v_char"]}}, indent=2))
-    (out / "scene.resolved.toml").write_text(resolved_toml(scene))
+    write_files(out, deck_files(scene, plan))
 
 
 def resolved_toml(scene: Scene) -> str:

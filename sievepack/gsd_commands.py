@@ -8,13 +8,14 @@ import numpy as np
 from gsd.convert import check_rule, convert
 from gsd.discrete import Discretisation, discretise, smallest_k
 from gsd.grading import grading_metrics
-from gsd.sample import sample_diameters, stratified_diameters
+from gsd.counts import smallest_n
+from gsd.sample import count_bound_pp, n_for_tolerance, sample_diameters, stratified_diameters
 from gsd.table import SieveTable, load_table
 from sievepack.distribution import liggghts_distribution
 from sievepack.errors import SievepackError
 
 
-def gsd_convert(table: SieveTable, rule: str = "paper") -> dict:
+def gsd_convert(table: SieveTable, rule: str = "uniform-diameter") -> dict:
     """Table 2 style: per sieve, size (m), percent passing by mass and by number, plus grading metrics."""
     out = convert(table, check_rule(rule))
     out["grading"] = {k: v for k, v in grading_metrics(table).items() if k != "sieves"}
@@ -44,6 +45,35 @@ def gsd_sample(table: SieveTable, n: int, seed: int, stratified: bool = False,
     if stratified:
         return stratified_diameters(table, n, seed, rule)
     return sample_diameters(table, n, seed, rule), None
+
+
+DEFAULT_TOLERANCES_PP = (5.0, 2.0, 1.0, 0.5)
+
+
+def sample_n_lines(table: SieveTable, n: int, rule: str, tolerances=None) -> list[str]:
+    """What whole spheres cost a stratified sample of this table: its bound at the sieves and the N each tolerance needs."""
+    check_rule(rule)
+    lines = [f"# whole spheres: a stratified sample of {n} is within {count_bound_pp(table, n, rule):.3g} pp of the "
+             f"table's mass passing at every sieve (spheres at their interval's mean mass)"]
+    for tol in tolerances or DEFAULT_TOLERANCES_PP:
+        lines.append(f"# for {tol:g} pp at the sieves: N >= {n_for_tolerance(table, tol, rule)}")
+    return lines
+
+
+def templates_n_lines(disc: Discretisation, table: SieveTable, tolerances=None) -> list[str]:
+    """The N each tolerance needs with these K classes (their discretisation error at the sieves comes on top)."""
+    retained = 100.0 - table.fines_percent
+    w = disc.diameters_m ** 3
+    disc_pp = float(disc.deviation_at_sieves_pp.max())
+    lines = []
+    for tol in tolerances or DEFAULT_TOLERANCES_PP:
+        if tol <= disc_pp:
+            lines.append(f"# for {tol:g} pp at the sieves: not reachable with {disc.k} classes "
+                         f"({disc_pp:.3g} pp from the classes alone); use more classes")
+            continue
+        need = smallest_n(disc.mass_weights, w, tol - disc_pp, retained)
+        lines.append(f"# for {tol:g} pp at the sieves: N >= {need} spheres with these {disc.k} classes")
+    return lines
 
 
 def write_radii(path: str | Path, diameters_m: np.ndarray) -> Path:

@@ -10,12 +10,13 @@ from __future__ import annotations
 import json
 import platform
 import subprocess
+import sys
 import time
 from datetime import datetime, timezone
 from pathlib import Path
 
 from sievepack import __version__
-from sievepack.deck import deck_plan, write_deck
+from sievepack.deck import deck_files, deck_plan, grading_warning, write_files
 from sievepack.engines import ENGINES
 from sievepack.errors import SievepackError
 from sievepack.logparse import BATCH_RE, CHECK_RE, LogSummary, parse_log
@@ -66,10 +67,14 @@ def run_scene(scene_path=None, overrides=None, out=None, np_ranks: int = 1, forc
     scene = load_scene(scene_path, overrides)
     plan = deck_plan(scene)
     engine = ENGINES[plan["engine"]]
+    warning = grading_warning(plan)
+    if warning:
+        print(f"sievepack: warning: {scene.source}: {warning}", file=sys.stderr)
     engine.executable()  # a missing solver is reported before anything is written
     run_dir = Path(out) if out else REPO / "runs" / scene.name
+    files = deck_files(scene, plan)  # a scene that cannot be drawn leaves no run directory behind
     run_dir = prepare_run_dir(run_dir, force)
-    write_deck(run_dir, scene, plan)
+    write_files(run_dir, files)
     if np_ranks < 1:
         raise SievepackError(f"--np must be at least 1, got {np_ranks}")
     cmd = engine.command(np_ranks, launcher)

@@ -97,9 +97,12 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
         "wall_poisson": (0.2, "float", _poisson, "box Poisson entry (ks/kn contribution of the walls)"),
         "wall_friction_deg": (0.0, "float", _friction, "box friction angle, degrees"),
         "damping": (0.2, "float", _unit_interval, "YADE local damping coefficient alpha (Table 1's force damping)"),
-        "damping_model": ("restitution", "choice:restitution|local", None,
-                          "restitution: contact dashpots with e = sqrt((1-alpha)/(1+alpha)); local: YADE's local damping "
-                          "itself, every force component scaled by (1 - alpha sign(f v)) (about 2x the cost per step)"),
+        "damping_model": ("local", "choice:local|restitution", None,
+                          "local (default): YADE's local damping itself, every force component scaled by "
+                          "(1 - alpha sign(f v)), no contact dashpots; LAMMPS also damps the torques (fix "
+                          "damping/cundall), LIGGGHTS only the forces (README, Damping). restitution: contact "
+                          "dashpots with e = sqrt((1-alpha)/(1+alpha)) instead, cheaper but partly crystalline "
+                          "on mono-sized spheres"),
         "stiffness_scale": (1.0, "float", _pos, "multiply E (and so every stiffness) by this factor"),
     },
     "contact": {

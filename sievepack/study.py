@@ -34,11 +34,11 @@ from pathlib import Path
 
 import numpy as np
 
+from sievepack.deck import THROUGHPUT_GUESS, plan_cost
 from sievepack.errors import USER_ERRORS, SievepackError
 from sievepack.scene import REPO, read_toml
 
 PAPER_RESULTS = REPO.parent / "shared" / "paper" / "paper-results.json"
-THROUGHPUT_GUESS = 1.0e7  # particle-steps per second per run, until a run of this study says better
 
 
 def load_study(path: str | Path, scale: str = "full") -> dict:
@@ -132,7 +132,7 @@ def estimate(study: dict) -> dict:
     for v in study["values"]:
         plan = _value_plan(study, v)
         spheres.append(plan["n"])
-        point_cost = _plan_cost(plan)
+        point_cost = plan_cost(plan)
         for s in study["seeds"]:
             done = point_result(study, v, s)
             if done:
@@ -147,11 +147,6 @@ def estimate(study: dict) -> dict:
 
 def _point_overrides(study: dict, v, s) -> list[str]:
     return study["set"] + [f"{study['key']}={_toml(v)}", f"insertion.seed={s}", f"scene.name={study['name']}"]
-
-
-def _plan_cost(plan: dict) -> float:
-    """Particle-steps of a deck plan up to twenty settling checks (most runs stop within them)."""
-    return plan["n"] * (plan["n_batches"] * plan["interval_steps"] + plan["fall_steps"] + 20 * plan["check_every"])
 
 
 def _value_plan(study: dict, v) -> dict:
@@ -197,7 +192,7 @@ def emit_slurm(path, scale: str = "full", np_ranks: int = 1) -> Path:
                         "scene_source": scene.source, "scene": scene.values, "seed": s, "host": "slurm"}
             (run_dir / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))
             lines.append(f"{point} {solver} {engine.log}")
-            longest = max(longest, _plan_cost(plan) / rate)
+            longest = max(longest, plan_cost(plan) / rate)
     if not lines:
         raise SievepackError(f"{out}: every point of {study['name']} is complete already; nothing to submit")
     (out / "points.txt").write_text("\n".join(lines) + "\n")

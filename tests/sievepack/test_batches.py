@@ -1,10 +1,11 @@
-"""Pre-drawn batches (LAMMPS engine): overlap-free, inside the region, sizes by number fraction."""
+"""Pre-drawn batches (both engines): overlap-free, inside the region, exactly the planned class counts."""
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sievepack.batches import draw_batches, place_batch
+from gsd.counts import batch_counts
+from sievepack.batches import place_batch, place_batches
 from sievepack.errors import SievepackError
 
 
@@ -13,9 +14,10 @@ from sievepack.errors import SievepackError
 def test_batches_are_overlap_free_and_inside_the_region(seed, ratio, n):
     radii = np.array([0.01 / ratio, 0.01])
     region = (0.01, 0.29, 0.01, 0.29, 0.5, 0.6)
-    batches = draw_batches(n, 40, radii, [0.7, 0.3], region, seed)
-    assert sum(len(t) for t, _ in batches) == n
-    assert all(len(t) == 40 for t, _ in batches[:-1])
+    fine = int(round(0.7 * n))
+    sizes = [40] * (n // 40) + ([n % 40] if n % 40 else [])
+    batches = place_batches(batch_counts([fine, n - fine], sizes), radii, region, seed)
+    assert [len(t) for t, _ in batches] == sizes
     for types, centres in batches:
         r = radii[types]
         lo, hi = np.array(region[0::2]), np.array(region[1::2])
@@ -25,10 +27,11 @@ def test_batches_are_overlap_free_and_inside_the_region(seed, ratio, n):
         assert gap.min() >= 0.0
 
 
-def test_class_shares_follow_the_number_fractions():
-    types = np.concatenate([t for t, _ in draw_batches(4000, 500, [0.002, 0.004], [0.8, 0.2],
-                                                        (0, 0.5, 0, 0.5, 1.0, 1.2), 7)])
-    assert np.mean(types == 0) == pytest.approx(0.8, abs=0.02)
+def test_every_batch_holds_exactly_its_planned_classes():
+    plan = batch_counts([3200, 790, 10], [500] * 8)
+    batches = place_batches(plan, [0.002, 0.004, 0.008], (0, 0.5, 0, 0.5, 1.0, 1.2), 7)
+    for row, (types, _) in zip(plan, batches):
+        assert np.bincount(types, minlength=3).tolist() == row.tolist()
 
 
 def test_a_region_too_full_is_refused_with_advice():

@@ -3,6 +3,7 @@ import os
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from sievepack.deck import deck_plan, render_deck, render_scene
@@ -60,11 +61,36 @@ def test_no_unrequested_physics_or_per_step_output():
         assert not any(re.match(r"dump\s", c) and "${final_step}" not in c for c in cmds)
 
 
-def test_graded_soil_gets_one_type_per_class_and_a_wall_type():
+def test_graded_soil_gets_one_type_per_class_and_a_wall_type(tmp_path):
     plan = deck_plan(load_scene(*SCENES["table2-demo"]))
     text = render_deck(plan)
-    assert text.count("particletemplate/sphere") == plan["k"]
     assert f"create_box      {plan['k'] + 1} domain" in text
+    assert not any("insert/" in c or "particledistribution" in c for c in commands(text))  # no insertion by chance
+    out = render_scene(*SCENES["table2-demo"], tmp_path / "d")
+    created = [ln.split()[1] for f in sorted((out / "batches").glob("batch_*.lmp"))
+               for ln in f.read_text().splitlines() if ln.startswith("create_atoms")]
+    assert np.bincount(np.array(created, int), minlength=plan["k"] + 1)[1:].tolist() == plan["grading"]["class_counts"]
+
+
+def test_every_class_is_in_every_batch_in_proportion():
+    plan = deck_plan(load_scene(*SCENES["table2-demo"]))
+    per = np.array(plan["grading"]["batch_class_counts"])
+    counts = np.array(plan["grading"]["class_counts"])
+    assert np.all(counts >= 1) and counts.sum() == plan["n"]
+    done = np.cumsum(per.sum(axis=1))
+    assert np.abs(np.cumsum(per, axis=0) - np.outer(done / plan["n"], counts)).max() < 1.5
+
+
+def test_local_damping_is_native_in_lammps_and_an_extra_force_in_liggghts():
+    lig = commands(deck_of("small"))
+    lmp = commands(render_deck(deck_plan(load_scene(SCENES["small"][0], ["engine.name=lammps"]))))
+    assert any(re.match(r"fix\s+local_damping all addforce v_dfx v_dfy v_dfz$", c) for c in lig)
+    assert any(re.match(r"fix\s+local_damping all damping/cundall 0.2 0.2$", c) for c in lmp)
+    # the damping fix must come after gravity and the walls, so it sees the whole force
+    names = [c.split()[1] for c in lmp if c.startswith("fix")]
+    assert names.index("local_damping") > max(names.index("gravity"), *(i for i, n in enumerate(names) if n.startswith("w_")))
+    dashpots = [c for c in lmp if c.startswith("pair_coeff")]
+    assert all(c.split()[5] == "0" for c in dashpots)  # no contact dashpot besides local damping (gamma_n = 0)
 
 
 def test_unsafe_time_step_refused_with_the_safe_value():

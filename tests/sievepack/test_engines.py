@@ -80,11 +80,18 @@ def test_lammps_deck_holds_pre_drawn_batches(tmp_path):
 @pytest.mark.parametrize("overrides, message", [
     (["contact.model=hooke"], "use contact.model = 'hooke/stiffness'"),
     (["output.vtk=true"], "paraview.vtk is written"),
-    (["insertion.interval_steps=50"], "must fall clear of the insertion region"),
 ])
 def test_what_the_lammps_engine_cannot_do_is_refused(overrides, message):
     with pytest.raises(SievepackError, match=message):
         deck_plan(load_scene(REPO / "scenes" / "small.toml", ["engine.name=lammps"] + overrides))
+
+
+def test_batches_piling_up_in_the_region_are_refused_by_either_engine(tmp_path):
+    for engine in ("liggghts", "lammps"):
+        with pytest.raises(SievepackError, match="no room left for it: set insertion.interval_s"):
+            render_scene(REPO / "scenes" / "small.toml", [f"engine.name={engine}", "insertion.interval_steps=50"],
+                         tmp_path / engine)
+        assert not (tmp_path / engine).exists()
 
 
 @pytest.mark.solver

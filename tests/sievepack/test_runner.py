@@ -87,12 +87,20 @@ def test_never_stable_is_reported_with_exit_code_3(tmp_path, capsys):
     assert json.loads((tmp_path / "u" / "metrics.json").read_text())["stable"] is False
 
 
-def test_short_batches_are_reported(tmp_path):
-    # One dense batch: LIGGGHTS inserts what fits and tops up at the next insertion step.
+def test_one_dense_batch_is_inserted_whole(tmp_path):
+    # Batches are drawn before the run, so even one batch of every sphere at solid fraction 0.3 arrives whole.
     result = run_scene(SMALL_SCENE, ["insertion.batch_percent=100", "insertion.volume_fraction=0.3"],
                        out=tmp_path / "s", progress=False)
-    assert result["n_particles"] == 300
-    assert any("Less insertions than requested" in w for w in result["insertion_warnings"])
+    assert result["n_particles"] == 300 and result["batches"] == 1
+
+
+def test_a_batch_with_no_room_is_refused_before_anything_is_written(tmp_path, capsys):
+    # Batches 50 steps apart pile up in the insertion region until the next one cannot be placed.
+    code = main(["run", str(SMALL_SCENE), "--set", "insertion.interval_steps=50", "--out", str(tmp_path / "r"),
+                 "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and "set insertion.interval_s >=" in err and "Traceback" not in err
+    assert not (tmp_path / "r").exists()
 
 
 def test_missing_spheres_fail_the_run(small_run, tmp_path):

@@ -1,0 +1,70 @@
+"""Bond order (freud): a crystal reads solid-like, a random packing does not, a thin bed has no core value."""
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from postproc.order import CORE_WARNING_FRACTION, order_metrics
+
+
+def fcc(cells: int, a: float = 1.0) -> np.ndarray:
+    base = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
+    grid = np.array([[i, j, k] for i in range(cells) for j in range(cells) for k in range(cells)], float)
+    return ((grid[:, None, :] + base[None]) * a).reshape(-1, 3)
+
+
+def random_packing(n: int, radius: float, size: float, seed: int) -> np.ndarray:
+    """Random sequential addition of hard spheres, up to 100 n tries."""
+    rng = np.random.default_rng(seed)
+    pts = np.empty((n, 3))
+    count = 0
+    for p in rng.random((100 * n, 3)) * size:
+        if count == 0 or np.min(np.sum((pts[:count] - p) ** 2, axis=1)) >= (2 * radius) ** 2:
+            pts[count] = p
+            count += 1
+            if count == n:
+                break
+    return pts[:count]
+
+
+def test_fcc_crystal_is_all_solid_like():
+    pts = fcc(6)
+    r = np.full(len(pts), 1 / np.sqrt(8))  # touching spheres: d = a / sqrt(2)
+    m = order_metrics(pts, r, core_box=((1, 4), (1, 4), (1, 4)))
+    assert m["solid_fraction_core"] == 1.0 and m["solid_fraction"] > 0.9
+    assert m["q6_mean_core"] == pytest.approx(0.575, abs=0.01)  # Steinhardt q6 of FCC
+    assert "partly crystalline" in m["warning"]
+
+
+def test_periodic_sides_make_every_crystal_sphere_solid_like():
+    pts = fcc(5)
+    m = order_metrics(pts, np.full(len(pts), 1 / np.sqrt(8)), lengths=(5.0, 5.0))
+    assert m["solid_fraction"] == 1.0
+
+
+def test_random_packing_is_not_solid_like():
+    pts = random_packing(800, 0.5, 11.0, 3)  # solid fraction 0.31, near the RSA limit of 0.38
+    r = np.full(len(pts), 0.5)
+    m = order_metrics(pts, r, core_box=((2, 9), (2, 9), (2, 9)))
+    assert m["n_core"] > 100
+    assert m["solid_fraction_core"] < 0.01 and m["solid_fraction"] < 0.01
+    assert "warning" not in m
+
+
+def test_a_jittered_crystal_loses_its_order_gradually():
+    rng = np.random.default_rng(1)
+    pts = fcc(6)
+    r = np.full(len(pts), 1 / np.sqrt(8))
+    core = ((1, 4), (1, 4), (1, 4))
+    fractions = [order_metrics(pts + rng.normal(0, s, pts.shape), r, core)["solid_fraction_core"]
+                 for s in (0.02, 0.08, 0.2)]
+    assert fractions[0] > 0.95 and fractions[2] < 0.1 and fractions[0] >= fractions[1] >= fractions[2]
+
+
+def test_no_core_box_means_no_core_value_with_the_reason():
+    pts = fcc(3)
+    m = order_metrics(pts, np.full(len(pts), 1 / np.sqrt(8)), core_box=None)
+    assert m["solid_fraction_core"] is None and m["q6_mean_core"] is None and "bed too thin" in m["core_note"]
+
+
+def test_warning_threshold_is_five_percent():
+    assert CORE_WARNING_FRACTION == 0.05
