@@ -34,7 +34,9 @@ def class_counts(m, w, n: int) -> np.ndarray:
     spheres that brings the cumulative mass closest to the target's cumulative share of M,
     so each boundary is off by at most half a sphere of its class. M is found by bisection
     so the counts add up to n; single-sphere moves between classes then lower the worst
-    cumulative error further while any does.
+    cumulative error further while any does, each class staying within a factor 2 of its
+    expected number (n m_k/w_k normalised): a specimen too small for its grading keeps the
+    grading's number distribution rather than trading its fines for a better mass fit.
     """
     m = np.asarray(m, float)
     w = np.asarray(w, float)
@@ -62,11 +64,16 @@ def class_counts(m, w, n: int) -> np.ndarray:
         else:
             hi_m = mid
     counts = diffuse(hi_m)
+    expected = np.where(live, m / w, 0.0)
+    expected *= n / expected.sum()
+    lo = np.where(live, np.maximum(1, np.floor(expected / 2)), 0).astype(np.int64)
+    hi = np.where(live, np.maximum(1, np.ceil(2 * expected)), 0).astype(np.int64)
+    counts = np.clip(counts, lo, hi)
     while counts.sum() > n:
-        counts[_best_step(counts, w, m, live & (counts > 1), -1)] -= 1
+        counts[_best_step(counts, w, m, live & (counts > lo), -1)] -= 1
     while counts.sum() < n:
-        counts[_best_step(counts, w, m, live, +1)] += 1
-    return _improve(counts, w, m, live)
+        counts[_best_step(counts, w, m, live & (counts < hi), +1)] += 1
+    return _improve(counts, w, m, live, lo, hi)
 
 
 def _errors_after(counts: np.ndarray, w: np.ndarray, m: np.ndarray, delta: np.ndarray) -> np.ndarray:
@@ -82,8 +89,9 @@ def _best_step(counts, w, m, allowed, step) -> int:
     return int(np.argmin(errs))
 
 
-def _improve(counts: np.ndarray, w: np.ndarray, m: np.ndarray, live: np.ndarray) -> np.ndarray:
-    """Single-sphere moves i -> j (never emptying a class) while one lowers the worst error."""
+def _improve(counts: np.ndarray, w: np.ndarray, m: np.ndarray, live: np.ndarray, lo: np.ndarray,
+             hi: np.ndarray) -> np.ndarray:
+    """Single-sphere moves i -> j (counts kept within [lo, hi]) while one lowers the worst error."""
     k = len(counts)
     src, dst = np.meshgrid(np.arange(k), np.arange(k), indexing="ij")
     src, dst = src.ravel(), dst.ravel()
@@ -94,7 +102,8 @@ def _improve(counts: np.ndarray, w: np.ndarray, m: np.ndarray, live: np.ndarray)
     delta[np.arange(len(src)), dst] += 1
     best = passing_error(counts, w, m)
     for _ in range(20 * k):
-        errs = np.where(counts[src] > 1, _errors_after(counts, w, m, delta), np.inf)
+        ok = (counts[src] > lo[src]) & (counts[dst] < hi[dst])
+        errs = np.where(ok, _errors_after(counts, w, m, delta), np.inf)
         i = int(np.argmin(errs)) if len(errs) else 0
         if not len(errs) or errs[i] >= best - 1e-15:
             break

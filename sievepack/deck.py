@@ -255,7 +255,17 @@ def _grading_plan(sizes: SizeClasses, n: int, batch: int, n_batches: int, g_tol:
     else:
         counts = largest_remainder(sizes.number_fractions * n, n)
     sizes_per_batch = [batch] * (n_batches - 1) + [n - batch * (n_batches - 1)]
-    out = {"class_counts": counts.tolist(), "batch_class_counts": batch_counts(counts, sizes_per_batch).tolist()}
+    per = batch_counts(counts, sizes_per_batch)
+    if per[0, 0] == 0:
+        # LIGGGHTS refuses a granular system whose atom types do not start from 1 ("Atom types must
+        # start from 1"), so the first batch trades one sphere for one of the finest class.
+        later = int(np.flatnonzero(per[:, 0])[0])
+        common = int(np.argmax(per[0]))
+        per[0, 0] += 1
+        per[0, common] -= 1
+        per[later, 0] -= 1
+        per[later, common] += 1
+    out = {"class_counts": counts.tolist(), "batch_class_counts": per.tolist()}
     if sizes.table is not None:
         retained = 100.0 - sizes.table.fines_percent
         count_pp = passing_error(counts, w, sizes.mass_fractions) * retained
@@ -293,8 +303,8 @@ def batch_files(plan: dict) -> dict[str, str]:
         drawn = place_batches(plan["grading"]["batch_class_counts"], radii, region, ins["seed"], interval_s,
                               plan["fall_accel"])
     except SievepackError as exc:
-        if interval_s >= plan["clearance_s"]:
-            raise
+        if interval_s >= plan["clearance_s"] or "earlier batches" not in str(exc):
+            raise SievepackError(f"{plan['source']}: {exc}") from None
         raise SievepackError(
             f"{plan['source']}: {exc}. Each batch takes {plan['clearance_s']:.4g} s to fall clear of the insertion "
             f"region and a new one comes every {interval_s:.4g} s, so there is no room left for it: set "

@@ -31,6 +31,9 @@ def test_report_quotes_the_same_numbers_as_metrics_json(small_run):
         value = lookup(metrics, key)
         if isinstance(value, dict):  # the RDF rows quote r/d of the peak in their value column
             value = value["r_over_d"]
+        if value is None and shown.strip() == "n/a":  # not applicable to this specimen: the row says why
+            assert "not applicable:" in next(line for line in text.splitlines() if f"`{key}`" in line), key
+            continue
         assert shown.strip() == fmt(value), key
     for picture in re.findall(r"!\[[^]]*\]\(([^)]+)\)", text):
         assert (out / picture).exists(), picture

@@ -26,8 +26,9 @@ CASES = {
     # 164 diameters of fall (the paper's upper end) for 4 mm spheres.
     "tall-drop": (SMALL_SCENE, ["gsd.radius=0.002", "box.width=0.04", "box.depth=0.04",
                                 "insertion.drop_height=0.656", "insertion.interval_steps=4000"]),
-    # 1 GPa spheres: the chosen time step shrinks with the stiffness.
-    "stiff": (SMALL_SCENE, ["material.youngs_modulus=1e9"]),
+    # 1 GPa spheres: the chosen time step shrinks with the stiffness (the interval is kept at 0.15 s,
+    # else 2000 steps would be 0.015 s and the batches would pile up in the insertion region).
+    "stiff": (SMALL_SCENE, ["material.youngs_modulus=1e9", "insertion.interval_steps=20000"]),
     # 20 % batches landing all at once.
     "big-batches": (SMALL_SCENE, ["insertion.batch_percent=20"]),
     # r = 0.1 mm: masses of 1e-8 kg and time steps of 1e-7 s.

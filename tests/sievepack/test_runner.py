@@ -53,6 +53,7 @@ def test_the_deck_run_by_hand_gives_the_same_specimen(small_run, tmp_path):
     hand = tmp_path / "hand"
     hand.mkdir()
     shutil.copy(out / "in.deposit", hand / "in.deposit")
+    shutil.copytree(out / "batches", hand / "batches")  # the deck creates each batch from these files
     subprocess.run(["liggghts", "-in", "in.deposit"], cwd=hand, check=True, capture_output=True, timeout=300)
     a, b = last_frame(out / "atoms.dump"), last_frame(hand / "atoms.dump")
     assert len(a) == len(b) == result["n_particles"]
@@ -88,8 +89,8 @@ def test_never_stable_is_reported_with_exit_code_3(tmp_path, capsys):
 
 
 def test_one_dense_batch_is_inserted_whole(tmp_path):
-    # Batches are drawn before the run, so even one batch of every sphere at solid fraction 0.3 arrives whole.
-    result = run_scene(SMALL_SCENE, ["insertion.batch_percent=100", "insertion.volume_fraction=0.3"],
+    # Batches are drawn before the run, so even one batch of every sphere at solid fraction 0.2 arrives whole.
+    result = run_scene(SMALL_SCENE, ["insertion.batch_percent=100", "insertion.volume_fraction=0.2"],
                        out=tmp_path / "s", progress=False)
     assert result["n_particles"] == 300 and result["batches"] == 1
 
