@@ -34,7 +34,8 @@ def class_counts(m, w, n: int) -> np.ndarray:
     spheres that brings the cumulative mass closest to the target's cumulative share of M,
     so each boundary is off by at most half a sphere of its class. M is found by bisection
     so the counts add up to n; single-sphere moves between classes then lower the worst
-    cumulative error further while any does, each class staying within a factor 2 of its
+    cumulative error further while any does (also from the rounded expected numbers, keeping
+    the better of the two), each class staying within a factor 2 of its
     expected number (n m_k/w_k normalised): a specimen too small for its grading keeps the
     grading's number distribution rather than trading its fines for a better mass fit.
     """
@@ -68,12 +69,19 @@ def class_counts(m, w, n: int) -> np.ndarray:
     expected *= n / expected.sum()
     lo = np.where(live, np.maximum(1, np.floor(expected / 2)), 0).astype(np.int64)
     hi = np.where(live, np.maximum(1, np.ceil(2 * expected)), 0).astype(np.int64)
-    counts = np.clip(counts, lo, hi)
-    while counts.sum() > n:
-        counts[_best_step(counts, w, m, live & (counts > lo), -1)] -= 1
-    while counts.sum() < n:
-        counts[_best_step(counts, w, m, live & (counts < hi), +1)] += 1
-    return _improve(counts, w, m, live, lo, hi)
+    # Single-sphere moves can stop in a local optimum, so the rounded expected numbers are a second start.
+    starts = [counts, largest_remainder(expected, n)]
+    best = None
+    for c in starts:
+        c = np.clip(c, lo, hi)
+        while c.sum() > n:
+            c[_best_step(c, w, m, live & (c > lo), -1)] -= 1
+        while c.sum() < n:
+            c[_best_step(c, w, m, live & (c < hi), +1)] += 1
+        c = _improve(c, w, m, live, lo, hi)
+        if best is None or passing_error(c, w, m) < passing_error(best, w, m):
+            best = c
+    return best
 
 
 def _errors_after(counts: np.ndarray, w: np.ndarray, m: np.ndarray, delta: np.ndarray) -> np.ndarray:

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gsd.convert import check_rule
+from gsd.counts import class_counts, passing_error
 from gsd.curve import TargetCurve, mass_quantile
 from gsd.errors import GsdInputError
 from gsd.table import SieveTable
@@ -53,6 +54,18 @@ class Discretisation:
     @property
     def atom_types(self) -> np.ndarray:
         return np.arange(1, self.k + 1)
+
+    def counts(self, n: int) -> np.ndarray:
+        """Whole spheres per class for an n-sphere specimen (gsd.counts.class_counts)."""
+        return class_counts(self.mass_weights, self.diameters_m ** 3, n)
+
+    def count_error_pp(self, counts: np.ndarray, retained_percent: float) -> float:
+        """Worst mass-passing error at the class boundaries that these whole-sphere counts make, pp."""
+        return passing_error(np.asarray(counts), self.diameters_m ** 3, self.mass_weights) * retained_percent
+
+    def bound_at_sieves_pp(self, n: int, retained_percent: float) -> float:
+        """What an n-sphere run of these classes can be off by at the sieves: classes plus whole spheres, pp."""
+        return float(self.deviation_at_sieves_pp.max()) + self.count_error_pp(self.counts(n), retained_percent)
 
     def report(self) -> dict:
         return {

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from gsd.convert import mean_cubed_diameter, number_fractions, within_shape
-from gsd.counts import class_counts, largest_remainder, passing_bound_pp, smallest_n
+from gsd.counts import class_counts, largest_remainder, passing_bound_pp
 from gsd.errors import GsdInputError
 from gsd.table import SieveTable
 
@@ -68,13 +68,6 @@ def count_bound_pp(table: SieveTable, n: int, rule: str = "uniform-diameter") ->
     m = table.interval_mass_fractions
     live = m > 0
     return passing_bound_pp(m[live], _interval_masses(table, rule)[live], n, 100.0 - table.fines_percent)
-
-
-def n_for_tolerance(table: SieveTable, tolerance_pp: float, rule: str = "uniform-diameter") -> int:
-    """The smallest N whose :func:`count_bound_pp` meets ``tolerance_pp`` (see gsd.counts.smallest_n)."""
-    m = table.interval_mass_fractions
-    live = m > 0
-    return smallest_n(m[live], _interval_masses(table, rule)[live], tolerance_pp, 100.0 - table.fines_percent)
 
 
 def stratified_diameters(table: SieveTable, n: int, rng: np.random.Generator | int,

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from sievepack import __version__
-from gsd.counts import batch_counts, class_counts, largest_remainder, passing_error, smallest_n
+from gsd.counts import batch_counts, largest_remainder, smallest_n
 from sievepack.batches import batch_clearance_time, place_batches
 from sievepack.distribution import distribution_context
 from sievepack.errors import SievepackError
@@ -245,13 +245,13 @@ def _lammps_context(scene: Scene, tables) -> dict:
 def _grading_plan(sizes: SizeClasses, n: int, batch: int, n_batches: int, g_tol: float) -> dict:
     """Whole-sphere counts per class and per batch, and the grading error at the sieves they allow.
 
-    Classes from a sieve table get the counts of gsd.counts.class_counts (mass passing closest to
+    Classes from a sieve table get the counts of Discretisation.counts (mass passing closest to
     the table's); a mix keeps its number fractions (largest remainder). Every batch carries its
     share of every class (gsd.counts.batch_counts).
     """
     w = sizes.radii ** 3
     if sizes.table is not None:
-        counts = class_counts(sizes.mass_fractions, w, n)
+        counts = sizes.discretisation.counts(n)
     else:
         counts = largest_remainder(sizes.number_fractions * n, n)
     sizes_per_batch = [batch] * (n_batches - 1) + [n - batch * (n_batches - 1)]
@@ -268,7 +268,7 @@ def _grading_plan(sizes: SizeClasses, n: int, batch: int, n_batches: int, g_tol:
     out = {"class_counts": counts.tolist(), "batch_class_counts": per.tolist()}
     if sizes.table is not None:
         retained = 100.0 - sizes.table.fines_percent
-        count_pp = passing_error(counts, w, sizes.mass_fractions) * retained
+        count_pp = sizes.discretisation.count_error_pp(counts, retained)
         disc_pp = sizes.fidelity.get("max_deviation_at_sieves_pp", 0.0)
         out.update({"count_bound_pp": count_pp, "discretisation_at_sieves_pp": disc_pp,
                     "bound_at_sieves_pp": count_pp + disc_pp, "tolerance_pp": g_tol})

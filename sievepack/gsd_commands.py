@@ -9,10 +9,11 @@ from gsd.convert import check_rule, convert
 from gsd.discrete import Discretisation, discretise, smallest_k
 from gsd.grading import grading_metrics
 from gsd.counts import smallest_n
-from gsd.sample import count_bound_pp, n_for_tolerance, sample_diameters, stratified_diameters
+from gsd.sample import count_bound_pp, sample_diameters, stratified_diameters
 from gsd.table import SieveTable, load_table
 from sievepack.distribution import liggghts_distribution
 from sievepack.errors import SievepackError
+from sievepack.scene import SCHEMA
 
 
 def gsd_convert(table: SieveTable, rule: str = "uniform-diameter") -> dict:
@@ -51,13 +52,14 @@ DEFAULT_TOLERANCES_PP = (5.0, 2.0, 1.0, 0.5)
 
 
 def sample_n_lines(table: SieveTable, n: int, rule: str, tolerances=None) -> list[str]:
-    """What whole spheres cost a stratified sample of this table: its bound at the sieves and the N each tolerance needs."""
+    """What whole spheres cost: this sample's bound at the sieves, a run's, and the N each tolerance needs."""
     check_rule(rule)
+    run_k = smallest_k(table, SCHEMA["gsd"]["tolerance"][0], rule)
     lines = [f"# whole spheres: a stratified sample of {n} is within {count_bound_pp(table, n, rule):.3g} pp of the "
-             f"table's mass passing at every sieve (spheres at their interval's mean mass)"]
-    for tol in tolerances or DEFAULT_TOLERANCES_PP:
-        lines.append(f"# for {tol:g} pp at the sieves: N >= {n_for_tolerance(table, tol, rule)}")
-    return lines
+             f"table's mass passing at every sieve (spheres at their interval's mean mass)",
+             f"# a run of {n} spheres (the default {run_k.k} classes) deposits within "
+             f"{run_k.bound_at_sieves_pp(n, 100.0 - table.fines_percent):.3g} pp of it at every sieve"]
+    return lines + templates_n_lines(run_k, table, tolerances)
 
 
 def templates_n_lines(disc: Discretisation, table: SieveTable, tolerances=None) -> list[str]:
@@ -72,7 +74,7 @@ def templates_n_lines(disc: Discretisation, table: SieveTable, tolerances=None) 
                          f"({disc_pp:.3g} pp from the classes alone); use more classes")
             continue
         need = smallest_n(disc.mass_weights, w, tol - disc_pp, retained)
-        lines.append(f"# for {tol:g} pp at the sieves: N >= {need} spheres with these {disc.k} classes")
+        lines.append(f"# for {tol:g} pp at the sieves: a run needs N >= {need} spheres with these {disc.k} classes")
     return lines
 
 

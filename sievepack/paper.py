@@ -214,10 +214,12 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
         for r in summary:
             cells = [f"{_fmt(r[m + '_mean'], '.4g')} +- {_fmt(r[m + '_std'], '.2g')}" for m in study["metrics"]]
             lines.append(f"| {r['value']} | " + " | ".join(cells) + f" | {r['stable']}/{r['runs']} |")
-            for metric, ref in ((m, r[m + "_paper"]) for m in study["metrics"]):
-                if ref is not None:
-                    comparison.append((study["name"], metric, r["value"], ref, r[metric + "_mean"],
-                                       r[metric + "_std"], r[metric + "_diff"]))
+            if any(r[m + "_paper"] is not None for m in study["metrics"]):
+                # Where the paper printed a value, every quantity of the point is set beside it.
+                for metric in study["metrics"]:
+                    comparison.append((study["name"], metric, r["value"], r[metric + "_paper"], r[metric + "_mean"],
+                                       r[metric + "_std"], r[metric + "_diff"],
+                                       study["definitions"].get(metric, "README, Metrics")))
         if name == "count" and book["done"]:
             png = rdf_overlay_plot(out / "study-count-rdf.png", _rdf_curves(study))
             lines += ["", f"![g(r) per N]({png.name})", "",
@@ -253,10 +255,14 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
             *(["**Quick scale:** every scene is shrunk (a few hundred spheres, a small box), so these numbers "
                "check the pipeline and are not comparable with the paper's.", ""] if scale == "quick" else []),
             "## Ours against the paper's printed values", "",
-            "| study | quantity | value | paper | ours (mean +- std) | difference |", "|---|---|---|---|---|---|"]
-    for st, metric, value, ref, mean, std, diff in comparison:
-        head.append(f"| {st} | {metric} | {value} | {ref:.4g} | {_fmt(mean, '.4g')} +- {_fmt(std, '.2g')} | "
-                    f"{_fmt(diff, '+.3f')} |")
+            "Where the paper printed a value, every quantity of that point is listed; 'n/a' marks a quantity "
+            "the paper prints no value of.", "",
+            "| study | quantity | value | paper | ours (mean +- std) | difference | definition |",
+            "|---|---|---|---|---|---|---|"]
+    for st, metric, value, ref, mean, std, diff, definition in comparison:
+        shown_ref = "n/a" if ref is None else f"{ref:.4g}"
+        head.append(f"| {st} | `{metric}` | {value} | {shown_ref} | {_fmt(mean, '.4g')} +- {_fmt(std, '.2g')} | "
+                    f"{_fmt(diff, '+.3f') or 'n/a'} | {definition} |")
     head += ["", COMMON_NOTES, "Definitions of every column: README, Metrics. Every point and seed: "
              "[points.csv](points.csv).", ""]
     notes = out / "notes.md"  # hand-written notes on this build (how it was run), kept across rebuilds

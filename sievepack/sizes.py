@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gsd.discrete import discretise, smallest_k
+from gsd.discrete import Discretisation, discretise, smallest_k
 from gsd.table import SieveTable, load_table, table_from_rows
 from sievepack.scene import Scene, resolve_path
 
@@ -21,6 +21,7 @@ class SizeClasses:
     source: str
     table: SieveTable | None = None
     fidelity: dict = field(default_factory=dict)
+    discretisation: Discretisation | None = None  # the K classes of a sieve table, at the table's scale
 
     @property
     def k(self) -> int:
@@ -46,7 +47,7 @@ def size_classes(scene: Scene) -> SizeClasses:
             table = table_from_rows(g["rows"], f"{scene.source}: gsd.rows", units=g["units"], normalize=g["normalize"])
         disc = discretise(table, g["classes"], g["rule"]) if g["classes"] else smallest_k(table, g["tolerance"], g["rule"])
         fidelity = disc.report() | {"size_scale": g["scale"]}
-        return SizeClasses(disc.radii_m * g["scale"], disc.number_weights, table.source, table, fidelity)
+        return SizeClasses(disc.radii_m * g["scale"], disc.number_weights, table.source, table, fidelity, disc)
     if g["mix_radii"] is not None:
         order = np.argsort(g["mix_radii"])
         radii = np.asarray(g["mix_radii"])[order]

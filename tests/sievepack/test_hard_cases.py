@@ -56,6 +56,12 @@ def test_hard_case_stays_stable(name, tmp_path):
         smaller = np.minimum(r[[index[int(i)] for i in contacts["id1"]]], r[[index[int(i)] for i in contacts["id2"]]])
         assert np.max(contacts["delta"] / smaller) < 0.05
     plan = json.loads((out / "plan.json").read_text())
+    # Exactly the planned spheres of every class, so the grading error is the one the counts allow.
+    types = np.bincount(atoms["type"].astype(int), minlength=plan["k"] + 1)[1:]
+    assert types.tolist() == plan["grading"]["class_counts"] and np.all(types >= 1)
+    if "bound_at_sieves_pp" in plan["grading"]:
+        assert result["grading_max_deviation_pp"] <= plan["grading"]["bound_at_sieves_pp"] + 1e-6  # radii as dumped
+        assert result["gsd"]["bound_at_sieves_pp"] == plan["grading"]["bound_at_sieves_pp"]
     history = parse_log((out / "stdout.txt").read_text()).history
     all_in = plan["n_batches"] * plan["interval_steps"]
     ke_all_in = [h[3] for h in history if h[0] >= all_in][0]
