@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gsd.convert import check_rule
-from gsd.counts import class_counts, passing_error
+from gsd.counts import class_counts, passing_error, smallest_n
 from gsd.curve import TargetCurve, mass_quantile
 from gsd.errors import GsdInputError
 from gsd.table import SieveTable
@@ -66,6 +66,13 @@ class Discretisation:
     def bound_at_sieves_pp(self, n: int, retained_percent: float) -> float:
         """What an n-sphere run of these classes can be off by at the sieves: classes plus whole spheres, pp."""
         return float(self.deviation_at_sieves_pp.max()) + self.count_error_pp(self.counts(n), retained_percent)
+
+    def n_for(self, tolerance_pp: float, retained_percent: float) -> int | None:
+        """The smallest N whose run meets ``tolerance_pp`` at the sieves; None if the classes alone miss it."""
+        disc_pp = float(self.deviation_at_sieves_pp.max())
+        if tolerance_pp <= disc_pp:
+            return None
+        return smallest_n(self.mass_weights, self.diameters_m ** 3, tolerance_pp - disc_pp, retained_percent)
 
     def report(self) -> dict:
         return {

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from sievepack import __version__
-from gsd.counts import batch_counts, largest_remainder, smallest_n
+from gsd.counts import batch_counts, largest_remainder
 from sievepack.batches import batch_clearance_time, place_batches
 from sievepack.distribution import distribution_context
 from sievepack.errors import SievepackError
@@ -206,9 +206,12 @@ def plan_cost(plan: dict, n: int | None = None) -> float:
 def grading_warning(plan: dict) -> str | None:
     """One sentence when the plan's N cannot meet gsd.tolerance at the sieves: the N it needs and its cost."""
     g = plan["grading"]
+    if g.get("meets_tolerance", True):
+        return None
     need = g.get("n_for_tolerance")
     if need is None:
-        return None
+        return (f"the {plan['k']} size classes alone are {g['discretisation_at_sieves_pp']:.3g} pp off the table "
+                f"at a sieve, above gsd.tolerance = {g['tolerance_pp']:g} pp, whatever N; raise gsd.classes")
     cost = plan_cost(plan, need) / THROUGHPUT_GUESS
     return (f"with {plan['n']} spheres the mass passing at the sieves can be off by up to "
             f"{g['bound_at_sieves_pp']:.3g} pp, above gsd.tolerance = {g['tolerance_pp']:g} pp; "
@@ -272,9 +275,9 @@ def _grading_plan(sizes: SizeClasses, n: int, batch: int, n_batches: int, g_tol:
         disc_pp = sizes.fidelity.get("max_deviation_at_sieves_pp", 0.0)
         out.update({"count_bound_pp": count_pp, "discretisation_at_sieves_pp": disc_pp,
                     "bound_at_sieves_pp": count_pp + disc_pp, "tolerance_pp": g_tol})
-        if count_pp + disc_pp > g_tol:
-            need = smallest_n(sizes.mass_fractions, w, max(g_tol - disc_pp, 1e-3), retained)
-            out["n_for_tolerance"] = need
+        out["meets_tolerance"] = count_pp + disc_pp <= g_tol
+        if not out["meets_tolerance"]:
+            out["n_for_tolerance"] = sizes.discretisation.n_for(g_tol, retained)
     return out
 
 

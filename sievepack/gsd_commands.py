@@ -8,7 +8,6 @@ import numpy as np
 from gsd.convert import check_rule, convert
 from gsd.discrete import Discretisation, discretise, smallest_k
 from gsd.grading import grading_metrics
-from gsd.counts import smallest_n
 from gsd.sample import count_bound_pp, sample_diameters, stratified_diameters
 from gsd.table import SieveTable, load_table
 from sievepack.distribution import liggghts_distribution
@@ -65,16 +64,14 @@ def sample_n_lines(table: SieveTable, n: int, rule: str, tolerances=None) -> lis
 def templates_n_lines(disc: Discretisation, table: SieveTable, tolerances=None) -> list[str]:
     """The N each tolerance needs with these K classes (their discretisation error at the sieves comes on top)."""
     retained = 100.0 - table.fines_percent
-    w = disc.diameters_m ** 3
-    disc_pp = float(disc.deviation_at_sieves_pp.max())
     lines = []
     for tol in tolerances or DEFAULT_TOLERANCES_PP:
-        if tol <= disc_pp:
+        need = disc.n_for(tol, retained)
+        if need is None:
             lines.append(f"# for {tol:g} pp at the sieves: not reachable with {disc.k} classes "
-                         f"({disc_pp:.3g} pp from the classes alone); use more classes")
-            continue
-        need = smallest_n(disc.mass_weights, w, tol - disc_pp, retained)
-        lines.append(f"# for {tol:g} pp at the sieves: a run needs N >= {need} spheres with these {disc.k} classes")
+                         f"({disc.deviation_at_sieves_pp.max():.3g} pp from the classes alone); use more classes")
+        else:
+            lines.append(f"# for {tol:g} pp at the sieves: a run needs N >= {need} spheres with these {disc.k} classes")
     return lines
 
 

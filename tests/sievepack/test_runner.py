@@ -1,12 +1,13 @@
 """The real solver: a small scene to S_c <= 0.01, the same deck by hand, and the failure paths."""
 import json
+import re
 import shutil
 import subprocess
 
 import numpy as np
 import pytest
 
-from conftest import SMALL_SCENE
+from conftest import REPO, SMALL_SCENE
 from postproc.dumps import last_frame
 from sievepack.cli import main
 from sievepack.errors import SievepackError
@@ -134,6 +135,19 @@ def test_missing_solver_is_explained(tmp_path, monkeypatch, capsys):
     code = main(["run", str(SMALL_SCENE), "--out", str(tmp_path / "m"), "--quiet"])
     assert code == 2
     assert "'liggghts' is not on PATH" in capsys.readouterr().err
+
+
+def test_a_run_too_small_for_its_grading_warns_before_it_starts(tmp_path, monkeypatch, capsys):
+    # No solver on PATH: the warning must come from the plan alone, before anything runs.
+    monkeypatch.setenv("PATH", str(tmp_path))
+    scene = REPO / "scenes" / "table2-demo.toml"
+    code = main(["run", str(scene), "--set", "particles.count=300", "--out", str(tmp_path / "w"), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2
+    warning = next(line for line in err.splitlines() if "warning" in line)
+    need = int(re.search(r"; (\d+) spheres would meet it", warning).group(1))
+    assert "above gsd.tolerance = 5 pp" in warning and "min of solver time" in warning
+    assert 300 < need < 3000  # gsd templates data/table2.csv --tolerance 5: 1484
 
 
 def test_two_mpi_ranks(tmp_path):
