@@ -24,51 +24,6 @@ from sievepack.study import (PAPER_RESULTS, _row, load_study, paper_values, poin
 
 STUDY_FILES = ["batch", "count", "height", "ratio", "gsd"]
 
-# Why our numbers differ from the paper's, per study: what the method explains; _trend adds the measured figures.
-METHOD_NOTES = {
-    "study-batch": (
-        "Same trend as the paper: porosity rises with the batch size (arching of spheres dropped together). "
-        "Our Eq. 15 level (h_ave from the mean height of the sphere tops) is 0.06 below the paper's at both "
-        "printed points; with h_ave at the highest sphere top ('max') ours is within 0.005 of both (1 % and "
-        "20 %). So the paper's h_ave behaves like the top of the bed, not its mean surface; see the common "
-        "notes. Coordination falls with the batch size, as in the paper's Fig. 6."),
-    "study-count": (
-        "The paper's porosity falls with N; ours with h_ave at the mean height of the sphere tops rises, and "
-        "with h_ave at the highest sphere top it falls, as the paper's does: surface roughness is a large "
-        "share of a thin bed (at N = 1000 the 1.0 x 0.3 m box holds a bed about 2.4 diameters deep), so the "
-        "definition decides the trend there. With the highest top, ours is within 0.01 of the paper's at "
-        "N = 5000 and 0.03 below it at 20000, where the mean-top value is 0.04 below. "
-        "The bulk (core-box and Voronoi) porosity rises slowly with N: the 4 m drop height is fixed, so the "
-        "deeper the bed the shorter the last batches fall onto it (the height study shows that shorter falls "
-        "pack looser). Coordination agrees with the paper within the seed spread. At N = 1000 the RDF shows "
-        "crystal peaks (sqrt(2), sqrt(3), 2, sqrt(5) d): mono spheres order on the flat floor, and a bed that "
-        "thin is mostly that floor layer. The horizontal fabric anisotropy is 2-4x the paper's and falls with N "
-        "as the paper's does; the 0.3 m deep box puts about 40 % of the spheres within two diameters of a "
-        "y-wall, where frictionless walls layer them, and we take every contact into the tensor (the paper does "
-        "not say whether it excluded the walls' neighbourhood). That explanation is a likely cause, not measured."),
-    "study-height": (
-        "The paper reports only a trend (porosity falls as the drop height rises, no threshold over 40-164 "
-        "diameters) and prints no values."),
-    "study-ratio": (
-        "The paper prints only trends for two-size mixes. Its size ratios are written as 4:5, 3:5 and 2:4; "
-        "we take them as small:large radius with the large radius at the paper's mean radius, half and half "
-        "by number. The paper also varies N per ratio; this study keeps N = 5000. The 'max' porosity of the "
-        "smaller ratios is not a packing value: at the stop a small sphere was still flying above the bed "
-        "(`spheres_without_contact` counts the spheres touching nothing), and the highest top is its. The S_c "
-        "stop, a ratio of means as in YADE, lets a few light spheres bounce; `stop.all_in_contact` waits for "
-        "them (README, The stop)."),
-    "study-gsd": (
-        "The achieved grading is limited by counting, not by the solver: spheres keep their sizes, and a "
-        "finished run keeps every sphere (a run that lost one fails and is listed above), so the specimen's "
-        "curve differs from the target only through the random draw of sizes by number. The coarsest "
-        "interval holds 20-70 % of the mass in fewer than 1 % of the spheres, so at 3000 spheres a few "
-        "coarse grains more or less move the curve by several percentage points, and the error varies more "
-        "between seeds than between soils. The beds are thinner than the largest grain (h_ave 0.3-0.6 d_max, "
-        "3-5 mean diameters) with 7-13 % rattlers: "
-        "grading specimens, not yet representative volumes."),
-}
-
-
 def _trend(study: dict, summary: list[dict]) -> str:
     """One measured sentence per metric: its value at the first and the last swept value."""
     first, last = summary[0], summary[-1]
@@ -80,24 +35,7 @@ def _trend(study: dict, summary: list[dict]) -> str:
     return ("Measured: " + "; ".join(parts) + ".") if parts else ""
 
 
-COMMON_NOTES = """\
-Causes shared by every study, with what each is measured to do:
-
-- **h_ave (Eq. 15)** explains most of the gap. The paper does not define the "average height of the
-  specimen". Our `porosity_paper` takes the mean height of the bed's top surface over a grid of columns
-  (sphere tops); `porosity_by_surface.max.porosity` takes the single highest sphere top. With the latter,
-  ours is within 0.005 of the paper's two batch points and 0.01 of its N = 5000 point, so the paper's
-  numbers behave like a bed height taken at its top. The core-box and Voronoi porosities avoid the
-  surface altogether and are the bulk values a user should quote.
-- **Damping.** YADE's local damping (0.2 on forces and moments) is replaced by contact dashpots with the
-  same restitution (0.816), because LIGGGHTS has no local damping. Local damping also slows spheres in free
-  fall and while they roll. On 2000 spheres `material.damping_model = "local"` gave porosity 0.421 against
-  0.402 with dashpots (docs/accuracy.md): a second-order difference here, looser by 0.02.
-- **Walls.** The box is frictionless, as in the paper (Table 1). Mono spheres on a flat floor and
-  frictionless walls order in layers near them; the core box is 2 d_max clear of them.
-- **Moment damping and rolling.** No rolling resistance in either code; YADE's moment damping has no
-  counterpart here.
-"""
+COMMON_NOTES = REPO / "studies" / "common-notes.md"  # causes shared by every study, measured; kept as prose
 
 
 def _gather(study: dict) -> tuple[list[dict], dict]:
@@ -232,7 +170,7 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
         if failed:
             lines += ["", "Points without a result:", ""] + [f"- {r['value']} seed {r['seed']}: {r['failed']}"
                                                            for r in failed]
-        lines += ["", _trend(study, summary), "", METHOD_NOTES.get(study["name"], ""), ""]
+        lines += ["", _trend(study, summary), "", study["discussion"], ""]
         sections += lines
 
     with open(out / "points.csv", "w", newline="") as fh:
@@ -263,7 +201,7 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
         shown_ref = "n/a" if ref is None else f"{ref:.4g}"
         head.append(f"| {st} | `{metric}` | {value} | {shown_ref} | {_fmt(mean, '.4g')} +- {_fmt(std, '.2g')} | "
                     f"{_fmt(diff, '+.3f') or 'n/a'} | {definition} |")
-    head += ["", COMMON_NOTES, "Definitions of every column: README, Metrics. Every point and seed: "
+    head += ["", COMMON_NOTES.read_text().strip(), "", "Definitions of every column: README, Metrics. Every point and seed: "
              "[points.csv](points.csv).", ""]
     notes = out / "notes.md"  # hand-written notes on this build (how it was run), kept across rebuilds
     if notes.exists():

@@ -54,7 +54,8 @@ def load_study(path: str | Path, scale: str = "full") -> dict:
         raise SievepackError(f"--scale must be full or quick, got {scale!r}")
     study = {"name": st["name"], "key": st["key"], "values": list(st["values"]), "seeds": list(st.get("seeds", [1, 2, 3])),
              "set": list(st.get("set", [])), "metrics": list(st.get("metrics", ["porosity_paper", "coordination_mean"])),
-             "paper": dict(st.get("paper", {})), "definitions": dict(st.get("definitions", {})), "scale": scale,
+             "paper": dict(st.get("paper", {})), "definitions": dict(st.get("definitions", {})),
+             "discussion": str(st.get("discussion", "")).strip(), "scale": scale,
              "source": str(path)}
     study["scene"] = str((path.parent / st["scene"]).resolve()) if st.get("scene") else None
     if scale == "quick":

@@ -22,8 +22,11 @@ def test_paper_report_from_a_quick_study(tmp_path, monkeypatch):
     done = [r for r in rows if r["stable"] == "True"]
     assert len(done) == 4 and all(r["study"] == "study-batch" for r in done)
     assert (tmp_path / "paper" / "study-batch-porosity_paper.png").stat().st_size > 5000
-    if S.PAPER_RESULTS.exists():  # the paper's 20 % point sits in the comparison table
-        assert "| study-batch | porosity_paper | 20 | 0.443 |" in text
+    if S.PAPER_RESULTS.exists():  # the paper's 20 % point sits in the comparison table, every quantity beside it
+        assert "| study-batch | `porosity_paper` | 20 | 0.443 |" in text
+        assert "| study-batch | `porosity_core` | 20 | 0.443 |" in text
+        solid = next(line for line in text.splitlines() if line.startswith("| study-batch | `order.solid_fraction_core` | 20 |"))
+        assert "| n/a |" in solid and "about 1 %" in solid  # the paper prints no order value; the row says so
 
 
 def test_paper_report_with_nothing_run_says_so(tmp_path, monkeypatch):

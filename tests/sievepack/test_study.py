@@ -53,8 +53,9 @@ def test_slurm_array_script_runs_the_rendered_decks_and_collect_reports_them(tmp
     import re
     import subprocess
 
+    # The height study runs on LIGGGHTS (the batch and count studies run on LAMMPS).
     monkeypatch.setattr(S, "study_dir", lambda st: tmp_path / st["name"])
-    script = S.emit_slurm(REPO / "studies" / "batch.toml", scale="quick", np_ranks=1)
+    script = S.emit_slurm(REPO / "studies" / "height.toml", scale="quick", np_ranks=1)
     text = script.read_text()
     assert subprocess.run(["bash", "-n", str(script)]).returncode == 0
     directives = dict(re.findall(r"^#SBATCH --([a-z-]+)=(\S+)$", text, re.M))
@@ -73,13 +74,13 @@ def test_slurm_array_script_runs_the_rendered_decks_and_collect_reports_them(tmp
     for task in (1, 2, 3):  # the fourth task "has not run yet"
         subprocess.run(["bash", str(script)], env=dict(env, SLURM_ARRAY_TASK_ID=str(task)), check=True,
                        cwd=tmp_path)
-    result = S.collect(REPO / "studies" / "batch.toml", scale="quick")
+    result = S.collect(REPO / "studies" / "height.toml", scale="quick")
     rows = result["rows"]
     assert sum(r["stable"] for r in rows) == 3
     assert [r for r in rows if not r["stable"]][0]["failed"].endswith("not run yet (no cluster-run.txt)")
-    assert "| 2 |" in (script.parent / "report.md").read_text()
+    assert "| 0.3 |" in (script.parent / "report.md").read_text()
     # Emitting again renders only the point still to do.
-    again = S.emit_slurm(REPO / "studies" / "batch.toml", scale="quick")
+    again = S.emit_slurm(REPO / "studies" / "height.toml", scale="quick")
     assert len((again.parent / "points.txt").read_text().split()) == 3
     assert list(script.parent.glob("study.sbatch.replaced-*"))
 
