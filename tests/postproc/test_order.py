@@ -68,3 +68,19 @@ def test_no_core_box_means_no_core_value_with_the_reason():
 
 def test_warning_threshold_is_five_percent():
     assert CORE_WARNING_FRACTION == 0.05
+
+
+@pytest.mark.solver
+def test_a_real_deposit_is_a_random_packing(tmp_path):
+    # A bed about 10 diameters deep (periodic sides, so the core box spans the whole footprint),
+    # deposited by the default protocol: local damping must leave it random.
+    from conftest import SMALL_SCENE
+    from sievepack.runner import run_scene
+
+    m = run_scene(SMALL_SCENE, ["gsd.radius=0.005", "box.width=0.08", "box.depth=0.08", "box.sides=periodic",
+                                "particles.count=1000", "insertion.drop_height=0.2", "insertion.interval_steps=4000"],
+                  out=tmp_path / "deep", progress=False)
+    order = m["order"]
+    assert m["stable"] and order["n_core"] > 300
+    assert order["solid_fraction_core"] < CORE_WARNING_FRACTION and "warning" not in order
+    assert 0.35 < order["q6_mean_core"] < 0.5  # random packings; FCC would read 0.575
