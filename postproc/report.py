@@ -56,6 +56,10 @@ def warnings_for(metrics: dict, plan: dict | None) -> list[str]:
                    "is mostly wall and surface effect, and the surface definitions disagree")
     if metrics.get("porosity_core") is None and metrics.get("core_box_note"):
         out.append(f"no core-box porosity: {metrics['core_box_note']}")
+    dev, bound = metrics.get("grading_max_deviation_pp"), (metrics.get("gsd") or {}).get("bound_at_sieves_pp")
+    if dev is not None and bound is not None and dev > bound + 1e-6:
+        out.append(f"the grading is {dev:.3g} pp off the table at a sieve, more than the {bound:.3g} pp its class "
+                   "counts allow: the specimen does not hold the spheres its plan inserted")
     order = metrics.get("order") or {}
     if order.get("warning"):
         out.append(order["warning"])
@@ -189,10 +193,18 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
     lines += _picture(pictures, "rdf", "g(r)")
 
     gsd = metrics.get("gsd") or {}
-    lines += ["", "## Grading", "", "| quantity | target | achieved | units |", "|---|---|---|---|"]
+    lines += ["", "## Grading", "", "D_x read linearly in log(size) between the sieves, for target and specimen alike.", "",
+              "| quantity | target | achieved | units |", "|---|---|---|---|"]
     tgt, ach = gsd.get("target") or {}, gsd.get("achieved") or {}
     for key, units in (("D10", "m"), ("D30", "m"), ("D50", "m"), ("D60", "m"), ("Cu", "-"), ("Cc", "-")):
         lines.append(f"| {key} (`gsd.achieved.{key}`) | {fmt(tgt.get(key))} | {fmt(ach.get(key))} | {units} |")
+    if tgt:
+        lines += ["", "| quantity | key | value | units | definition |", "|---|---|---|---|---|",
+                  _row("largest error at the sieves", "grading_max_deviation_pp", metrics.get("grading_max_deviation_pp"),
+                       "max over the table's sieves of abs(achieved - target) percent passing by mass", "pp"),
+                  _row("what the class counts allow", "gsd.bound_at_sieves_pp", gsd.get("bound_at_sieves_pp"),
+                       "the K classes' error at the sieves plus the whole-sphere error of the plan's counts "
+                       "(README, Exact grading)", "pp")]
     if gsd.get("size_scale", 1.0) != 1.0:
         lines.append(f"\nSizes graded at the table's scale (the specimen is x{fmt(gsd['size_scale'])}).")
     lines += _picture(pictures, "gsd", "percent passing, target against the specimen")

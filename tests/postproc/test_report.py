@@ -2,6 +2,7 @@
 import json
 import re
 
+import numpy as np
 import pytest
 
 from postproc.report import fmt, warnings_for
@@ -38,6 +39,22 @@ def test_report_quotes_the_same_numbers_as_metrics_json(small_run):
     for picture in re.findall(r"!\[[^]]*\]\(([^)]+)\)", text):
         assert (out / picture).exists(), picture
     assert metrics["report"].endswith("report.md")
+
+
+def test_a_grading_worse_than_its_counts_allow_is_a_warning():
+    ok = {"grading_max_deviation_pp": 0.7, "gsd": {"bound_at_sieves_pp": 0.73}}
+    bad = {"grading_max_deviation_pp": 2.0, "gsd": {"bound_at_sieves_pp": 0.73}}
+    assert not any("class counts allow" in w for w in warnings_for(ok, None))
+    assert any("more than the 0.73 pp its class counts allow" in w for w in warnings_for(bad, None))
+
+
+def test_a_partly_crystalline_core_is_a_warning():
+    from postproc.order import order_metrics
+
+    base = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
+    pts = np.array([np.array([i, j, k]) + b for i in range(6) for j in range(6) for k in range(6) for b in base])
+    order = order_metrics(pts, np.full(len(pts), 1 / np.sqrt(8)), core_box=((1, 4), (1, 4), (1, 4)))
+    assert any("partly crystalline" in w for w in warnings_for({"order": order}, None))
 
 
 def test_warning_box_rules():
