@@ -14,7 +14,7 @@ from postproc import metrics as M
 from postproc.order import order_metrics
 from postproc.dumps import DumpError, Frame, last_frame, read_contacts, read_spheres_csv
 from postproc.vtk import write_specimen_vtk
-from sievepack.errors import SievepackError
+from postproc.errors import PostprocError
 
 
 def _periodic_delta(d, lengths):
@@ -70,7 +70,7 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
         index[frame["id"].astype(int)] = np.arange(n)
         pairs = np.column_stack([index[contacts["id1"].astype(int)], index[contacts["id2"].astype(int)]])
         if np.any(pairs < 0):
-            raise SievepackError("contact dump names sphere ids that are not in the atom dump")
+            raise PostprocError("contact dump names sphere ids that are not in the atom dump")
         coord, zw = M.coordination(n, pairs, wall_n)
         normals = _periodic_delta(np.column_stack([contacts["x2"] - contacts["x1"], contacts["y2"] - contacts["y1"],
                                                    contacts["z2"] - contacts["z1"]]), lengths)
@@ -110,31 +110,29 @@ def voronoi_section(frame: Frame, metrics: dict, periodic: bool) -> dict:
     box = ((x0, x1), (y0, y1), (min(z0, float(np.min(pos[:, 2] - r))), float(np.max(pos[:, 2] + r))))
     try:
         return local_porosity(pos, r, box, core, periodic)
-    except SievepackError as exc:
+    except PostprocError as exc:
         return {"note": str(exc)}
 
 
 def recompute_stability(frame: Frame, contacts: Frame, plan: dict, wall_n, wall_delta) -> float:
-    """S_c from the dumps, with the deck's own definitions (see templates/deposit.lmp.j2)."""
-    r = frame["radius"]
+    """S_c from the dumps, with the deck's own definitions (see templates/deposit.lmp.j2).
+
+    Wall forces are each sphere's overlap with the planes times its class's wall stiffness, read
+    from the plan's kn matrix (last column: the wall type), as the deck computes them.
+    """
     youngs = plan["youngs_effective"]
     f = np.column_stack([frame["fx"], frame["fy"], frame["fz"]])
+    kn = np.asarray(plan["contact"]["kn_matrix"], float)
+    wall_fn = kn[frame["type"].astype(int) - 1, plan["k"]] * wall_delta
     if plan.get("engine") == "lammps":  # the deck sums the pair style's normal force (spring and dashpot)
         pair_fn = np.linalg.norm(np.column_stack([contacts["fnx"], contacts["fny"], contacts["fnz"]]), axis=1)
-        wall_fn = youngs * r * wall_delta
     elif plan["contact"]["model"] == "hooke/stiffness":
         pair_fn = youngs / math.pi * contacts["area"]
-        wall_fn = youngs * r * wall_delta
     else:
         fn = np.linalg.norm(np.column_stack([contacts["fnx"], contacts["fny"], contacts["fnz"]]), axis=1)
         branch = np.linalg.norm(np.column_stack([contacts["x2"] - contacts["x1"], contacts["y2"] - contacts["y1"],
                                                  contacts["z2"] - contacts["z1"]]), axis=1)
         pair_fn = np.sum(branch * fn) / max(np.sum(branch), 1e-300) * np.ones(len(fn))
-        from sievepack.physics import effective_modulus, hooke_kn, impact_speed
-        v = plan["contact"]["v_char"] if "v_char" in plan["contact"] else impact_speed(plan["ins"]["zlo"])
-        m = plan["density"] * 4 / 3 * math.pi * r ** 3
-        y_pw = effective_modulus(youngs, plan["poisson"], youngs, plan["wall_poisson"])
-        wall_fn = hooke_kn(r, m, y_pw, v) * wall_delta
     # The deck counts pair contacts per sphere (contact/atom), which also sees pairs that first touch
     # in the final step and are not in the pair style's contact list yet (a few in 10^4); count as it does.
     n_pairs = int(round(float(np.sum(frame["c_ncon"])) / 2)) if frame.has("c_ncon") else len(contacts)
@@ -174,11 +172,11 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None) ->
     """Metrics of a finished run directory; writes metrics.json (merged with ``base``) and plots/."""
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
-        raise SievepackError(f"{run_dir}: not a run directory")
+        raise PostprocError(f"{run_dir}: not a run directory")
     try:
         plan = json.loads((run_dir / "plan.json").read_text())
     except FileNotFoundError:
-        raise SievepackError(f"{run_dir}: no plan.json (not a sievepack run directory)") from None
+        raise PostprocError(f"{run_dir}: no plan.json (not a sievepack run directory)") from None
     atoms = last_frame(run_dir / "atoms.dump")
     contacts = read_contacts(run_dir / "contacts.dump", atoms)
     box = plan["box"]
@@ -199,7 +197,7 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None) ->
         from postproc.plots import run_plots
         history = None
         if (run_dir / "stdout.txt").exists():
-            from sievepack.logparse import parse_log
+            from postproc.logparse import parse_log
             history = parse_log((run_dir / "stdout.txt").read_text()).history
         figures = run_plots(run_dir / "plots", result, arrays, history, plan, atoms, footprint, 0.0)
         result["plots"] = [str(p) for p in figures.values()]
@@ -240,22 +238,22 @@ def analyze_spheres(path, box=None, json_out=None, plots=True, contacts_path=Non
     frame = last_frame(path) if dump else read_spheres_csv(path)
     if box is None:
         if not dump:
-            raise SievepackError(f"{path}: a sphere CSV needs --box XMIN XMAX YMIN YMAX ZMIN")
+            raise PostprocError(f"{path}: a sphere CSV needs --box XMIN XMAX YMIN YMAX ZMIN")
         box = (*frame.box[0], *frame.box[1], frame.box[2][0])
     xmin, xmax, ymin, ymax, zmin = box
     if not (xmax > xmin and ymax > ymin):
-        raise SievepackError(f"--box {list(box)}: need XMIN < XMAX and YMIN < YMAX")
+        raise PostprocError(f"--box {list(box)}: need XMIN < XMAX and YMIN < YMAX")
     if not frame.has("radius"):
-        raise SievepackError(f"{path}: the dump has no radius column (columns: {', '.join(frame.columns)})")
+        raise PostprocError(f"{path}: the dump has no radius column (columns: {', '.join(frame.columns)})")
     footprint = ((xmin, xmax), (ymin, ymax))
     outside = (frame["x"] < xmin) | (frame["x"] > xmax) | (frame["y"] < ymin) | (frame["y"] > ymax) | (frame["z"] < zmin)
     if np.any(outside):
         k = int(np.flatnonzero(outside)[0])
         where = f"atom id {int(frame['id'][k])}" if dump and frame.has("id") else f"line {k + 2}"
-        raise SievepackError(f"{path}: {where}: sphere centre outside the box {list(box)}")
+        raise PostprocError(f"{path}: {where}: sphere centre outside the box {list(box)}")
     contacts = read_contacts(contacts_path, frame) if contacts_path else None
     if contacts is not None and not frame.has("id"):
-        raise SievepackError(f"{contacts_path}: contacts name sphere ids, but {path} has no id column")
+        raise PostprocError(f"{contacts_path}: contacts name sphere ids, but {path} has no id column")
     metrics, arrays = specimen_metrics(frame, footprint, zmin, False, contacts, None)
     metrics["gsd"] = _gsd_section(2 * frame["radius"], None)
     metrics["voronoi"] = voronoi_section(frame, metrics, False)
@@ -265,7 +263,7 @@ def analyze_spheres(path, box=None, json_out=None, plots=True, contacts_path=Non
     vtk, report, plot_dir = out.with_name(stem + ".vtk"), out.with_name(stem + ".report.md"), out.with_name(stem + "-plots")
     for target in (out, vtk, report, plot_dir):
         if target.exists():
-            raise SievepackError(f"{target}: exists already; pass --json OUT to write elsewhere "
+            raise PostprocError(f"{target}: exists already; pass --json OUT to write elsewhere "
                                  f"(results are never overwritten)")
     metrics["vtk"] = str(write_specimen_vtk(vtk, frame, contacts))
     if plots:

@@ -18,10 +18,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from sievepack.errors import SievepackError
+from postproc.errors import PostprocError
 
 
-class DumpError(SievepackError):
+class DumpError(PostprocError):
     """A dump, data or sphere file that cannot be read; the message names file and line."""
 
 

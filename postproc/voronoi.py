@@ -16,6 +16,7 @@ import threading
 import numpy as np
 
 from postproc.geometry import sphere_volume
+from postproc.lammps_lib import import_lammps
 
 # One LAMMPS instance at a time: studies analyse runs in threads, and the library's MPI set-up
 # is not made for two instances at once in one process.
@@ -24,8 +25,6 @@ _LAMMPS_LOCK = threading.Lock()
 
 def cell_volumes(pos: np.ndarray, r: np.ndarray, box, periodic_xy: bool = False) -> np.ndarray:
     """Radical Voronoi cell volume of every sphere (m^3), inside ``box`` = ((x0, x1), (y0, y1), (z0, z1))."""
-    from sievepack.engines import import_lammps
-
     lammps = import_lammps()
     with _LAMMPS_LOCK:
         return _cell_volumes(lammps, pos, r, box, periodic_xy)

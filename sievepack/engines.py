@@ -8,7 +8,6 @@
 """
 from __future__ import annotations
 
-import ctypes
 import os
 import shutil
 import subprocess
@@ -85,16 +84,3 @@ class Engine:
 
 
 ENGINES = {"liggghts": Engine("liggghts", "log.liggghts"), "lammps": Engine("lammps", "log.lammps")}
-
-
-def import_lammps():
-    """The LAMMPS python module, in-process. Its MPI library is loaded first by path, because
-    LD_LIBRARY_PATH set inside a running process no longer reaches the loader."""
-    lib = VENV_LIB / "libmpi.so.12"
-    if lib.exists():
-        ctypes.CDLL(str(lib), mode=ctypes.RTLD_GLOBAL)
-    try:
-        import lammps
-    except (ImportError, OSError) as exc:
-        raise SievepackError(f"cannot import the LAMMPS python module ({exc}); run `make setup`") from None
-    return lammps

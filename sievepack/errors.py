@@ -1,9 +1,10 @@
 """User-facing errors. The CLI prints their message on one line and exits with status 2."""
 from gsd.errors import GsdInputError
+from postproc.errors import PostprocError
 
 
 class SievepackError(Exception):
     """Bad input or a failed run, with a message that names the file, key or row and the rule."""
 
 
-USER_ERRORS = (SievepackError, GsdInputError)
+USER_ERRORS = (SievepackError, GsdInputError, PostprocError)

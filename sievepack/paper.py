@@ -63,7 +63,7 @@ def _gather(study: dict) -> tuple[list[dict], dict]:
 def _why_missing(point: Path) -> str:
     """Why a point has no result: the solver's verdict when it ran (judged again from its log), else not run."""
     from sievepack.errors import USER_ERRORS
-    from sievepack.logparse import parse_log
+    from postproc.logparse import parse_log
     from sievepack.runner import judge
 
     if not (point / "stdout.txt").exists() or not (point / "plan.json").exists():

@@ -19,7 +19,7 @@ from sievepack import __version__
 from sievepack.deck import deck_files, deck_plan, grading_warning, write_files
 from sievepack.engines import ENGINES
 from sievepack.errors import SievepackError
-from sievepack.logparse import BATCH_RE, CHECK_RE, LogSummary, parse_log
+from postproc.logparse import BATCH_RE, CHECK_RE, LogSummary, parse_log
 from sievepack.scene import REPO, load_scene
 
 def made_from(run_dir: Path, scene) -> bool:

@@ -234,7 +234,7 @@ exit "$status"
 def collect(path, scale: str = "full") -> dict:
     """Judge and measure the points a cluster ran (cluster-run.txt present), then write the study report."""
     from sievepack.errors import USER_ERRORS as _errors
-    from sievepack.logparse import parse_log
+    from postproc.logparse import parse_log
     from sievepack.runner import conclude
 
     study = load_study(path, scale)

@@ -11,7 +11,7 @@ import pytest
 
 from conftest import REPO, SMALL_SCENE
 from postproc.dumps import last_frame, read_contacts
-from sievepack.logparse import parse_log
+from postproc.logparse import parse_log
 from sievepack.errors import SievepackError
 from sievepack.runner import run_scene
 

@@ -11,7 +11,7 @@ from conftest import REPO, SMALL_SCENE
 from postproc.dumps import last_frame
 from sievepack.cli import main
 from sievepack.errors import SievepackError
-from sievepack.logparse import parse_log
+from postproc.logparse import parse_log
 from sievepack.runner import judge, run_scene
 
 pytestmark = pytest.mark.solver
