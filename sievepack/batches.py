@@ -22,6 +22,14 @@ import numpy as np
 from sievepack.errors import SievepackError
 
 
+class NoRoomError(SievepackError):
+    """A batch that random sequential addition cannot place; ``crowded`` when earlier batches took the room."""
+
+    def __init__(self, message: str, crowded: bool):
+        super().__init__(message)
+        self.crowded = crowded
+
+
 SHADOW_MARGIN = 0.02  # extra clearance, as a fraction of r_i + r_j, from spheres of earlier batches
 
 
@@ -57,10 +65,10 @@ def place_batch(radii: np.ndarray, region, rng: np.random.Generator, max_attempt
                 grid.setdefault(tuple((p // cell).astype(int)), []).append(i)
                 break
         else:
-            raise SievepackError(f"could not place sphere {count + 1} of {len(radii)} of a batch without overlap "
-                                 f"after {max_attempts} attempts" + (
-                                     ", clear of the earlier batches still in the region" if len(f_r) else
-                                     "; lower insertion.volume_fraction"))
+            raise NoRoomError(f"could not place sphere {count + 1} of {len(radii)} of a batch without overlap "
+                              f"after {max_attempts} attempts" + (
+                                  ", clear of the earlier batches still in the region" if len(f_r) else
+                                  "; lower insertion.volume_fraction"), crowded=bool(len(f_r)))
     return out
 
 

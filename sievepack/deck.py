@@ -13,7 +13,7 @@ import numpy as np
 
 from sievepack import __version__
 from gsd.counts import batch_counts, largest_remainder
-from sievepack.batches import batch_clearance_time, place_batches
+from sievepack.batches import NoRoomError, batch_clearance_time, place_batches
 from sievepack.distribution import distribution_context
 from sievepack.errors import SievepackError
 from sievepack.physics import (G, contact_tables, effective_modulus, hooke_kn, impact_speed, sphere_mass,
@@ -252,7 +252,6 @@ def _grading_plan(sizes: SizeClasses, n: int, batch: int, n_batches: int, g_tol:
     the table's); a mix keeps its number fractions (largest remainder). Every batch carries its
     share of every class (gsd.counts.batch_counts).
     """
-    w = sizes.radii ** 3
     if sizes.table is not None:
         counts = sizes.discretisation.counts(n)
     else:
@@ -272,7 +271,7 @@ def _grading_plan(sizes: SizeClasses, n: int, batch: int, n_batches: int, g_tol:
     if sizes.table is not None:
         retained = 100.0 - sizes.table.fines_percent
         count_pp = sizes.discretisation.count_error_pp(counts, retained)
-        disc_pp = sizes.fidelity.get("max_deviation_at_sieves_pp", 0.0)
+        disc_pp = float(sizes.discretisation.deviation_at_sieves_pp.max())
         out.update({"count_bound_pp": count_pp, "discretisation_at_sieves_pp": disc_pp,
                     "bound_at_sieves_pp": count_pp + disc_pp, "tolerance_pp": g_tol})
         out["meets_tolerance"] = count_pp + disc_pp <= g_tol
@@ -305,8 +304,8 @@ def batch_files(plan: dict) -> dict[str, str]:
     try:
         drawn = place_batches(plan["grading"]["batch_class_counts"], radii, region, ins["seed"], interval_s,
                               plan["fall_accel"])
-    except SievepackError as exc:
-        if interval_s >= plan["clearance_s"] or "earlier batches" not in str(exc):
+    except NoRoomError as exc:
+        if not exc.crowded:
             raise SievepackError(f"{plan['source']}: {exc}") from None
         raise SievepackError(
             f"{plan['source']}: {exc}. Each batch takes {plan['clearance_s']:.4g} s to fall clear of the insertion "
