@@ -326,10 +326,15 @@ def render_scene(scene_path, overrides=None, out=None, force: bool = False) -> P
     plan = deck_plan(scene)
     files = deck_files(scene, plan)  # everything is drawn and rendered before anything is written
     out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise SievepackError(f"{out}: exists and is not a directory; -o names the directory to render into")
     if out.exists() and any(out.iterdir()) and not force:
         raise SievepackError(f"{out}: exists and is not empty; choose another directory or pass --force")
-    out.mkdir(parents=True, exist_ok=True)
-    write_files(out, files)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        write_files(out, files)
+    except OSError as exc:
+        raise SievepackError(f"{out}: cannot write the deck ({exc.strerror})") from None
     return out
 
 

@@ -60,7 +60,14 @@ class Engine:
     def command(self, np_ranks: int, launcher: str | None = None) -> list[str]:
         import shlex
 
-        prefix = shlex.split(launcher.format(np=np_ranks)) if launcher else self.launcher(np_ranks)
+        if launcher:
+            try:
+                prefix = shlex.split(launcher.format(np=np_ranks))
+            except (KeyError, IndexError, ValueError) as exc:
+                raise SievepackError(f"--launcher {launcher!r}: {{np}} is the only placeholder it may hold "
+                                     f"(the rank count), e.g. 'srun -n {{np}}' ({type(exc).__name__}: {exc})") from None
+        else:
+            prefix = self.launcher(np_ranks)
         return prefix + [self.executable(), "-in", "in.deposit", "-log", self.log, "-echo", "none"]
 
     def version(self) -> str:

@@ -39,8 +39,10 @@ def format_convert(result: dict) -> str:
 def gsd_sample(table: SieveTable, n: int, seed: int, stratified: bool = False,
                rule: str = "uniform-diameter") -> tuple[np.ndarray, float | None]:
     """``n`` sphere diameters (m); the worst interval mass-share deviation (pp) when stratified."""
-    if n < 1:
-        raise SievepackError(f"-n must be at least 1, got {n}")
+    if not 1 <= n <= MAX_SAMPLE:
+        raise SievepackError(f"-n must be within 1..{MAX_SAMPLE:.0e} (one radius per line), got {n}")
+    if seed < 0:
+        raise SievepackError(f"--seed must be a whole number >= 0, got {seed}")
     check_rule(rule)
     if stratified:
         return stratified_diameters(table, n, seed, rule)
@@ -48,6 +50,7 @@ def gsd_sample(table: SieveTable, n: int, seed: int, stratified: bool = False,
 
 
 DEFAULT_TOLERANCES_PP = (5.0, 2.0, 1.0, 0.5)
+MAX_SAMPLE = 10 ** 7  # radii per `gsd sample`: 10^7 lines is already 160 MB of text
 
 
 def sample_n_lines(table: SieveTable, n: int, rule: str, tolerances=None) -> list[str]:
@@ -80,7 +83,10 @@ def write_radii(path: str | Path, diameters_m: np.ndarray) -> Path:
     path = Path(path)
     if path.exists():
         raise SievepackError(f"{path}: exists already; choose another -o (results are never overwritten)")
-    np.savetxt(path, diameters_m / 2.0, fmt="%.9e", header="radius_m", comments="")
+    try:
+        np.savetxt(path, diameters_m / 2.0, fmt="%.9e", header="radius_m", comments="")
+    except OSError as exc:
+        raise SievepackError(f"{path}: cannot write the radii ({exc.strerror})") from None
     return path
 
 
@@ -119,8 +125,18 @@ def gsd_templates(table: SieveTable, classes: int | None = None, tolerance: floa
 def gsd_plot(table: SieveTable, out: str | Path, radii_file: str | Path | None = None) -> Path:
     from postproc.plots import grading_plot  # matplotlib only when plotting
 
+    out = Path(out)
+    if out.suffix.lower() != ".png":
+        raise SievepackError(f"-o {out}: the plot is a PNG; name a file ending in .png")
+    if out.exists():
+        raise SievepackError(f"{out}: exists already; choose another -o (results are never overwritten)")
+    if not out.parent.is_dir():
+        raise SievepackError(f"{out}: the folder {out.parent} does not exist")
     diam = read_radii(radii_file) if radii_file else None
-    return grading_plot(table, out, diam, label=Path(radii_file).name if radii_file else "sample")
+    try:
+        return grading_plot(table, out, diam, label=Path(radii_file).name if radii_file else "sample")
+    except OSError as exc:
+        raise SievepackError(f"{out}: cannot write the plot ({exc.strerror})") from None
 
 
 __all__ = ["load_table", "gsd_convert", "gsd_sample", "gsd_templates", "gsd_plot", "read_radii", "write_radii"]

@@ -46,9 +46,18 @@ def made_from(run_dir: Path, scene) -> bool:
 
 
 def keep_aside(path: Path) -> None:
-    """Rename an existing file or directory to NAME.replaced-DATE, so that nothing is ever overwritten."""
-    if path.exists():
-        path.rename(path.with_name(f"{path.name}.replaced-{datetime.now().strftime('%Y%m%d-%H%M%S')}"))
+    """Rename an existing file or directory to NAME.replaced-DATE[-K], so that nothing is ever overwritten."""
+    if not path.exists():
+        return
+    stem = f"{path.name}.replaced-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
+    target, k = path.with_name(stem), 1
+    while target.exists():  # two replacements within one second
+        k += 1
+        target = path.with_name(f"{stem}-{k}")
+    try:
+        path.rename(target)
+    except OSError as exc:
+        raise SievepackError(f"{path}: cannot keep it aside as {target.name} ({exc.strerror})") from None
 
 
 def prepare_run_dir(out: Path, force: bool) -> Path:
@@ -57,7 +66,10 @@ def prepare_run_dir(out: Path, force: bool) -> Path:
         raise SievepackError(f"{out}: a run directory exists already; choose --out or pass --force "
                              f"(the old one is then renamed, not deleted)")
     keep_aside(out)
-    out.mkdir(parents=True)
+    try:
+        out.mkdir(parents=True)
+    except OSError as exc:
+        raise SievepackError(f"{out}: cannot create the run directory ({exc.strerror})") from None
     return out
 
 
@@ -71,13 +83,16 @@ def run_scene(scene_path=None, overrides=None, out=None, np_ranks: int = 1, forc
     if warning:
         print(f"sievepack: warning: {scene.source}: {warning}", file=sys.stderr)
     engine.executable()  # a missing solver is reported before anything is written
-    run_dir = Path(out) if out else REPO / "runs" / scene.name
-    files = deck_files(scene, plan)  # a scene that cannot be drawn leaves no run directory behind
-    run_dir = prepare_run_dir(run_dir, force)
-    write_files(run_dir, files)
     if np_ranks < 1:
         raise SievepackError(f"--np must be at least 1, got {np_ranks}")
     cmd = engine.command(np_ranks, launcher)
+    run_dir = Path(out) if out else REPO / "runs" / scene.name
+    files = deck_files(scene, plan)  # a scene that cannot be drawn leaves no run directory behind
+    run_dir = prepare_run_dir(run_dir, force)
+    try:
+        write_files(run_dir, files)
+    except OSError as exc:
+        raise SievepackError(f"{run_dir}: cannot write the deck ({exc.strerror})") from None
     manifest = {
         "sievepack_version": __version__, "engine": engine.name, "solver": engine.version(), "command": cmd,
         "np": np_ranks,

@@ -1,0 +1,66 @@
+"""Careless input at the command line: one line naming what is wrong, exit status 2, nothing left behind."""
+import pytest
+
+from conftest import SMALL_SCENE, TABLE2
+from sievepack.cli import main
+
+
+def run(argv, capsys):
+    code = main([str(a) for a in argv])
+    err = capsys.readouterr().err
+    return code, err
+
+
+@pytest.mark.parametrize("args, message", [
+    (["-n", "1000000000000", "--seed", "1"], "-n must be within 1..1e+07"),
+    (["-n", "10", "--seed", "-1"], "--seed must be a whole number >= 0"),
+])
+def test_gsd_sample_bounds(args, message, capsys):
+    code, err = run(["gsd", "sample", TABLE2, *args], capsys)
+    assert code == 2 and message in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_gsd_plot_refuses_what_it_cannot_or_must_not_write(tmp_path, capsys):
+    code, err = run(["gsd", "plot", TABLE2, "-o", tmp_path / "x.txt"], capsys)
+    assert code == 2 and "name a file ending in .png" in err
+    code, err = run(["gsd", "plot", TABLE2, "-o", tmp_path / "no" / "such" / "g.png"], capsys)
+    assert code == 2 and "does not exist" in err
+    existing = tmp_path / "g.png"
+    existing.write_bytes(b"keep me")
+    code, err = run(["gsd", "plot", TABLE2, "-o", existing], capsys)
+    assert code == 2 and "exists already" in err and existing.read_bytes() == b"keep me"
+
+
+def test_render_onto_a_file_is_refused(tmp_path, capsys):
+    target = tmp_path / "deck"
+    target.write_text("mine")
+    code, err = run(["render", SMALL_SCENE, "-o", target], capsys)
+    assert code == 2 and "is not a directory" in err and target.read_text() == "mine"
+
+
+def test_render_where_nothing_can_be_written_is_one_line(capsys):
+    # /proc refuses new entries even to root, unlike a read-only folder.
+    code, err = run(["render", SMALL_SCENE, "-o", "/proc/sievepack-test/d"], capsys)
+    assert code == 2 and "cannot write the deck" in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_launcher_with_a_wrong_placeholder_leaves_no_run_directory(tmp_path, capsys):
+    code, err = run(["run", SMALL_SCENE, "--np", "2", "--launcher", "mpirun -np {n}", "--out", tmp_path / "r",
+                     "--quiet"], capsys)
+    assert code == 2 and "{np} is the only placeholder" in err and not (tmp_path / "r").exists()
+
+
+def test_zero_ranks_leave_no_run_directory(tmp_path, capsys):
+    code, err = run(["run", SMALL_SCENE, "--np", "0", "--out", tmp_path / "r", "--quiet"], capsys)
+    assert code == 2 and "--np must be at least 1" in err and not (tmp_path / "r").exists()
+
+
+def test_two_replacements_in_one_second_keep_both_aside(tmp_path):
+    from sievepack.runner import keep_aside
+
+    for text in ("first", "second"):
+        (tmp_path / "run").mkdir()
+        (tmp_path / "run" / "x").write_text(text)
+        keep_aside(tmp_path / "run")
+    kept = sorted(p for p in tmp_path.iterdir() if p.name.startswith("run.replaced-"))
+    assert len(kept) == 2 and {(p / "x").read_text() for p in kept} == {"first", "second"}
