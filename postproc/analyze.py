@@ -12,7 +12,7 @@ import numpy as np
 
 from postproc import metrics as M
 from postproc.order import order_metrics
-from postproc.dumps import DumpError, Frame, last_frame, read_contacts, read_spheres_csv
+from postproc.dumps import DumpError, Frame, check_spheres, last_frame, read_contacts, read_spheres_csv
 from postproc.vtk import write_specimen_vtk
 from postproc.errors import PostprocError
 
@@ -168,16 +168,39 @@ def grading_deviation(gsd: dict) -> float | None:
     return float(max(abs(a["passing_mass"] - t["passing_mass"]) for t, a in zip(target, achieved)))
 
 
+WALL_CUT_LIMIT = 0.05  # largest share of a radius that may lie beyond a wall of --box
+PLAN_KEYS = ("box", "periodic", "k", "contact", "engine", "youngs_effective", "sc_definition")
+
+
+def _read_json(path: Path) -> dict:
+    """A run directory's JSON file; a corrupt or partial one is a one-line error naming it."""
+    try:
+        out = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise PostprocError(f"{path}: not valid JSON (line {exc.lineno}: {exc.msg}); the run directory is damaged") from None
+    except UnicodeDecodeError:
+        raise PostprocError(f"{path}: not a text file; the run directory is damaged") from None
+    if not isinstance(out, dict):
+        raise PostprocError(f"{path}: expected a JSON object, got {type(out).__name__}")
+    return out
+
+
 def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None) -> dict:
     """Metrics of a finished run directory; writes metrics.json (merged with ``base``) and plots/."""
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise PostprocError(f"{run_dir}: not a run directory")
     try:
-        plan = json.loads((run_dir / "plan.json").read_text())
+        plan = _read_json(run_dir / "plan.json")
     except FileNotFoundError:
         raise PostprocError(f"{run_dir}: no plan.json (not a sievepack run directory)") from None
-    atoms = last_frame(run_dir / "atoms.dump")
+    missing = [k for k in PLAN_KEYS if k not in plan]
+    if missing:
+        raise PostprocError(f"{run_dir / 'plan.json'}: lacks {', '.join(missing)}; the run directory is damaged or "
+                            f"not from sievepack")
+    if json_out and Path(json_out).exists():
+        raise PostprocError(f"{json_out}: exists already; choose another --json (results are never overwritten)")
+    atoms = check_spheres(last_frame(run_dir / "atoms.dump"), run_dir / "atoms.dump")
     contacts = read_contacts(run_dir / "contacts.dump", atoms)
     box = plan["box"]
     footprint = ((0.0, box["width"]), (0.0, box["depth"]))
@@ -191,8 +214,8 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None) ->
     out = Path(json_out) if json_out else run_dir / "metrics.json"
     own = run_dir / "metrics.json"
     if base is None and own.exists():  # a standalone analyze keeps the run's own verdict fields
-        result = {**json.loads(own.read_text()), **result}
-    manifest = json.loads((run_dir / "manifest.json").read_text()) if (run_dir / "manifest.json").exists() else None
+        result = {**_read_json(own), **result}
+    manifest = _read_json(run_dir / "manifest.json") if (run_dir / "manifest.json").exists() else None
     if plots:
         from postproc.plots import run_plots
         history = None
@@ -235,12 +258,14 @@ def analyze_spheres(path, box=None, json_out=None, plots=True, contacts_path=Non
     """
     path = Path(path)
     dump = _is_dump(path)
-    frame = last_frame(path) if dump else read_spheres_csv(path)
+    frame = check_spheres(last_frame(path) if dump else read_spheres_csv(path), path)
     if box is None:
         if not dump:
             raise PostprocError(f"{path}: a sphere CSV needs --box XMIN XMAX YMIN YMAX ZMIN")
         box = (*frame.box[0], *frame.box[1], frame.box[2][0])
     xmin, xmax, ymin, ymax, zmin = box
+    if not all(math.isfinite(v) for v in box):
+        raise PostprocError(f"--box {list(box)}: every bound must be a finite number")
     if not (xmax > xmin and ymax > ymin):
         raise PostprocError(f"--box {list(box)}: need XMIN < XMAX and YMIN < YMAX")
     if not frame.has("radius"):
@@ -251,6 +276,16 @@ def analyze_spheres(path, box=None, json_out=None, plots=True, contacts_path=Non
         k = int(np.flatnonzero(outside)[0])
         where = f"atom id {int(frame['id'][k])}" if dump and frame.has("id") else f"line {k + 2}"
         raise PostprocError(f"{path}: {where}: sphere centre outside the box {list(box)}")
+    r = frame["radius"]
+    # A sphere touching a wall overlaps it by a tiny fraction of its radius; one cut deeper means the
+    # box is not the container (its volume would be counted outside and the porosity come out wrong).
+    cut = np.maximum.reduce([xmin - (frame["x"] - r), (frame["x"] + r) - xmax, ymin - (frame["y"] - r),
+                             (frame["y"] + r) - ymax, zmin - (frame["z"] - r)]) / r
+    if np.any(cut > WALL_CUT_LIMIT):
+        k = int(np.argmax(cut))
+        where = f"atom id {int(frame['id'][k])}" if dump and frame.has("id") else f"line {k + 2}"
+        raise PostprocError(f"{path}: {where}: the box {list(box)} cuts through this sphere ({100 * cut[k]:.0f} % of "
+                            f"its radius lies outside); give the container's walls and floor as --box")
     contacts = read_contacts(contacts_path, frame) if contacts_path else None
     if contacts is not None and not frame.has("id"):
         raise PostprocError(f"{contacts_path}: contacts name sphere ids, but {path} has no id column")

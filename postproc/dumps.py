@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import gzip
 import io
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -56,7 +57,7 @@ def _open_text(path: Path) -> str:
         return path.read_text()
     except FileNotFoundError:
         raise DumpError(f"{path}: no such file") from None
-    except (OSError, EOFError, UnicodeDecodeError) as exc:
+    except (OSError, EOFError, UnicodeDecodeError, zlib.error) as exc:
         raise DumpError(f"{path}: cannot read ({exc})") from None
 
 
@@ -128,6 +129,22 @@ def read_dump(path: str | Path) -> list[Frame]:
 
 def last_frame(path: str | Path) -> Frame:
     return read_dump(path)[-1]
+
+
+def check_spheres(frame: Frame, source) -> Frame:
+    """A frame that is a specimen: positive finite radii, each sphere id once; else a DumpError naming the row."""
+    if frame.has("radius"):
+        bad = np.flatnonzero(~(frame["radius"] > 0))
+        if bad.size:
+            k = int(bad[0])
+            who = f"atom id {int(frame['id'][k])}" if frame.has("id") else f"row {k + 1}"
+            raise DumpError(f"{source}: {who}: radius must be positive, got {frame['radius'][k]:g}")
+    if frame.has("id"):
+        ids, counts = np.unique(frame["id"], return_counts=True)
+        if np.any(counts > 1):
+            raise DumpError(f"{source}: atom id {int(ids[counts > 1][0])} is listed {int(counts.max())} times; "
+                            f"a specimen lists each sphere once")
+    return frame
 
 
 def read_data(path: str | Path) -> Frame:

@@ -45,3 +45,64 @@ def test_analyze_a_run_again_agrees_with_the_run(small_run, tmp_path):
     assert m["coordination_mean"] == pytest.approx(result["coordination_mean"])
     for plot in ("porosity_profile.png", "rdf.png", "fabric.png", "stability.png"):
         assert (out / "plots" / plot).stat().st_size > 1000
+
+
+def _dump(path, rows, columns="id type x y z radius"):
+    head = ["ITEM: TIMESTEP", "0", "ITEM: NUMBER OF ATOMS", str(len(rows)), "ITEM: BOX BOUNDS ff ff ff",
+            "0 0.1", "0 0.1", "0 0.1", f"ITEM: ATOMS {columns}"]
+    path.write_text("\n".join(head + [" ".join(str(v) for v in r) for r in rows]) + "\n")
+    return path
+
+
+@pytest.mark.parametrize("rows, message", [
+    ([(1, 1, 0.05, 0.05, 0.01, 0.01), (1, 1, 0.02, 0.02, 0.01, 0.01)], "atom id 1 is listed 2 times"),
+    ([(1, 1, 0.05, 0.05, 0.01, 0.0)], "atom id 1: radius must be positive, got 0"),
+    ([(1, 1, 0.05, 0.05, 0.01, -0.01)], "atom id 1: radius must be positive, got -0.01"),
+])
+def test_a_dump_that_is_not_a_specimen_is_named(tmp_path, capsys, rows, message):
+    code = main(["analyze", "--spheres", str(_dump(tmp_path / "a.dump", rows)), "--no-plots"])
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and "Traceback" not in err
+
+
+def test_a_box_that_cuts_spheres_or_is_not_finite_is_refused(tmp_path, capsys):
+    dump = _dump(tmp_path / "a.dump", [(1, 1, 0.05, 0.05, 0.01, 0.01), (2, 1, 0.005, 0.05, 0.01, 0.01)])
+    assert main(["analyze", "--spheres", str(dump), "--box", "0", "0.1", "0", "0.1", "0", "--no-plots"]) == 2
+    assert "cuts through this sphere (50 % of its radius lies outside)" in capsys.readouterr().err
+    assert main(["analyze", "--spheres", str(dump), "--box", "0", "nan", "0", "0.1", "0", "--no-plots"]) == 2
+    assert "every bound must be a finite number" in capsys.readouterr().err
+
+
+def test_a_corrupt_gzip_dump_is_one_line(tmp_path, capsys):
+    import gzip
+
+    good = gzip.compress(b"ITEM: TIMESTEP\n0\n" * 200)
+    (tmp_path / "a.dump.gz").write_bytes(good[:10] + b"\x00" * 20 + good[30:])
+    code = main(["analyze", "--spheres", str(tmp_path / "a.dump.gz"), "--no-plots"])
+    err = capsys.readouterr().err
+    assert code == 2 and "cannot read" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("name, text, message", [
+    ("plan.json", '{"box": {"width": 0.2', "not valid JSON"),
+    ("plan.json", '{"box": {}}', "lacks periodic"),
+    ("plan.json", "[1, 2]", "expected a JSON object"),
+])
+def test_a_damaged_run_directory_is_named(small_run, tmp_path, capsys, name, text, message):
+    import shutil
+
+    out, _ = small_run
+    damaged = tmp_path / "damaged"
+    shutil.copytree(out, damaged)
+    (damaged / name).write_text(text)
+    code = main(["analyze", str(damaged)])
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and "Traceback" not in err
+
+
+def test_analyze_never_overwrites_a_named_json(small_run, tmp_path, capsys):
+    out, _ = small_run
+    mine = tmp_path / "mine.txt"
+    mine.write_text("keep")
+    assert main(["analyze", str(out), "--json", str(mine)]) == 2
+    assert "exists already" in capsys.readouterr().err and mine.read_text() == "keep"
