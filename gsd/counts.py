@@ -69,6 +69,10 @@ def class_counts(m, w, n: int) -> np.ndarray:
     expected *= n / expected.sum()
     lo = np.where(live, np.maximum(1, np.floor(expected / 2)), 0).astype(np.int64)
     hi = np.where(live, np.maximum(1, np.ceil(2 * expected)), 0).astype(np.int64)
+    if lo.sum() > n:  # too few spheres for the factor-2 band: only "every class present" is kept
+        lo = live.astype(np.int64)
+    if hi.sum() < n:
+        hi = np.where(live, n, 0).astype(np.int64)
     # Single-sphere moves can stop in a local optimum, so the rounded expected numbers are a second start.
     starts = [counts, largest_remainder(expected, n)]
     best = None

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Mapping, Sequence
@@ -88,6 +89,11 @@ def _size_column(header: Sequence[str], units: str | None, where: str) -> tuple[
     return None, None
 
 
+def _size_names(header: Sequence[str]) -> list[str]:
+    units = [f"{p}_{u}" for p in _SIZE_PREFIXES for u in UNIT_TO_M]
+    return [h for h in header if h.lower() in units or h.lower() in _SIZE_PREFIXES]
+
+
 def _find(header: Sequence[str], names: Iterable[str]) -> str | None:
     lowered = {h.lower(): h for h in header}
     for n in names:
@@ -109,6 +115,10 @@ def table_from_records(records: Sequence[Mapping[str, object]], source: str,
     if not records:
         raise GsdInputError(f"{source}: the sieve table has no rows")
     header = list(records[0].keys())
+    for kind, names in (("size", _size_names(header)), ("percent-passing", [h for h in header if h.lower() in _PASSING_NAMES]),
+                        ("sieve", [h for h in header if h.lower() in _SIEVE_NAMES])):
+        if len(names) > 1:
+            raise GsdInputError(f"{source}: {len(names)} {kind} columns ({', '.join(names)}); keep one")
     size_col, factor = _size_column(header, units, source)
     sieve_col = _find(header, _SIEVE_NAMES)
     pass_col = _find(header, _PASSING_NAMES)
@@ -138,6 +148,9 @@ def table_from_records(records: Sequence[Mapping[str, object]], source: str,
                 raise GsdInputError(f"{at}: column '{sieve_col}' value '{label}' is not {hint}")
         if not size > 0:
             raise GsdInputError(f"{at}: size must be positive, got {size:g} m")
+        if not MIN_SIZE_M <= size <= MAX_SIZE_M:
+            raise GsdInputError(f"{at}: size {size:g} m is outside {MIN_SIZE_M:g}-{MAX_SIZE_M:g} m, no sieve's opening; "
+                                f"check the unit of the size column")
         p = _number(rec.get(pass_col), f"{at}: column '{pass_col}'")
         if not 0.0 <= p <= 100.0:
             raise GsdInputError(f"{at}: column '{pass_col}' value {p:g} is outside 0-100 %")
@@ -178,6 +191,11 @@ def table_from_records(records: Sequence[Mapping[str, object]], source: str,
     return SieveTable(sizes_a, pass_a, labels_s, source, fines, tuple(warnings))
 
 
+_NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?", re.ASCII)
+MIN_SIZE_M, MAX_SIZE_M = 1e-7, 1.0  # 0.1 um (clay) to 1 m (beyond boulders): anything else is a unit slip
+MAX_TABLE_BYTES = 10 * 2 ** 20
+
+
 def _number(cell: object, where: str) -> float:
     if isinstance(cell, bool):
         raise GsdInputError(f"{where} value {cell!r} is not a number")
@@ -185,10 +203,11 @@ def _number(cell: object, where: str) -> float:
         value = float(cell)
     else:
         text = "" if cell is None else str(cell).strip().rstrip("%").strip()
-        try:
-            value = float(text)
-        except ValueError:
-            raise GsdInputError(f"{where} value '{cell}' is not a number") from None
+        # float() also takes '5_0', full-width and Arabic-Indic digits, 'inf' and 'nan': a table holds none of them.
+        if not _NUMBER_RE.fullmatch(text):
+            shown = text if len(text) <= 40 else text[:40] + "..."
+            raise GsdInputError(f"{where} value '{shown}' is not a number (plain digits, a point, an optional exponent)")
+        value = float(text)
     if not math.isfinite(value):
         raise GsdInputError(f"{where} value '{cell}' is not a finite number")
     return value
@@ -204,16 +223,26 @@ def load_table(path: str | Path, units: str | None = None, normalize: bool = Fal
     """Read a sieve-table CSV (header required; lines starting with '#' that do not start with a sieve name are comments)."""
     path = Path(path)
     try:
+        if not path.exists():
+            raise GsdInputError(f"{path}: no such sieve-table file")
+        if not path.is_file():  # a FIFO or a device such as /dev/zero would never end
+            raise GsdInputError(f"{path}: not a regular file; a sieve table is a CSV file")
+        if path.stat().st_size > MAX_TABLE_BYTES:
+            raise GsdInputError(f"{path}: {path.stat().st_size / 2 ** 20:.0f} MiB, larger than any sieve table "
+                                f"({MAX_TABLE_BYTES // 2 ** 20} MiB at most)")
         text = path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise GsdInputError(f"{path}: no such sieve-table file") from None
+    except ValueError as exc:  # a NUL in the path
+        raise GsdInputError(f"{str(path)!r}: not a usable file name ({exc})") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise GsdInputError(f"{path}: cannot read the sieve table ({exc})") from None
     numbered = [(i + 1, line) for i, line in enumerate(text.splitlines())
                 if line.strip() and not _is_comment(line)]
     if not numbered:
         raise GsdInputError(f"{path}: the file is empty")
-    rows = list(csv.reader([line for _, line in numbered]))
+    try:
+        rows = list(csv.reader([line for _, line in numbered]))
+    except csv.Error as exc:  # a cell over the csv module's field limit, a NUL byte
+        raise GsdInputError(f"{path}: not a readable CSV ({exc})") from None
     header = [h.strip() for h in rows[0]]
     records, lines = [], []
     for (line_no, _), row in zip(numbered[1:], rows[1:]):

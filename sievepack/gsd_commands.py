@@ -118,6 +118,8 @@ def gsd_templates(table: SieveTable, classes: int | None = None, tolerance: floa
     """The discretisation (chosen by K or by the smallest K meeting ``tolerance`` pp) and its LIGGGHTS lines."""
     if (classes is None) == (tolerance is None):
         raise SievepackError("give exactly one of --classes K or --tolerance T")
+    if not 1.0 <= density <= 1e5:  # nan fails too
+        raise SievepackError(f"--density must be within 1..1e5 kg/m^3, got {density:g}")
     disc = discretise(table, classes, rule) if classes is not None else smallest_k(table, tolerance, rule)
     return disc, liggghts_distribution(disc, table.source, density, seed)
 

@@ -24,7 +24,14 @@ else:  # pragma: no cover
 from sievepack.errors import SievepackError
 
 REPO = Path(__file__).resolve().parent.parent
-_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
+_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
+
+def _within(lo, hi):
+    """A range a physical value must lie in: a value outside is a unit slip or a typo, not a scene."""
+    def check(v):
+        return None if lo <= v <= hi else f"must be within {lo:g}..{hi:g}"
+    return check
+
 
 def _pos(v):
     return None if v > 0 else "must be > 0"
@@ -55,7 +62,7 @@ def _fraction_dt(v):
 
 
 def _name(v):
-    return None if _NAME_RE.match(v) else "must be 1-64 letters, digits, '_', '-' or '.', starting with a letter or digit"
+    return None if _NAME_RE.fullmatch(v) else "must be 1-64 letters, digits, '_', '-' or '.', starting with a letter or digit"
 
 
 # section -> key -> (default, kind, check, description); kind is float|int|bool|str|path|rows|list|choice:a|b.
@@ -67,9 +74,9 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
         "name": ("liggghts", "choice:liggghts|lammps", None, "solver: LIGGGHTS 3.8 (Debian) or LAMMPS with GRANULAR (PyPI lammps)"),
     },
     "box": {
-        "width": (1.0, "float", _pos, "footprint along x, m"),
-        "depth": (0.3, "float", _pos, "footprint along y, m"),
-        "height": (None, "float", _pos, "domain height, m (default: just above the insertion region)"),
+        "width": (1.0, "float", _within(1e-6, 1e3), "footprint along x, m"),
+        "depth": (0.3, "float", _within(1e-6, 1e3), "footprint along y, m"),
+        "height": (None, "float", _within(1e-6, 1e4), "domain height, m (default: just above the insertion region)"),
         "sides": ("walls", "choice:walls|periodic", None, "side boundaries: frictional walls or periodic"),
     },
     "gsd": {
@@ -77,21 +84,21 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
         "rows": (None, "rows", None, "inline sieve table: [{size_mm = .., passing = ..}, ...] or [[size, passing], ...]"),
         "units": (None, "choice:mm|m|in", None, "unit of plain sizes in the table"),
         "normalize": (False, "bool", None, "rescale a curve whose coarsest sieve passes less than 100 %"),
-        "radius": (None, "float", _pos, "mono-sized spheres of this radius, m"),
+        "radius": (None, "float", _within(1e-8, 10.0), "mono-sized spheres of this radius, m"),
         "mix_radii": (None, "list", None, "two-size (or more) mix: radii, m"),
         "mix_number_fractions": (None, "list", None, "number fraction of each mix radius (sum 1)"),
-        "scale": (1.0, "float", _pos, "multiply every sieve size by this factor (an upscaled model of the soil)"),
+        "scale": (1.0, "float", _within(1e-3, 1e4), "multiply every sieve size by this factor (an upscaled model of the soil)"),
         "rule": ("uniform-diameter", "choice:paper|uniform-diameter|uniform-mass", None, "mass-number conversion rule"),
         "classes": (None, "int", _pos, "number of size classes K for a sieve table"),
         "tolerance": (5.0, "float", _pos, "pick the smallest K whose mass-passing staircase is within this many percentage points"),
     },
     "particles": {
-        "count": (5000, "int", _pos, "number of spheres N"),
+        "count": (5000, "int", _within(1, 1e7), "number of spheres N"),
         "target_height": (None, "float", _pos, "instead of count: fill to about this bed height, m"),
     },
     "material": {
-        "density": (2600.0, "float", _pos, "particle density, kg/m^3"),
-        "youngs_modulus": (15e6, "float", _pos, "Young's modulus E, Pa"),
+        "density": (2600.0, "float", _within(1.0, 1e5), "particle density, kg/m^3"),
+        "youngs_modulus": (15e6, "float", _within(1e3, 1e13), "Young's modulus E, Pa"),
         "poisson": (0.5, "float", _poisson, "Poisson entry (YADE: ks/kn of particle contacts)"),
         "friction_deg": (18.0, "float", _friction, "particle friction angle, degrees"),
         "wall_poisson": (0.2, "float", _poisson, "box Poisson entry (ks/kn contribution of the walls)"),
@@ -103,7 +110,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
                           "damping/cundall), LIGGGHTS only the forces (README, Damping). restitution: contact "
                           "dashpots with e = sqrt((1-alpha)/(1+alpha)) instead, cheaper but partly crystalline "
                           "on mono-sized spheres"),
-        "stiffness_scale": (1.0, "float", _pos, "multiply E (and so every stiffness) by this factor"),
+        "stiffness_scale": (1.0, "float", _within(1e-6, 1e6), "multiply E (and so every stiffness) by this factor"),
     },
     "contact": {
         "model": ("hooke/stiffness", "choice:hooke/stiffness|hooke", None,
@@ -111,9 +118,9 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
     },
     "insertion": {
         "batch_percent": (2.0, "float", _pct, "spheres per batch, percent of N"),
-        "interval_steps": (5000, "int", _pos, "steps between batches"),
+        "interval_steps": (5000, "int", _within(1, 1e9), "steps between batches"),
         "interval_s": (None, "float", _pos, "instead of interval_steps: time between batches, s"),
-        "drop_height": (4.0, "float", _pos, "height of the insertion region's bottom above the floor, m"),
+        "drop_height": (4.0, "float", _within(1e-6, 1e4), "height of the insertion region's bottom above the floor, m"),
         "seed": (1, "int", _nonneg, "random seed (insertion positions and size choice)"),
         "volume_fraction": (0.15, "float", _pos, "solid fraction of a batch inside the insertion region"),
     },
@@ -124,8 +131,8 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
     },
     "stop": {
         "stability_ratio": (0.01, "float", _pos, "stop when S_c (Eq. 10) is at most this"),
-        "check_every": (1000, "int", _pos, "evaluate S_c every this many steps once all batches are in"),
-        "max_steps": (3_000_000, "int", _pos, "give up (run reported not stable) after this many steps"),
+        "check_every": (1000, "int", _within(1, 1e9), "evaluate S_c every this many steps once all batches are in"),
+        "max_steps": (3_000_000, "int", _within(1, 1e10), "give up (run reported not stable) after this many steps"),
         "definition": ("mean", "choice:mean|sum", None, "S_c as YADE's ratio of means, or Eq. 10's ratio of sums"),
         "min_contacts_per_sphere": (1.0, "float", _nonneg,
                                     "also require at least this many contacts (pairs and walls) per sphere, so a "
@@ -135,7 +142,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
                            "mean-based S_c lets a few light spheres bounce)"),
     },
     "output": {
-        "thermo_every": (1000, "int", _pos, "steps between lines of the S_c and energy history"),
+        "thermo_every": (1000, "int", _within(1, 1e9), "steps between lines of the S_c and energy history"),
         "vtk": (False, "bool", None, "also write LIGGGHTS' VTK dump of the final specimen"),
     },
 }

@@ -18,8 +18,12 @@ _env = jinja2.Environment(
 
 
 def _comment(value) -> str:
-    """Text for a deck comment: one line, so no value can start a command of its own."""
-    return " ".join(str(value).split())
+    """Text for a deck comment: one line, so no value can start a command of its own.
+
+    Double quotes become single ones (LAMMPS reads a triple quote as the start of a multi-line
+    string, even in a comment) and a trailing '&' goes (it would join the next line to the comment).
+    """
+    return " ".join(str(value).replace('"', "'").split()).rstrip("&").rstrip()
 
 
 _env.filters["comment"] = _comment

@@ -11,6 +11,7 @@ def sieve_tables(draw, allow_fines=False):
     d0 = draw(st.floats(min_value=0.05, max_value=5.0))
     ratios = draw(st.lists(st.floats(min_value=1.2, max_value=4.0), min_size=n - 1, max_size=n - 1))
     sizes = d0 * np.cumprod([1.0] + ratios)
+    sizes = sizes / max(1.0, sizes[-1] / 900.0)  # no sieve opens wider than 1 m (gsd.table refuses it)
     steps = draw(st.lists(st.floats(min_value=0.0, max_value=1.0), min_size=n - 1, max_size=n - 1))
     if sum(steps) == 0:
         steps[-1] = 1.0

@@ -16,8 +16,8 @@ def test_table2_loads_in_metres(table2_path):
 
 @pytest.mark.parametrize("header,factor", [("size_mm", 1e-3), ("size_m", 1.0), ("size_in", 0.0254), ("diameter_mm", 1e-3)])
 def test_units_from_header(write_csv, header, factor):
-    t = load_table(write_csv(f"{header},passing\n2,100\n1,40\n0.5,0\n"))
-    assert np.allclose(t.sizes_m, np.array([0.5, 1, 2]) * factor)
+    t = load_table(write_csv(f"{header},passing\n0.2,100\n0.1,40\n0.05,0\n"))
+    assert np.allclose(t.sizes_m, np.array([0.05, 0.1, 0.2]) * factor)
 
 
 def test_units_from_option(write_csv):
@@ -107,3 +107,35 @@ def test_inline_rows_use_the_same_rules():
     assert np.allclose(t.sizes_m, [1e-3, 4.75e-3])
     with pytest.raises(GsdInputError, match=r"scene.toml \[gsd\] rows: row 2: .*outside 0-100"):
         table_from_rows([[4.0, 100], [2.0, 140]], "scene.toml [gsd] rows", units="mm")
+
+
+@pytest.mark.parametrize("cell", ["5_0", "５０", "٥٠", "inf", "nan", "1e5e3", "0x10"])
+def test_numbers_are_plain_ascii_decimals(write_csv, cell):
+    with pytest.raises(GsdInputError, match="line 3: column 'passing' value .* is not a number"):
+        load_table(write_csv(f"size_mm,passing\n2,100\n1,{cell}\n0.5,0\n"))
+
+
+@pytest.mark.parametrize("text, message", [
+    ("size_mm,size_in,passing\n2,0.08,100\n1,0.04,0\n", "2 size columns"),
+    ("size_mm,passing,percent_passing\n2,100,100\n1,0,0\n", "2 percent-passing columns"),
+    ("size_m,passing\n4750,100\n75,0\n", "size 4750 m is outside 1e-07-1 m"),
+    ("size_mm,passing\n1e300,100\n1e-300,0\n", "is outside 1e-07-1 m"),
+])
+def test_contradictory_or_implausible_columns_are_refused(write_csv, text, message):
+    with pytest.raises(GsdInputError, match=message):
+        load_table(write_csv(text))
+
+
+def test_files_that_are_not_tables_are_refused_at_once(tmp_path, write_csv):
+    import os
+
+    with pytest.raises(GsdInputError, match="not a regular file"):
+        load_table("/dev/zero")
+    fifo = tmp_path / "pipe.csv"
+    os.mkfifo(fifo)
+    with pytest.raises(GsdInputError, match="not a regular file"):
+        load_table(fifo)
+    with pytest.raises(GsdInputError, match="not a usable file name"):
+        load_table("data/table2\x00.csv")
+    with pytest.raises(GsdInputError, match="not a readable CSV"):
+        load_table(write_csv("size_mm,passing\n" + "2," + "1" * 200_000 + "\n1,0\n"))

@@ -2,7 +2,7 @@
 import pytest
 
 from sievepack.errors import SievepackError
-from sievepack.scene import load_scene
+from sievepack.scene import REPO, load_scene
 
 
 def scene_file(tmp_path, text, name="s.toml"):
@@ -34,7 +34,7 @@ def test_set_overrides_any_key():
     ("materials.density=10", r"unknown section \[materials\]"),
     ("material.poisson=0.7", r"material\.poisson: must be within \[0, 0\.5\]"),
     ("material.friction_deg=-3", r"material\.friction_deg: must be within \[0, 90\)"),
-    ("gsd.radius=-0.01", r"gsd\.radius: must be > 0"),
+    ("gsd.radius=-0.01", r"gsd\.radius: must be within 1e-08\.\.10"),
     ("particles.count=12.5", r"particles\.count: expected a whole number"),
     ("box.sides=open", r"box\.sides: must be one of walls, periodic"),
     ("contact.model=hertz", r"contact\.model: must be one of"),
@@ -86,3 +86,30 @@ def test_inline_table_errors_name_the_scene_and_row(tmp_path):
     p = scene_file(tmp_path, '[gsd]\nunits = "mm"\nrows = [[10.0, 100], [5.0, 120]]\n')
     with pytest.raises(GsdInputError, match=r"s\.toml: gsd\.rows: row 2: .*outside 0-100"):
         size_classes(load_scene(p))
+
+
+@pytest.mark.parametrize("override, message", [
+    ("material.density=1e300", r"material\.density: must be within 1\.\.100000"),
+    ("stop.max_steps=1e30", r"stop\.max_steps: must be within 1\.\.1e\+10"),
+    ("particles.count=100000000", r"particles\.count: must be within 1\.\.1e\+07"),
+])
+def test_values_no_physical_scene_has_are_refused(override, message):
+    with pytest.raises(SievepackError, match=message):
+        load_scene(REPO / "scenes" / "small.toml", [override])
+
+
+def test_a_name_with_a_trailing_newline_is_refused(tmp_path):
+    scene = tmp_path / "s.toml"
+    scene.write_text('[scene]\nname = "evil\\n"\n')
+    with pytest.raises(SievepackError, match=r"scene\.name: must be 1-64 letters"):
+        load_scene(scene)
+
+
+def test_a_scene_path_cannot_turn_the_deck_into_a_comment(tmp_path):
+    from sievepack.deck import deck_plan, render_deck
+
+    odd = tmp_path / 'x"""y&.toml'
+    odd.write_text((REPO / "scenes" / "small.toml").read_text())
+    deck = render_deck(deck_plan(load_scene(odd)))
+    assert '"""' not in deck and not any(line.rstrip().endswith("&") for line in deck.splitlines()
+                                          if line.lstrip().startswith("#"))
