@@ -26,7 +26,9 @@ def made_from(run_dir: Path, scene) -> bool:
     """Whether the run in ``run_dir`` was made from ``scene``: its resolved scene has the same values.
 
     A key the run's sievepack did not know yet counts as the same when the scene leaves it at
-    its default, so adding an option does not make every finished run look stale.
+    its default, so adding an option does not make every finished run look stale. The scene's
+    name only names the run directory, so a run of the same physics under another name counts too
+    (the count study's N = 5000 point is the batch study's 2 % point).
     """
     from sievepack.deck import resolved_toml
     from sievepack.scene import SCHEMA, tomllib
@@ -37,6 +39,8 @@ def made_from(run_dir: Path, scene) -> bool:
     old, new = tomllib.loads(done.read_text()), tomllib.loads(resolved_toml(scene))
     for section, keys in new.items():
         for key, value in keys.items():
+            if (section, key) == ("scene", "name"):
+                continue
             if key in old.get(section, {}):
                 if old[section][key] != value:
                     return False

@@ -187,3 +187,4 @@ def test_a_run_from_before_a_new_option_still_counts_as_the_same_scene(tmp_path)
     assert made_from(tmp_path, scene)  # the option did not exist yet and is left at its default
     assert not made_from(tmp_path, load_scene(SMALL_SCENE, ["stop.all_in_contact=true"]))
     assert not made_from(tmp_path, load_scene(SMALL_SCENE, ["insertion.seed=9"]))
+    assert made_from(tmp_path, load_scene(SMALL_SCENE, ["scene.name=renamed"]))  # a name is not physics
