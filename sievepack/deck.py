@@ -320,6 +320,9 @@ def batch_files(plan: dict) -> dict[str, str]:
     return out
 
 
+RUN_RESULTS = ("atoms.dump", "metrics.json", "log.liggghts", "log.lammps", "manifest.json")
+
+
 def render_scene(scene_path, overrides=None, out=None, force: bool = False) -> Path:
     """Render a scene's deck into ``out`` (deck, batch files, resolved scene, plan); nothing is run."""
     scene = load_scene(scene_path, overrides)
@@ -330,6 +333,10 @@ def render_scene(scene_path, overrides=None, out=None, force: bool = False) -> P
         raise SievepackError(f"{out}: exists and is not a directory; -o names the directory to render into")
     if out.exists() and any(out.iterdir()) and not force:
         raise SievepackError(f"{out}: exists and is not empty; choose another directory or pass --force")
+    results = [name for name in RUN_RESULTS if (out / name).exists()]
+    if results:  # a new deck and plan beside old dumps would no longer describe them
+        raise SievepackError(f"{out}: holds a run's results ({', '.join(results)}); --force only re-renders a deck "
+                             f"directory, so render elsewhere")
     try:
         out.mkdir(parents=True, exist_ok=True)
         write_files(out, files)

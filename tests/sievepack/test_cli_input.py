@@ -5,7 +5,7 @@ from conftest import SMALL_SCENE, TABLE2
 from sievepack.cli import main
 
 
-def run(argv, capsys):
+def run_cli(argv, capsys):
     code = main([str(a) for a in argv])
     err = capsys.readouterr().err
     return code, err
@@ -16,42 +16,42 @@ def run(argv, capsys):
     (["-n", "10", "--seed", "-1"], "--seed must be a whole number >= 0"),
 ])
 def test_gsd_sample_bounds(args, message, capsys):
-    code, err = run(["gsd", "sample", TABLE2, *args], capsys)
+    code, err = run_cli(["gsd", "sample", TABLE2, *args], capsys)
     assert code == 2 and message in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
 
 
 def test_gsd_plot_refuses_what_it_cannot_or_must_not_write(tmp_path, capsys):
-    code, err = run(["gsd", "plot", TABLE2, "-o", tmp_path / "x.txt"], capsys)
+    code, err = run_cli(["gsd", "plot", TABLE2, "-o", tmp_path / "x.txt"], capsys)
     assert code == 2 and "name a file ending in .png" in err
-    code, err = run(["gsd", "plot", TABLE2, "-o", tmp_path / "no" / "such" / "g.png"], capsys)
+    code, err = run_cli(["gsd", "plot", TABLE2, "-o", tmp_path / "no" / "such" / "g.png"], capsys)
     assert code == 2 and "does not exist" in err
     existing = tmp_path / "g.png"
     existing.write_bytes(b"keep me")
-    code, err = run(["gsd", "plot", TABLE2, "-o", existing], capsys)
+    code, err = run_cli(["gsd", "plot", TABLE2, "-o", existing], capsys)
     assert code == 2 and "exists already" in err and existing.read_bytes() == b"keep me"
 
 
 def test_render_onto_a_file_is_refused(tmp_path, capsys):
     target = tmp_path / "deck"
     target.write_text("mine")
-    code, err = run(["render", SMALL_SCENE, "-o", target], capsys)
+    code, err = run_cli(["render", SMALL_SCENE, "-o", target], capsys)
     assert code == 2 and "is not a directory" in err and target.read_text() == "mine"
 
 
 def test_render_where_nothing_can_be_written_is_one_line(capsys):
     # /proc refuses new entries even to root, unlike a read-only folder.
-    code, err = run(["render", SMALL_SCENE, "-o", "/proc/sievepack-test/d"], capsys)
+    code, err = run_cli(["render", SMALL_SCENE, "-o", "/proc/sievepack-test/d"], capsys)
     assert code == 2 and "cannot write the deck" in err and len(err.strip().splitlines()) == 1
 
 
 def test_a_launcher_with_a_wrong_placeholder_leaves_no_run_directory(tmp_path, capsys):
-    code, err = run(["run", SMALL_SCENE, "--np", "2", "--launcher", "mpirun -np {n}", "--out", tmp_path / "r",
+    code, err = run_cli(["run", SMALL_SCENE, "--np", "2", "--launcher", "mpirun -np {n}", "--out", tmp_path / "r",
                      "--quiet"], capsys)
     assert code == 2 and "{np} is the only placeholder" in err and not (tmp_path / "r").exists()
 
 
 def test_zero_ranks_leave_no_run_directory(tmp_path, capsys):
-    code, err = run(["run", SMALL_SCENE, "--np", "0", "--out", tmp_path / "r", "--quiet"], capsys)
+    code, err = run_cli(["run", SMALL_SCENE, "--np", "0", "--out", tmp_path / "r", "--quiet"], capsys)
     assert code == 2 and "--np must be at least 1" in err and not (tmp_path / "r").exists()
 
 
@@ -64,3 +64,12 @@ def test_two_replacements_in_one_second_keep_both_aside(tmp_path):
         keep_aside(tmp_path / "run")
     kept = sorted(p for p in tmp_path.iterdir() if p.name.startswith("run.replaced-"))
     assert len(kept) == 2 and {(p / "x").read_text() for p in kept} == {"first", "second"}
+
+
+def test_render_force_never_replaces_a_runs_deck(tmp_path, capsys):
+    run = tmp_path / "run"
+    assert main(["render", str(SMALL_SCENE), "-o", str(run)]) == 0
+    (run / "atoms.dump").write_text("the specimen")
+    deck = (run / "in.deposit").read_text()
+    code, err = run_cli(["render", SMALL_SCENE, "-o", run, "--force", "--set", "insertion.seed=2"], capsys)
+    assert code == 2 and "holds a run's results (atoms.dump)" in err and (run / "in.deposit").read_text() == deck
