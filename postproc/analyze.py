@@ -59,7 +59,7 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
     out["order"] = order_metrics(pos, r, core, lengths)
     zc, prof = M.porosity_profile(z, r, footprint, z0, z0 + float(np.max(z + r)), d_mean / 2)
     arrays = {"profile_z": zc, "profile_porosity": prof, "diameters": 2 * r}
-    out["porosity_profile"] = {"z_m": zc.tolist(), "porosity": prof.tolist(), "dz_m": d_mean / 2}
+    out["porosity_profile"] = {"z_m": zc.tolist(), "porosity": prof.tolist(), "dz_m": float(zc[1] - zc[0]) if len(zc) > 1 else d_mean / 2}
 
     wall_n, wall_delta = M.wall_contacts(x, y, z, r, footprint, z0, periodic)
     geo_pairs = M.geometric_contacts(pos, r, tolerance, lengths)

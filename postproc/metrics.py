@@ -89,6 +89,7 @@ def porosity_profile(z, r, footprint, z0, top, dz):
     (x0, x1), (y0, y1) = footprint
     z, r = np.asarray(z, float), np.asarray(r, float)
     area = (x1 - x0) * (y1 - y0)
+    dz = max(dz, (top - z0) / PROFILE_MAX_SLICES)  # a sphere far above the bed must not make 10^8 slices
     n_slices = max(1, int(math.ceil((top - z0) / dz)))
     solid = np.zeros(n_slices)
     first = np.floor((z - r - z0) / dz).astype(int)
@@ -200,6 +201,10 @@ def shell_fraction(pos, radii_r, footprint, z0, top, periodic=False):
     return np.clip(frac, 1e-9, 1.0)
 
 
+RDF_MIN_BINS, RDF_MAX_BINS = 60, 1000
+PROFILE_MAX_SLICES = 10_000
+
+
 def rdf(pos, r, footprint, z0, top, dr=0.001, r_max=None, max_refs=20000, rng=0, periodic=False) -> dict:
     """Radial distribution function g(r), Eq. 13, normalised so that g -> 1 at large r.
 
@@ -209,7 +214,8 @@ def rdf(pos, r, footprint, z0, top, dr=0.001, r_max=None, max_refs=20000, rng=0,
     surface corrected by :func:`shell_fraction`). Up to ``max_refs`` references, a seeded
     random subset when there are more. Also returns r in units of the mean diameter and the
     peaks: the first (contact) peak and the two components of the split second peak,
-    searched near sqrt(3) d and 2 d.
+    searched near sqrt(3) d and 2 d. The bin is ``dr`` (m) unless that gives fewer than 60 or
+    more than 1000 bins out to ``r_max``; the bin used is returned as ``dr_m``.
     """
     pos = np.asarray(pos, float)
     r = np.asarray(r, float)
@@ -218,6 +224,9 @@ def rdf(pos, r, footprint, z0, top, dr=0.001, r_max=None, max_refs=20000, rng=0,
     volume = (x1 - x0) * (y1 - y0) * (top - z0)
     rho = len(pos) / volume
     r_max = r_max if r_max is not None else 3.0 * d_mean
+    # The paper's bin (0.001 m) as long as it gives RDF_MIN_BINS to RDF_MAX_BINS bins out to r_max:
+    # the bin follows the spheres' own scale, so a specimen in mm read as m stays 1000 bins.
+    dr = min(max(dr, r_max / RDF_MAX_BINS), r_max / RDF_MIN_BINS)
     edges = np.arange(0.0, r_max + dr, dr)
     centres = 0.5 * (edges[:-1] + edges[1:])
     gen = np.random.default_rng(rng)

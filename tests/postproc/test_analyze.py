@@ -106,3 +106,20 @@ def test_analyze_never_overwrites_a_named_json(small_run, tmp_path, capsys):
     mine.write_text("keep")
     assert main(["analyze", str(out), "--json", str(mine)]) == 2
     assert "exists already" in capsys.readouterr().err and mine.read_text() == "keep"
+
+
+def test_resources_follow_the_specimens_own_scale(tmp_path):
+    # A block of spheres written in mm but read as m, with one sphere far above the rest: the RDF keeps
+    # at most 1000 bins and the porosity profile at most 10^4 slices, so the analysis stays small.
+    n, d = 6, 10.0
+    g = (np.arange(n) + 0.5) * d
+    x, y, z = (a.ravel() for a in np.meshgrid(g, g, g, indexing="ij"))
+    rows = [f"{a},{b},{c},{d / 2}" for a, b, c in zip(x, y, z)] + [f"30,30,1e6,{d / 2}"]
+    csv = tmp_path / "mm.csv"
+    csv.write_text("x,y,z,r\n" + "\n".join(rows) + "\n")
+    out = tmp_path / "m.json"
+    assert main(["analyze", "--spheres", str(csv), "--box", "0", str(n * d), "0", str(n * d), "0",
+                 "--json", str(out), "--no-plots"]) == 0
+    m = json.loads(out.read_text())
+    assert 3 * d / 1000 <= m["rdf"]["dr_m"] <= 3 * d / 60
+    assert len(m["porosity_profile"]["z_m"]) <= 10_000
