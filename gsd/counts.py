@@ -16,6 +16,9 @@ import numpy as np
 from gsd.errors import GsdInputError
 
 MAX_N = 10 ** 8
+MOVE_REACH = 4
+MAX_IMPROVE_CLASSES = 60  # more classes than a sieve stack has: the moves would cost seconds
+MAX_MOVES = 200  # single-sphere moves after error diffusion; each lowers the worst error a little
 
 
 def passing_error(counts: np.ndarray, w: np.ndarray, m: np.ndarray) -> float:
@@ -105,15 +108,19 @@ def _improve(counts: np.ndarray, w: np.ndarray, m: np.ndarray, live: np.ndarray,
              hi: np.ndarray) -> np.ndarray:
     """Single-sphere moves i -> j (counts kept within [lo, hi]) while one lowers the worst error."""
     k = len(counts)
+    if k > MAX_IMPROVE_CLASSES:  # error diffusion alone is within half a sphere at every boundary
+        return counts
     src, dst = np.meshgrid(np.arange(k), np.arange(k), indexing="ij")
     src, dst = src.ravel(), dst.ravel()
-    pairs = (src != dst) & live[src] & live[dst]
+    # Moves between nearby classes only (within MOVE_REACH): they are the ones that shift the passing
+    # curve locally, and they keep the search linear in K for tables of hundreds of sieves.
+    pairs = (src != dst) & live[src] & live[dst] & (np.abs(src - dst) <= MOVE_REACH)
     src, dst = src[pairs], dst[pairs]
     delta = np.zeros((len(src), k), np.int64)
     delta[np.arange(len(src)), src] -= 1
     delta[np.arange(len(src)), dst] += 1
     best = passing_error(counts, w, m)
-    for _ in range(20 * k):
+    for _ in range(min(20 * k, MAX_MOVES)):
         ok = (counts[src] > lo[src]) & (counts[dst] < hi[dst])
         errs = np.where(ok, _errors_after(counts, w, m, delta), np.inf)
         i = int(np.argmin(errs)) if len(errs) else 0

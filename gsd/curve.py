@@ -45,11 +45,13 @@ class TargetCurve:
         self.live = np.flatnonzero(self.m > 0)
 
     def mass_below(self, d: float) -> float:
-        return float(sum(self.m[k] * _mass_cdf(d, self.lo[k], self.hi[k], self.shape) for k in self.live))
+        k = self.live
+        return float(np.sum(self.m[k] * _mass_cdf(d, self.lo[k], self.hi[k], self.shape)))
 
     def number_between(self, a: float, b: float) -> float:
-        return float(sum(self.per_d3[k] * (_number_cdf(b, self.lo[k], self.hi[k], self.shape)
-                                            - _number_cdf(a, self.lo[k], self.hi[k], self.shape)) for k in self.live))
+        k = self.live
+        return float(np.sum(self.per_d3[k] * (_number_cdf(b, self.lo[k], self.hi[k], self.shape)
+                                              - _number_cdf(a, self.lo[k], self.hi[k], self.shape))))
 
     def mass_passing(self, sizes: np.ndarray) -> np.ndarray:
         """Percent of the retained mass finer than each size (vectorised)."""

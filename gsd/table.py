@@ -114,6 +114,9 @@ def table_from_records(records: Sequence[Mapping[str, object]], source: str,
         raise GsdInputError(f"{source}: unknown unit '{units}' (use one of {', '.join(UNIT_TO_M)})")
     if not records:
         raise GsdInputError(f"{source}: the sieve table has no rows")
+    if len(records) > MAX_ROWS:
+        raise GsdInputError(f"{source}: {len(records)} rows; a sieve analysis has at most {MAX_ROWS} sieves "
+                            f"(a laser-diffraction curve about 100 bins): thin the table to the sieves you measured")
     header = list(records[0].keys())
     for kind, names in (("size", _size_names(header)), ("percent-passing", [h for h in header if h.lower() in _PASSING_NAMES]),
                         ("sieve", [h for h in header if h.lower() in _SIEVE_NAMES])):
@@ -194,6 +197,7 @@ def table_from_records(records: Sequence[Mapping[str, object]], source: str,
 _NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?", re.ASCII)
 MIN_SIZE_M, MAX_SIZE_M = 1e-7, 1.0  # 0.1 um (clay) to 1 m (beyond boulders): anything else is a unit slip
 MAX_TABLE_BYTES = 10 * 2 ** 20
+MAX_ROWS = 200
 
 
 def _number(cell: object, where: str) -> float:

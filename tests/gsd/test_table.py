@@ -139,3 +139,15 @@ def test_files_that_are_not_tables_are_refused_at_once(tmp_path, write_csv):
         load_table("data/table2\x00.csv")
     with pytest.raises(GsdInputError, match="not a readable CSV"):
         load_table(write_csv("size_mm,passing\n" + "2," + "1" * 200_000 + "\n1,0\n"))
+
+
+def test_a_table_longer_than_any_sieve_stack_is_refused_and_the_longest_allowed_works(write_csv):
+    from gsd.discrete import smallest_k
+    from gsd.sample import stratified_counts
+
+    sizes = np.geomspace(0.075, 4.75, 201)
+    rows = lambda s, p: "size_mm,passing\n" + "\n".join(f"{a:.6f},{b:.4f}" for a, b in zip(s, p)) + "\n"  # noqa: E731
+    with pytest.raises(GsdInputError, match="201 rows; a sieve analysis has at most 200 sieves"):
+        load_table(write_csv(rows(sizes, np.linspace(0, 100, 201))))
+    t = load_table(write_csv(rows(sizes[:200], np.linspace(0, 100, 200)), "long.csv"))
+    assert stratified_counts(t, 3000).sum() == 3000 and smallest_k(t, 5.0).k <= 40
