@@ -16,6 +16,7 @@ import numpy as np
 from gsd.errors import GsdInputError
 
 MAX_N = 10 ** 8
+FULL_SEARCH_CLASSES = 30  # up to this many classes every move is tried (a sieve stack has fewer)
 MOVE_REACH = 4
 MAX_IMPROVE_CLASSES = 60  # more classes than a sieve stack has: the moves would cost seconds
 MAX_MOVES = 200  # single-sphere moves after error diffusion; each lowers the worst error a little
@@ -112,15 +113,16 @@ def _improve(counts: np.ndarray, w: np.ndarray, m: np.ndarray, live: np.ndarray,
         return counts
     src, dst = np.meshgrid(np.arange(k), np.arange(k), indexing="ij")
     src, dst = src.ravel(), dst.ravel()
-    # Moves between nearby classes only (within MOVE_REACH): they are the ones that shift the passing
-    # curve locally, and they keep the search linear in K for tables of hundreds of sieves.
-    pairs = (src != dst) & live[src] & live[dst] & (np.abs(src - dst) <= MOVE_REACH)
+    # Beyond FULL_SEARCH_CLASSES, moves between nearby classes only (within MOVE_REACH): they shift the
+    # passing curve locally, and they keep the search linear in K for tables of up to 200 sieves.
+    reach = k if k <= FULL_SEARCH_CLASSES else MOVE_REACH
+    pairs = (src != dst) & live[src] & live[dst] & (np.abs(src - dst) <= reach)
     src, dst = src[pairs], dst[pairs]
     delta = np.zeros((len(src), k), np.int64)
     delta[np.arange(len(src)), src] -= 1
     delta[np.arange(len(src)), dst] += 1
     best = passing_error(counts, w, m)
-    for _ in range(min(20 * k, MAX_MOVES)):
+    for _ in range(20 * k if k <= FULL_SEARCH_CLASSES else MAX_MOVES):
         ok = (counts[src] > lo[src]) & (counts[dst] < hi[dst])
         errs = np.where(ok, _errors_after(counts, w, m, delta), np.inf)
         i = int(np.argmin(errs)) if len(errs) else 0
