@@ -126,3 +126,21 @@ def test_missing_lammps_is_explained(tmp_path, monkeypatch, capsys):
     assert code == 2
     assert "LAMMPS' 'lmp' is not installed" in capsys.readouterr().err
     assert not (tmp_path / "m").exists()
+
+
+@pytest.mark.solver
+@pytest.mark.parametrize("engine, damping, accel", [("liggghts", "local", 0.8), ("lammps", "local", 0.8),
+                                                    ("lammps", "restitution", 1.0)])
+def test_local_damping_makes_the_first_batch_fall_at_0_8_g(tmp_path, engine, damping, accel):
+    # YADE's local damping 0.2 scales gravity on a falling sphere by 0.8; contact dashpots leave free fall alone.
+    # The first batch is still in the air at the first thermo line, so its kinetic energy measures that.
+    from postproc.logparse import parse_log
+
+    out = tmp_path / "fall"
+    run_scene(REPO / "scenes" / "small.toml", [f"engine.name={engine}", f"material.damping_model={damping}",
+                                               "stop.max_steps=40000"], out=out, progress=False, analyze=False)
+    plan = json.loads((out / "plan.json").read_text())
+    step, t, atoms, ke = next(h[:4] for h in parse_log((out / "stdout.txt").read_text()).history if h[0] > 0)
+    mass = plan["density"] * 4 / 3 * np.pi * plan["sizes"]["radii"][0] ** 3
+    free_fall = atoms * 0.5 * mass * (9.81 * t) ** 2
+    assert atoms == plan["batch"] and ke / free_fall == pytest.approx(accel ** 2, rel=0.01)
