@@ -31,7 +31,6 @@ class LogSummary:
     errors: list = field(default_factory=list)
     warnings: list = field(default_factory=list)
     lost_atoms: bool = False
-    insertion_shortfall: list = field(default_factory=list)
     timestep_warnings: list = field(default_factory=list)
     nan: bool = False
     returncode: int = 0
@@ -88,8 +87,6 @@ def parse_log(text: str) -> LogSummary:
             lost = LOST_RE.search(line)
             if lost and lost.group(1) != lost.group(2):  # LIGGGHTS also warns with equal counts while inserting
                 s.lost_atoms = True
-            if "less insertions than requested" in low:
-                s.insertion_shortfall.append(line)
             if "time-step" in low or "timestep" in low or "rayleigh" in low or "hertz" in low:
                 s.timestep_warnings.append(line)
         elif "nan" in line.lower().split():

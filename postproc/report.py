@@ -31,11 +31,6 @@ def warnings_for(metrics: dict, plan: dict | None) -> list[str]:
     out = []
     if metrics.get("stable") is False:
         out.append(metrics.get("problem") or "the run ended without reaching the stability threshold")
-    if metrics.get("insertion_warnings"):
-        out.append(f"LIGGGHTS inserted fewer spheres than asked in {len(metrics['insertion_warnings'])} batch(es); "
-                   "later batches made the total up (final count "
-                   f"{metrics.get('n_particles')} of {metrics.get('n_requested')}), but those batches fell denser "
-                   "or later than planned")
     rattlers = metrics.get("rattler_fraction")
     if rattlers is not None and rattlers > RATTLER_WARN:
         # A stable packing carries its load through nearly every sphere; many rattlers mean a

@@ -173,17 +173,13 @@ def judge(s: LogSummary, plan: dict, run_dir: Path, wall: float) -> dict:
         raise SievepackError(f"{where}: NaN in the thermo output or S_c: the run blew up; lower the time step "
                              f"(time.dt_fraction) and check the scene")
     peak = max((h[2] for h in s.history), default=0)  # spheres in the domain at the fullest
-    short = s.final_atoms is not None and s.final_atoms < plan["n"]
-    if s.lost_atoms or (short and (not s.insertion_shortfall or peak >= plan["n"])):
+    # Every sphere is created from the batch files, so a sphere short at the end left the domain.
+    if s.lost_atoms or (s.final_atoms is not None and s.final_atoms < plan["n"]):
         raise SievepackError(f"{where}: {solver} lost atoms ({s.final_atoms} of {plan['n']} left): a sphere left "
                              f"the domain ({peak} were in it at the fullest). Either the run blew up (lower time.dt_fraction) "
                              f"or, in a wide grading, a coarse grain landing on a fine one pushed it through the "
                              f"floor or a wall (the overlap at impact grows as (r_coarse/r_fine)^1.5; lower the "
                              f"drop height or stiffen the grains) (partial outputs kept)")
-    if s.final_atoms is not None and s.final_atoms < plan["n"]:
-        raise SievepackError(f"{where}: only {s.final_atoms} of {plan['n']} spheres were inserted (LIGGGHTS: "
-                             f"'Less insertions than requested'); enlarge the insertion region "
-                             f"(lower insertion.volume_fraction) or the box")
     result = {
         "run_dir": str(run_dir), "n_particles": s.final_atoms, "n_requested": plan["n"], "steps": s.final_step,
         "wall_s": wall, "stable": bool(s.stable), "stability_ratio": s.final_sc,
@@ -191,8 +187,6 @@ def judge(s: LogSummary, plan: dict, run_dir: Path, wall: float) -> dict:
         "stability_threshold": plan["threshold"], "stability_definition": plan["sc_definition"],
         "dt": plan["dt"], "dt_critical": plan["time_scales"]["critical_s"], "time_scales": plan["time_scales"],
         "timestep_warnings": s.timestep_warnings, "batches": s.batches_done,
-        # A short batch is made up by later ones (insert/rate/region keeps the total), so it is a note.
-        "insertion_warnings": s.insertion_shortfall,
         "particle_steps_per_s": (s.final_atoms or 0) * (s.final_step or 0) / wall if wall > 0 else None,
     }
     if not s.stable:

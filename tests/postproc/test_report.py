@@ -61,11 +61,11 @@ def test_warning_box_rules():
     calm = {"stable": True, "rattler_fraction": 0.01, "h_ave_m": 0.2, "d_mean_m": 0.02, "porosity_core": 0.4,
             "stability_ratio": 0.005, "stability_ratio_recomputed": 0.005, "dt": 1e-5, "dt_critical": 1e-4}
     assert warnings_for(calm, {"dt_check_fraction": 0.2}) == []
-    odd = dict(calm, rattler_fraction=0.2, spheres_without_contact=2, h_ave_m=0.05, insertion_warnings=["WARNING: Less insertions"],
+    odd = dict(calm, rattler_fraction=0.2, spheres_without_contact=2, h_ave_m=0.05,
                n_particles=300, n_requested=300, timestep_warnings=["WARNING: time step too large"],
                stable=False, problem="not stable after 1000 steps")
     text = " | ".join(warnings_for(odd, {"dt_check_fraction": 0.2}))
-    for phrase in ("not stable", "fewer spheres than asked", "20.0 % of the spheres are rattlers",
+    for phrase in ("not stable", "20.0 % of the spheres are rattlers",
                    "2.5 mean diameters deep", "time step: WARNING", "2 sphere(s) touch nothing"):
         assert phrase in text
 
