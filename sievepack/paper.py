@@ -205,9 +205,9 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
             "the paper prints no value of.", "",
             "| study | quantity | value | paper | ours (mean +- std) | difference | definition |",
             "|---|---|---|---|---|---|---|"]
-    for st, metric, value, ref, mean, std, diff, definition, done in comparison:
+    for st, metric, value, ref, mean, std, diff, definition, runs_done in comparison:
         shown_ref = "n/a" if ref is None else f"{ref:.4g}"
-        head.append(f"| {st} | `{metric}` | {value} | {shown_ref} | {_ours(mean, std, done)} | "
+        head.append(f"| {st} | `{metric}` | {value} | {shown_ref} | {_ours(mean, std, runs_done)} | "
                     f"{_fmt(diff, '+.3f') or 'n/a'} | {definition} |")
     head += ["", COMMON_NOTES.read_text().strip(), "", "Definitions of every column: README, Metrics. Every point and seed: "
              "[points.csv](points.csv).", ""]
