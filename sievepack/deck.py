@@ -327,7 +327,6 @@ def render_scene(scene_path, overrides=None, out=None, force: bool = False) -> P
     """Render a scene's deck into ``out`` (deck, batch files, resolved scene, plan); nothing is run."""
     scene = load_scene(scene_path, overrides)
     plan = deck_plan(scene)
-    files = deck_files(scene, plan)  # everything is drawn and rendered before anything is written
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise SievepackError(f"{out}: exists and is not a directory; -o names the directory to render into")
@@ -337,6 +336,7 @@ def render_scene(scene_path, overrides=None, out=None, force: bool = False) -> P
     if results:  # a new deck and plan beside old dumps would no longer describe them
         raise SievepackError(f"{out}: holds a run's results ({', '.join(results)}); --force only re-renders a deck "
                              f"directory, so render elsewhere")
+    files = deck_files(scene, plan)  # everything is drawn and rendered before anything is written
     try:
         out.mkdir(parents=True, exist_ok=True)
         write_files(out, files)
