@@ -1,7 +1,6 @@
 """Bond order (freud): a crystal reads solid-like, a random packing does not, a thin bed has no core value."""
 import numpy as np
 import pytest
-from scipy.spatial import cKDTree
 
 from postproc.order import CORE_WARNING_FRACTION, order_metrics
 
