@@ -10,7 +10,7 @@ JOBS    ?= 1
 export MPLBACKEND := Agg
 
 .PHONY: setup solver test demo bench clean-runs study-accuracy study-batch study-count study-height study-ratio \
-        study-gsd paper
+        study-gsd study-impact paper
 SCALE   ?= full
 
 setup: $(STAMP) solver
@@ -42,6 +42,10 @@ clean-runs:
 
 study-accuracy: setup
 	$(BIN)/python -m sievepack.accuracy
+
+# The impact check against measured peak overlaps: docs/impact.md (README, Impact check).
+study-impact: setup
+	$(BIN)/python -m sievepack.impact_study --jobs $(JOBS)
 
 # Paper studies: `make study-batch SCALE=quick JOBS=2`; finished points are reused on a rerun.
 study-batch study-count study-height study-ratio study-gsd: setup

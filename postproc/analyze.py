@@ -15,6 +15,7 @@ from postproc.order import order_metrics
 from postproc.dumps import DumpError, Frame, check_spheres, last_frame, read_contacts, read_spheres_csv
 from postproc.vtk import write_specimen_vtk
 from postproc.errors import PostprocError
+from postproc.logparse import histogram_peak, parse_log
 
 
 def _periodic_delta(d, lengths):
@@ -41,8 +42,14 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
     for surface in M.SURFACES:
         p, h = M.porosity_paper(x, y, z, r, footprint, z0, surface)
         por[surface] = {"porosity": p, "h_ave_m": h}
+        note = M.eq15_not_applicable(p, por["tops"]["h_ave_m"], d_max)
+        if note:
+            por[surface] = {"porosity": None, "h_ave_m": h, "note": note}
     out["porosity_paper"] = por["tops"]["porosity"]
+    if por["tops"].get("note"):
+        out["porosity_paper_note"] = por["tops"]["note"]
     out["h_ave_m"] = por["tops"]["h_ave_m"]
+    out["bed_depth_dmax"] = float(out["h_ave_m"] / d_max)
     out["porosity_by_surface"] = por
     margin = 2.0 * d_max
     core = M.core_box(footprint if not periodic else ((x0 - 1e9, x1 + 1e9), (y0 - 1e9, y1 + 1e9)), z0,
@@ -52,10 +59,15 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
     if core is not None:
         out["porosity_core"] = M.porosity_in_box(x, y, z, r, core)
         out["core_box_m"] = [list(b) for b in core]
+        out["porosity_bulk"] = out["porosity_core"]
+        out["porosity_bulk_source"] = "core box"
     else:
         out["porosity_core"] = None
-        out["core_box_note"] = (f"bed too thin for a measurement box {margin:.3g} m clear of walls, floor and "
-                                f"surface (h_ave {out['h_ave_m']:.3g} m)")
+        out["core_box_note"] = (f"bed too thin for a measurement box {margin:.3g} m (2 d_max) clear of walls, "
+                                f"floor and surface (h_ave {out['h_ave_m']:.3g} m = {out['bed_depth_dmax']:.2g} d_max; "
+                                f"it needs more than 4 d_max)")
+        out["porosity_bulk"] = None
+        out["porosity_bulk_note"] = f"no bulk value: {out['core_box_note']}"
     out["order"] = order_metrics(pos, r, core, lengths)
     zc, prof = M.porosity_profile(z, r, footprint, z0, z0 + float(np.max(z + r)), d_mean / 2)
     arrays = {"profile_z": zc, "profile_porosity": prof, "diameters": 2 * r}
@@ -80,10 +92,13 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
         normals = _periodic_delta(pos[geo_pairs[:, 1]] - pos[geo_pairs[:, 0]], lengths)
         out["coordination_source"] = "geometry"
     out.update(coord)
+    out.update(M.rattlers_by_class(zw, r, frame["type"] if frame.has("type") else None))
     arrays["z_per_sphere"] = zw
     # Under gravity a sphere at rest touches something: one with no contact at all is bouncing,
     # in flight above the bed or rattling in a cage of its neighbours.
     out["spheres_without_contact"] = int(np.sum(zw == 0))
+    # One whose bottom is above the mean top surface is in flight; one below it is caged in a pore.
+    out["spheres_in_flight"] = int(np.sum((zw == 0) & (z - r > z0 + out["h_ave_m"])))
     out["fabric"] = M.fabric_tensor(normals)
     top = z0 + out["h_ave_m"]
     g = M.rdf(pos, r, footprint, z0, top, dr=rdf_dr, periodic=periodic)
@@ -172,6 +187,28 @@ WALL_CUT_LIMIT = 0.05  # largest share of a radius that may lie beyond a wall of
 PLAN_KEYS = ("box", "periodic", "k", "contact", "engine", "youngs_effective", "sc_definition")
 
 
+def impact_section(run_dir: Path, plan: dict) -> dict | None:
+    """The plan's head-on impact estimate and, with output.peak_overlap, the largest wall overlap measured.
+
+    ``measured_peak_wall``: the largest overlap of any sphere with the floor or a side wall over
+    that sphere's own radius, read every step (peak_overlap.txt); pair overlaps are not in it.
+    """
+    est = plan.get("impact")
+    if est is None:
+        return None
+    out = {"predicted_peak": est["peak_over_r_fine"], "predicted_fine_on_support": est["fine_on_support"],
+           "support": est["support"], "speed_m_s": est["speed_m_s"], "limit": est["limit"]}
+    path = run_dir / "peak_overlap.txt"
+    if path.exists():
+        peak = histogram_peak(path.read_text(errors="replace"))
+        out["measured_peak_wall"] = None if peak is None else peak[0]
+        out["measured_peak_step"] = None if peak is None else peak[1]
+    else:
+        out["measured_peak_wall"] = None
+        out["measured_peak_wall_note"] = "not measured (set output.peak_overlap = true)"
+    return out
+
+
 def _read_json(path: Path) -> dict:
     """A run directory's JSON file; a corrupt or partial one is a one-line error naming it."""
     try:
@@ -208,6 +245,7 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None) ->
     metrics["gsd"] = _gsd_section(2 * atoms["radius"], plan)
     metrics["grading_max_deviation_pp"] = grading_deviation(metrics["gsd"])
     metrics["voronoi"] = voronoi_section(atoms, metrics, plan["periodic"])
+    metrics["impact"] = impact_section(run_dir, plan)
     result = dict(base or {})
     result.update(metrics)
     result["vtk"] = str(write_specimen_vtk(run_dir / "paraview.vtk", atoms, contacts))
@@ -220,7 +258,6 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None) ->
         from postproc.plots import run_plots
         history = None
         if (run_dir / "stdout.txt").exists():
-            from postproc.logparse import parse_log
             history = parse_log((run_dir / "stdout.txt").read_text()).history
         figures = run_plots(run_dir / "plots", result, arrays, history, plan, atoms, footprint, 0.0)
         result["plots"] = [str(p) for p in figures.values()]

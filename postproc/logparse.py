@@ -95,3 +95,19 @@ def parse_log(text: str) -> LogSummary:
         if not math.isfinite(v):
             s.nan = True
     return s
+
+
+def histogram_peak(text: str) -> tuple[float, int] | None:
+    """Largest value and its block's step in a fix ave/histo file (rows: step, bins, count, missing, min, max).
+
+    None when no block holds a value (the file of a run that never reached its first block).
+    """
+    best = None
+    for line in text.splitlines():
+        parts = line.split()
+        if len(parts) != 6 or line.startswith("#"):
+            continue  # comments and the per-bin rows (4 columns)
+        step, count, top = int(parts[0]), float(parts[2]), _float(parts[5])
+        if count > 0 and math.isfinite(top) and (best is None or top > best[0]):
+            best = (top, step)
+    return best

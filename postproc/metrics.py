@@ -65,6 +65,55 @@ def porosity_paper(x, y, z, r, footprint, z0=0.0, surface="tops") -> tuple[float
     return 1.0 - vs / (h * area), h
 
 
+EQ15_MIN_DEPTH_DMAX = 3.0  # Eq. 15 is reported only for beds at least this many largest diameters deep
+
+
+def eq15_not_applicable(porosity: float, h_ave: float, d_max: float) -> str | None:
+    """Why an Eq. 15 porosity must not be shown as a value, or None when it may.
+
+    Eq. 15 divides the solid volume by the footprint times a surface height; the surface's
+    roughness (up to a radius of the largest spheres) and the loose layer at the floor are a
+    share of the bed of order d_max / h. Under EQ15_MIN_DEPTH_DMAX largest diameters that share
+    is a third or more, and the surface definitions disagree by more than any packing effect.
+    A value outside [0, 1) is impossible for any packing.
+    """
+    if not (0.0 <= porosity < 1.0) or not math.isfinite(porosity):
+        return f"impossible value {porosity:.3g} (outside 0..1): the surface definition does not fit this bed"
+    if h_ave < EQ15_MIN_DEPTH_DMAX * d_max:
+        return (f"bed {h_ave / d_max:.2g} largest diameters deep, under {EQ15_MIN_DEPTH_DMAX:g}: the surface and "
+                f"floor layers are most of it, so Eq. 15 measures them rather than the packing")
+    return None
+
+
+def rattlers_by_class(zw, radii, types=None) -> dict:
+    """Rattlers (fewer than 2 contacts, walls included) per size class, and their share of the solid mass.
+
+    Classes are the atom types when given, else the distinct radii (up to 64 of them; a
+    continuous distribution gets no per-class table). ``rattler_mass_fraction``: rattlers'
+    volume over the total solid volume. In a graded soil loose fines in the pores of the coarse
+    skeleton are physical; they carry no load and little mass.
+    """
+    zw, radii = np.asarray(zw, float), np.asarray(radii, float)
+    vol = sphere_volume(radii)
+    rattler = zw < 2
+    out: dict = {"rattler_mass_fraction": float(vol[rattler].sum() / vol.sum()) if len(vol) else 0.0}
+    if types is not None:
+        keys = np.asarray(types).astype(int)
+    else:
+        keys = np.unique(np.round(radii, 12), return_inverse=True)[1]
+        if keys.max(initial=0) >= 64:
+            out["rattlers_by_class"] = None
+            return out
+    rows = []
+    for k in np.unique(keys):
+        sel = keys == k
+        rows.append({"class": int(k) if types is not None else int(k) + 1, "radius_m": float(radii[sel].mean()),
+                     "n": int(sel.sum()), "rattler_fraction": float(rattler[sel].mean()),
+                     "mass_fraction": float(vol[sel].sum() / vol.sum())})
+    out["rattlers_by_class"] = rows
+    return out
+
+
 def core_box(footprint, z0, h_ave, margin):
     """The measurement box: the footprint and the bed shrunk by ``margin`` from walls, floor and surface."""
     (x0, x1), (y0, y1) = footprint

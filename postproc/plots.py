@@ -99,7 +99,8 @@ def run_plots(out_dir: str | Path, metrics: dict, arrays: dict, history, plan, f
     ax.set_ylabel("height z (m)")
     ax.set_xlim(0, 1)
     ax.legend(fontsize=8)
-    ax.set_title(f"porosity profile, paper {metrics['porosity_paper']:.3f}")
+    bulk = metrics.get("porosity_bulk")
+    ax.set_title("porosity profile" + (f", bulk (core box) {bulk:.3f}" if bulk is not None else ""))
     paths["porosity_profile"] = _save(fig, out_dir / "porosity_profile.png")
 
     g = arrays["rdf"]

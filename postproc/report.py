@@ -31,17 +31,14 @@ def warnings_for(metrics: dict, plan: dict | None) -> list[str]:
     out = []
     if metrics.get("stable") is False:
         out.append(metrics.get("problem") or "the run ended without reaching the stability threshold")
-    rattlers = metrics.get("rattler_fraction")
-    if rattlers is not None and rattlers > RATTLER_WARN:
-        # A stable packing carries its load through nearly every sphere; many rattlers mean a
-        # bed that is mostly a single layer, or fines loose in the voids of a coarse skeleton.
-        out.append(f"{100 * rattlers:.1f} % of the spheres are rattlers (fewer than 2 sphere contacts), "
-                   f"above {100 * RATTLER_WARN:.0f} %")
-    free = metrics.get("spheres_without_contact")
+    rattle = rattler_warning(metrics)
+    if rattle:
+        out.append(rattle)
+    free = metrics.get("spheres_in_flight", metrics.get("spheres_without_contact"))
     if free:
         # S_c <= threshold with one contact per sphere on average still lets a few light spheres bounce.
-        out.append(f"{free} sphere(s) touch nothing at the final step: they are bouncing, in flight or rattling "
-                   "in a cage (the mean-based S_c stop tolerates a few light ones); stop.all_in_contact = true "
+        out.append(f"{free} sphere(s) above the bed's surface touch nothing at the final step: they are bouncing "
+                   "or in flight (the mean-based S_c stop tolerates a few light ones); stop.all_in_contact = true "
                    "waits until none is at a check")
     h, d = metrics.get("h_ave_m"), metrics.get("d_mean_m")
     if h and d and h / d < THIN_BED_DIAMETERS:
@@ -69,6 +66,48 @@ def warnings_for(metrics: dict, plan: dict | None) -> list[str]:
     if sc and sc_re and abs(sc - sc_re) > 1e-6 * max(abs(sc), 1e-30) + 1e-12:
         out.append(f"S_c from the deck ({fmt(sc)}) and from the dumps ({fmt(sc_re)}) disagree")
     return out
+
+
+def rattler_warning(metrics: dict) -> str | None:
+    """The rattler sentence of the warning box, or None.
+
+    A stable packing carries its load through nearly every sphere. With one size, more than
+    RATTLER_WARN of the spheres with fewer than 2 contacts means a bed that is mostly a single
+    layer. In a graded soil, fines loose in the pores of the coarse skeleton are physical and
+    light: the warning then fires on the rattlers' share of the mass, and names the classes
+    whose spheres mostly carry no load.
+    """
+    by_class = metrics.get("rattlers_by_class")
+    number, mass = metrics.get("rattler_fraction"), metrics.get("rattler_mass_fraction")
+    if not by_class or len(by_class) < 2 or mass is None:
+        if number is not None and number > RATTLER_WARN:
+            return (f"{100 * number:.1f} % of the spheres are rattlers (fewer than 2 contacts, walls included), "
+                    f"above {100 * RATTLER_WARN:.0f} %")
+        return None
+    if mass <= RATTLER_WARN:
+        return None
+    idle = [c for c in by_class if c["rattler_fraction"] > 0.5]
+    named = ", ".join(f"class {c['class']} (r {c['radius_m']:.3g} m, {100 * c['rattler_fraction']:.0f} %)" for c in idle)
+    return (f"rattlers hold {100 * mass:.1f} % of the solid mass, above {100 * RATTLER_WARN:.0f} %"
+            + (f"; mostly load-free: {named}" if idle else ""))
+
+
+def loose_classes(metrics: dict) -> str | None:
+    """A line for the Contacts section: which classes carry no load (fines in the pores), when any."""
+    by_class = metrics.get("rattlers_by_class") or []
+    idle = [c for c in by_class if c["rattler_fraction"] > 0.5]
+    if len(by_class) < 2 or not idle:
+        return None
+    return ("Classes whose spheres mostly carry no load (fewer than 2 contacts): "
+            + ", ".join(f"{c['class']} (r {c['radius_m']:.3g} m)" for c in idle)
+            + f"; together the rattlers are {100 * metrics['rattler_mass_fraction']:.1f} % of the solid mass.")
+
+
+def _na_row(label: str, key: str, value, note: str | None, definition: str, units: str = "-") -> str:
+    """A quantity row, or 'n/a' with the reason when the definition does not apply to this specimen."""
+    if value is None and note:
+        return f"| {label} | `{key}` | n/a | {units} | not applicable: {note} |"
+    return _row(label, key, value, definition, units)
 
 
 def _flatten(scene: dict) -> list[tuple[str, object]]:
@@ -115,6 +154,19 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
         lines += ["", f"Solver: {manifest.get('solver', '-')}, {manifest.get('np', 1)} rank(s), on "
                       f"{manifest.get('host', '-')}, started {manifest.get('started', '-')}."]
 
+    imp = metrics.get("impact")
+    if imp:
+        lines += ["", "## Impact", "", "| quantity | key | value | units | definition |", "|---|---|---|---|---|",
+                  _row("arrival speed", "impact.speed_m_s", imp.get("speed_m_s"),
+                       "free fall from the top of the insertion region to the bed", "m/s"),
+                  _row("predicted peak overlap", "impact.predicted_peak", imp.get("predicted_peak"),
+                       f"worst head-on impact, largest class on the smallest resting on the {imp.get('support', '-')}, "
+                       "over the small radius (README, Impact check)"),
+                  _row("limit", "impact.limit", imp.get("limit"), "insertion.impact_limit: above it the scene is refused"),
+                  _na_row("measured peak wall overlap", "impact.measured_peak_wall", imp.get("measured_peak_wall"),
+                          imp.get("measured_peak_wall_note"),
+                          "largest sphere-wall overlap over that sphere's radius in any step (output.peak_overlap)")]
+
     lines += ["", "## Stability", "", "| quantity | key | value | units | definition |", "|---|---|---|---|---|",
               _row("S_c at the final step", "stability_ratio", metrics.get("stability_ratio"),
                    "unbalanced-force ratio, definition "
@@ -125,13 +177,20 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
     lines += _picture(pictures, "stability", "S_c and kinetic energy against the step")
 
     lines += ["", "## Porosity", "", "| quantity | key | value | units | definition |", "|---|---|---|---|---|",
-              _row("Eq. 15, surface at sphere tops", "porosity_paper", metrics.get("porosity_paper"),
-                   "1 - V_s / (h_ave A), h_ave the mean height of the bed's top surface over a grid of columns"),
-              _row("Eq. 15, surface at sphere centres", "porosity_by_surface.centres.porosity",
-                   _get(metrics, "porosity_by_surface.centres.porosity"),
-                   "as above, the surface through the centre of the highest sphere of each column"),
-              _row("core box", "porosity_core", metrics.get("porosity_core"),
-                   "exact solid fraction of a box 2 d_max clear of walls, floor and surface"),
+              _na_row("**bulk porosity (headline)**", "porosity_bulk", metrics.get("porosity_bulk"),
+                      metrics.get("porosity_bulk_note"),
+                      "1 - solid fraction of the core box below (exact sphere-box volumes); README, Porosity"),
+              _na_row("Eq. 15, surface at sphere tops", "porosity_paper", metrics.get("porosity_paper"),
+                      metrics.get("porosity_paper_note"),
+                      "1 - V_s / (h_ave A), h_ave the mean height of the bed's top surface over a grid of columns"),
+              _na_row("Eq. 15, surface at sphere centres", "porosity_by_surface.centres.porosity",
+                      _get(metrics, "porosity_by_surface.centres.porosity"),
+                      _get(metrics, "porosity_by_surface.centres.note"),
+                      "as above, the surface through the centre of the highest sphere of each column"),
+              _na_row("core box", "porosity_core", metrics.get("porosity_core"), metrics.get("core_box_note"),
+                      "exact solid fraction of a box 2 d_max clear of walls, floor and surface"),
+              _row("bed depth", "bed_depth_dmax", metrics.get("bed_depth_dmax"),
+                   "h_ave (tops) over the largest diameter", "d_max"),
               _row("local porosity, radical Voronoi, mean", "voronoi.porosity_mean",
                    _get(metrics, "voronoi.porosity_mean"),
                    "mean over core-box spheres of 1 - V_sphere / V_cell (LAMMPS voronoi/atom with radii)"),
@@ -151,8 +210,21 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
               _row("rattler fraction", "rattler_fraction", metrics.get("rattler_fraction"),
                    "share of spheres with fewer than 2 sphere contacts"),
               _row("sphere-sphere contacts", "n_contacts", metrics.get("n_contacts"), "N_c"),
+              _row("rattlers' share of the mass", "rattler_mass_fraction", metrics.get("rattler_mass_fraction"),
+                   "solid volume of the spheres with fewer than 2 contacts over the total"),
               _row("spheres touching nothing", "spheres_without_contact", metrics.get("spheres_without_contact"),
-                   "no sphere or wall contact at the final step: bouncing")]
+                   "no sphere or wall contact at the final step: caged in a pore or in flight"),
+              _row("spheres in flight", "spheres_in_flight", metrics.get("spheres_in_flight"),
+                   "touching nothing, bottom above the mean top surface")]
+    loose = loose_classes(metrics)
+    if loose:
+        lines += ["", loose]
+    if metrics.get("rattlers_by_class") and len(metrics["rattlers_by_class"]) > 1:
+        lines += ["", "| class | radius (m) | spheres | rattler fraction | mass fraction |", "|---|---|---|---|---|"]
+        lines += [f"| {c['class']} | {fmt(c['radius_m'])} | {c['n']} | {fmt(c['rattler_fraction'], 3)} | "
+                  f"{fmt(c['mass_fraction'], 3)} |" for c in metrics["rattlers_by_class"]]
+        lines += ["", "`rattlers_by_class`: per size class, the share of its spheres with fewer than 2 contacts "
+                      "(walls included) and its share of the solid mass."]
     fab = metrics.get("fabric") or {}
     if fab.get("tensor") is not None:
         t = fab["tensor"]

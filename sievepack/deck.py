@@ -16,10 +16,10 @@ from gsd.counts import batch_counts, largest_remainder
 from sievepack.batches import NoRoomError, batch_clearance_time, place_batches
 from sievepack.distribution import distribution_context
 from sievepack.errors import SievepackError
-from sievepack.physics import (G, contact_tables, effective_modulus, hooke_kn, impact_speed, sphere_mass,
-                               time_scales)
+from sievepack.physics import (G, contact_tables, effective_modulus, head_on_impact, hooke_kn, impact_speed,
+                               speed_for_overlap, sphere_mass, time_scales)
 from sievepack.primes import prime_seeds
-from sievepack.scene import REPO, SAFE_DT_FRACTION, Scene, load_scene
+from sievepack.scene import REPO, SAFE_DT_FRACTION, SCHEMA, Scene, load_scene
 from sievepack.sizes import SizeClasses, size_classes
 from sievepack.templating import render
 
@@ -117,27 +117,24 @@ def deck_plan(scene: Scene) -> dict:
     xlo, xhi = (0.0, box["width"]) if periodic else (margin, box["width"] - margin)
     ylo, yhi = (0.0, box["depth"]) if periodic else (margin, box["depth"] - margin)
     batch_volume = batch * sizes.mean_volume
-    thickness = max(2.5 * d_max, batch_volume / (ins["volume_fraction"] * (xhi - xlo) * (yhi - ylo)))
-    zlo = ins["drop_height"]
-    zhi = zlo + thickness
-    if bed_height + d_max > zlo:
-        raise SievepackError(
-            f"{src}: insertion.drop_height = {zlo:g} m is below the top of the expected bed "
-            f"(about {bed_height:.3g} m for {n} spheres at porosity {POROSITY_GUESS}); raise the drop height, "
-            f"widen the box or insert fewer spheres")
-    # A fine sphere struck by a falling coarse one can leave at up to twice the coarse one's speed,
-    # so four times the fall height; the default top leaves room for that.
-    height = box["height"] if box["height"] is not None else LAUNCH_FACTOR * zhi + d_max
-    if zhi > height:
-        raise SievepackError(
-            f"{src}: the insertion region reaches z = {zhi:.4g} m, above box.height = {height:g} m "
-            f"(a batch of {batch} spheres needs {thickness:.3g} m at solid fraction {ins['volume_fraction']}); "
-            f"raise box.height or lower insertion.drop_height")
+    packed = batch_volume / (ins["volume_fraction"] * (xhi - xlo) * (yhi - ylo))
+    thickness = region_thickness(ins["release"], packed, d_max)
     if ins["volume_fraction"] > 0.3:
         raise SievepackError(f"{src}: insertion.volume_fraction = {ins['volume_fraction']:g} is too dense for "
                              f"overlap-free random insertion; use at most 0.3")
-    # Free fall from the top of the insertion region to the floor, as the wait after the last batch.
-    fall_steps = int(math.ceil(math.sqrt(2.0 * zhi / G) / dt))
+    release = _release_geometry(scene, n, bed_height, thickness, d_max, batch)
+    release["above_bed_thickness"] = region_thickness("above_bed", packed, d_max)
+    zlo, zhi, height = release["zlo"], release["zhi"], release["height"]
+    # Local damping scales gravity on a falling sphere by (1 - alpha), so batches clear the region later.
+    fall_accel = G * (1.0 - (mat["damping"] if mat["damping_model"] == "local" else 0.0))
+    impact = impact_check(scene, r, kn, release, fall_accel, youngs)
+    if ins["release"] == "above_bed" and ins["interval_s"] is None and \
+            ins["interval_steps"] == SCHEMA["insertion"]["interval_steps"][0]:
+        # Not given: each batch comes when the last has landed (its fall from the region's top, one
+        # largest diameter into the bed). The paper's 5000 steps belong to its 4 m fall.
+        interval = int(math.ceil(math.sqrt(2.0 * release["fall_to_land"] / fall_accel) / dt))
+    # Free fall from the top of the insertion region to the floor (or the bed), as the wait after the last batch.
+    fall_steps = int(math.ceil(math.sqrt(2.0 * release["fall_to_land"] / G) / dt))
     insertion_steps = n_batches * interval + fall_steps
     if insertion_steps >= stop["max_steps"]:
         raise SievepackError(f"{src}: stop.max_steps = {stop['max_steps']} is used up by the {n_batches} batches "
@@ -155,8 +152,6 @@ def deck_plan(scene: Scene) -> dict:
     restitution_table = np.full((k + 1, k + 1), tables.restitution)
     engine = scene["engine"]["name"]
     lammps = _lammps_context(scene, tables) if engine == "lammps" else None
-    # Local damping scales gravity on a falling sphere by (1 - alpha), so batches clear the region later.
-    fall_accel = G * (1.0 - (mat["damping"] if mat["damping_model"] == "local" else 0.0))
     clearance = batch_clearance_time(thickness, d_max, fall_accel)
     grading = _grading_plan(sizes, n, batch, n_batches, g_tol=scene["gsd"]["tolerance"])
     return {
@@ -175,13 +170,15 @@ def deck_plan(scene: Scene) -> dict:
             "restitution_table": _matrix(restitution_table), "v_char": v_imp,
             "kn_matrix": kn.tolist(),
         },
-        "ins": {"xlo": xlo, "xhi": xhi, "ylo": ylo, "yhi": yhi, "zlo": zlo, "zhi": zhi, "seed": seeds[0]},
+        "ins": {"xlo": xlo, "xhi": xhi, "ylo": ylo, "yhi": yhi, "zlo": zlo, "zhi": zhi, "seed": seeds[0],
+                "release": ins["release"], "gap": release["gap"], "r_max": float(r.max())},
+        "impact": impact,
         "density": mat["density"],
         "dist": _dist_context(sizes, ins["seed"]),
         "sc_definition": stop["definition"], "wall_overlap": wall_overlap, "wall_count": wall_count,
         "wall_force": wall_force, "threshold": stop["stability_ratio"], "check_every": stop["check_every"],
         "max_checks": max_checks, "min_contacts": stop["min_contacts_per_sphere"] * n, "all_in_contact": stop["all_in_contact"], "max_steps": stop["max_steps"], "thermo_every": scene["output"]["thermo_every"],
-        "vtk": scene["output"]["vtk"], "youngs_effective": youngs, "soft_particles": youngs < 5e6, "local_damping": mat["damping"] if mat["damping_model"] == "local" else 0.0,
+        "vtk": scene["output"]["vtk"], "peak_overlap": scene["output"]["peak_overlap"], "youngs_effective": youngs, "soft_particles": youngs < 5e6, "local_damping": mat["damping"] if mat["damping_model"] == "local" else 0.0,
         "poisson": mat["poisson"], "wall_poisson": mat["wall_poisson"],
         "batch_include": "batches/batch_${batch}.lmp", "clearance_s": clearance, "fall_accel": fall_accel, "grading": grading,
         "sizes": {"radii": r.tolist(), "number_fractions": sizes.number_fractions.tolist(),
@@ -191,6 +188,111 @@ def deck_plan(scene: Scene) -> dict:
                   "target": None if sizes.table is None else {
                       "size_m": sizes.table.sizes_m.tolist(), "passing_mass": sizes.table.passing_mass.tolist()}},
     }
+
+
+ABOVE_BED_MIN_THICKNESS = 1.1  # largest diameters: the thinnest batch region of the above-bed release
+BED_ALLOWANCE = 1.25  # the tallest bed an above-bed release leaves room for, over the estimate at POROSITY_GUESS
+
+
+def region_thickness(release: str, packed: float, d_max: float) -> float:
+    """Height of a batch's region (m): ``packed`` (the batch at insertion.volume_fraction), but at least
+    2.5 largest diameters (room for random placement), or 1.1 under the above-bed release, whose
+    fall from the region's top is the impact the check limits."""
+    return max((2.5 if release == "fixed" else ABOVE_BED_MIN_THICKNESS) * d_max, packed)
+
+
+def _release_geometry(scene: Scene, n: int, bed_height: float, thickness: float, d_max: float, batch: int) -> dict:
+    """Where batches start, the domain height, and how far a sphere falls (m).
+
+    fixed: the region is [drop_height, drop_height + thickness] above the floor.
+    above_bed: the region is [gap, gap + thickness] above the bed's top at each batch (the deck
+    shifts every batch by the highest sphere top at that moment), so the domain only needs the
+    final bed, one region and room for a sphere thrown up from it.
+    ``fall``: the longest free fall of a sphere centre before it meets the bed, for the impact check;
+    ``fall_to_land``: the fall the last batch is given to land.
+    """
+    src, ins, box = scene.source, scene["insertion"], scene["box"]
+    r_max = d_max / 2
+    if ins["release"] == "fixed":
+        zlo = ins["drop_height"]
+        zhi = zlo + thickness
+        if bed_height + d_max > zlo:
+            raise SievepackError(
+                f"{src}: insertion.drop_height = {zlo:g} m is below the top of the expected bed "
+                f"(about {bed_height:.3g} m for {n} spheres at porosity {POROSITY_GUESS}); raise the drop height, "
+                f"widen the box, insert fewer spheres or use insertion.release = 'above_bed'")
+        # A fine sphere struck by a falling coarse one can leave at up to twice the coarse one's speed,
+        # so four times the fall height; the default top leaves room for that.
+        height = box["height"] if box["height"] is not None else LAUNCH_FACTOR * zhi + d_max
+        top, gap, min_drop = zhi, None, bed_height + d_max
+        fall = zhi - r_max
+        fall_to_land = zhi
+    else:
+        gap = ins["gap"] if ins["gap"] is not None else d_max
+        zlo, zhi = gap, gap + thickness
+        bed_top = BED_ALLOWANCE * bed_height + d_max
+        height = box["height"] if box["height"] is not None else bed_top + LAUNCH_FACTOR * zhi + d_max
+        top, min_drop = bed_top + zhi, None
+        # a fine sphere may sit in a dip of the bed, up to a coarse radius below its highest top
+        fall = zhi
+        fall_to_land = zhi + d_max
+    if top > height:
+        raise SievepackError(
+            f"{src}: the insertion region reaches z = {top:.4g} m, above box.height = {height:g} m "
+            f"(a batch of {batch} spheres needs {thickness:.3g} m at solid fraction {ins['volume_fraction']}"
+            f"{'' if gap is None else f', {gap:g} m above a bed of up to {top - zhi:.3g} m'}); "
+            f"raise box.height or lower insertion.{'drop_height' if gap is None else 'gap'}")
+    return {"zlo": zlo, "zhi": zhi, "height": height, "gap": gap, "thickness": thickness,
+            "fall": fall, "fall_to_land": fall_to_land, "min_drop": min_drop}
+
+
+def impact_check(scene: Scene, radii, kn: np.ndarray, release: dict, accel: float, youngs: float) -> dict:
+    """The head-on impact estimate (physics.head_on_impact) of the scene; refuses one above insertion.impact_limit.
+
+    The arrival speed is that of a free fall over ``release["fall"]`` at ``accel`` (g, or
+    g (1 - alpha) under local damping). The refusal names every key that fixes the scene and
+    the value it needs; each acts through the speed (drop height, gap) or through sqrt(rho/E).
+    """
+    mat, ins, src = scene["material"], scene["insertion"], scene.source
+    speed = math.sqrt(2.0 * accel * max(release["fall"], 0.0))
+    est = head_on_impact(radii, mat["density"], kn, speed)
+    limit = ins["impact_limit"]
+    out = {"speed_m_s": speed, "fall_m": release["fall"], "r_coarse": est.r_coarse, "r_fine": est.r_fine,
+           "support": est.support, "fine_on_support": est.fine_on_support, "coarse_on_fine": est.coarse_on_fine,
+           "direct_on_floor": est.direct,
+           "peak_over_r_fine": est.peak, "limit": limit}
+    if est.peak <= limit:
+        return out
+    v_ok = speed_for_overlap(est, limit)
+    fall_ok = v_ok ** 2 / (2.0 * accel)
+    thickness = release["thickness"]
+    fixes = [f"material.youngs_modulus >= {mat['youngs_modulus'] * (est.peak / limit) ** 2:.3g} Pa "
+             f"(overlap goes as 1/sqrt(E); the time step shrinks by the same factor)"]
+    r_max = est.r_coarse
+    if ins["release"] == "fixed":
+        drop_ok = fall_ok + r_max - thickness
+        if drop_ok >= release["min_drop"]:
+            fixes.append(f"insertion.drop_height <= {drop_ok:.3g} m")
+        else:
+            fixes.append(f"insertion.drop_height: no fixed height does (it would need <= {drop_ok:.3g} m, "
+                         f"below the final bed's top at about {release['min_drop']:.3g} m)")
+    thickness = release["above_bed_thickness"]
+    gap_ok = fall_ok - thickness
+    if gap_ok > 0:
+        fixes.append(f"insertion.release = 'above_bed' with insertion.gap <= {gap_ok:.3g} m"
+                     if ins["release"] == "fixed" else f"insertion.gap <= {gap_ok:.3g} m")
+    else:
+        thinnest = ABOVE_BED_MIN_THICKNESS * 2 * r_max
+        fixes.append(f"insertion.release = 'above_bed': not on its own, a batch region is at least "
+                     f"{thinnest:.3g} m tall" + (" (and this one is {thickness:.3g} m: lower insertion.batch_percent "
+                                                  "or raise insertion.volume_fraction)" if thickness > thinnest else ""))
+    fixes.append("gsd.scale: no value does (under the linear law the overlap over the radius at a given "
+                 "speed is the same at every scale)")
+    raise SievepackError(
+        f"{src}: a sphere of radius {est.r_coarse:.3g} m arriving at {speed:.3g} m/s (a {release['fall']:.3g} m fall) "
+        f"squarely on one of radius {est.r_fine:.3g} m resting on the {est.support} would overlap it by "
+        f"{est.peak:.2f} of its radius, above insertion.impact_limit = {limit:g}: fine spheres would be pushed "
+        f"through the floor or their neighbours. Any one of these fixes it: " + "; ".join(fixes))
 
 
 THROUGHPUT_GUESS = 1.0e7  # particle-steps per second of one run, for estimates before any run says better
@@ -300,9 +402,11 @@ def batch_files(plan: dict) -> dict[str, str]:
     region = (ins["xlo"], ins["xhi"], ins["ylo"], ins["yhi"], ins["zlo"], ins["zhi"])
     out = {}
     interval_s = plan["interval_steps"] * plan["dt"]
+    above_bed = ins["release"] == "above_bed"
     try:
-        drawn = place_batches(plan["grading"]["batch_class_counts"], radii, region, ins["seed"], interval_s,
-                              plan["fall_accel"])
+        # released above the bed, each batch starts above every sphere there, falling ones included
+        drawn = place_batches(plan["grading"]["batch_class_counts"], radii, region, ins["seed"],
+                              math.inf if above_bed else interval_s, plan["fall_accel"])
     except NoRoomError as exc:
         if not exc.crowded:
             raise SievepackError(f"{plan['source']}: {exc}") from None
@@ -315,7 +419,7 @@ def batch_files(plan: dict) -> dict[str, str]:
         spheres = [{"type": int(t) + 1, "x": x, "y": y, "z": z} for t, (x, y, z) in zip(types, centres)]
         out[f"batches/batch_{b}.lmp"] = render("common/batch.lmp.j2", b=b, n_batches=len(drawn), spheres=spheres,
                                                classes=dist["classes"], density=plan["density"],
-                                               groups=plan["engine"] == "lammps")
+                                               groups=plan["engine"] == "lammps", above_bed=above_bed)
     return out
 
 

@@ -126,3 +126,63 @@ def time_scales(radii, density: float, youngs: float, poisson: float, kn: np.nda
     spring = float(np.min(math.pi * np.sqrt(meff[used] / kn[used])))
     return {"rayleigh_s": rayleigh, "hertz_s": hertz, "spring_s": spring,
             "critical_s": min(rayleigh, hertz, spring)}
+
+
+@dataclass(frozen=True)
+class ImpactEstimate:
+    """The worst coarse-on-fine impact of a deposition, head-on, from the contact law alone.
+
+    ``peak`` is the largest of three overlaps: the two of the sandwich below and that of a sphere
+    landing straight on the floor (which governs mono-sized beds).
+
+    A sphere of the largest class (radius ``r_coarse``, mass ``m_coarse``) arrives at
+    ``speed`` (m/s) squarely on one of the smallest class (``r_fine``) resting on a support:
+    the floor, or a sphere of the smallest class in the bed (whichever is softer). The fine
+    sphere is light (mass ratio (r_f/r_c)^3), so it is a spring in series between the two:
+    compliance c = 1/kn_cf + 1/kn_fs, peak force F = v sqrt(m_c / c) (all the kinetic energy
+    stored in the two springs; damping and gravity over the contact neglected, both of which
+    lower the peak by a few per cent). Overlaps are F/kn over r_f, times (1 + 0.4
+    (m_f/m_c)^(1/3)) for the fine sphere's own inertia, which the series picture leaves out:
+    fitted to the two-mass sandwich integrated directly, it keeps the estimate at or above
+    that peak, by at most 5 % from size ratio 1 to 16 (tests/sievepack/test_physics.py). Under the linear law
+    (kn proportional to E r, m to rho r^3) they scale as v sqrt(rho/E) (r_c/r_f)^1.5 and do
+    not depend on the sizes themselves, so upscaling a grading (gsd.scale) leaves them alone.
+    """
+
+    speed: float
+    r_coarse: float
+    r_fine: float
+    fine_on_support: float   # overlap of the fine sphere with what it rests on, over r_fine
+    coarse_on_fine: float    # overlap of the coarse sphere with the fine one, over r_fine
+    support: str             # "floor" or "bed"
+    direct: float = 0.0      # a sphere landing straight on the floor, overlap over its radius (the largest class)
+
+    @property
+    def peak(self) -> float:
+        return max(self.fine_on_support, self.coarse_on_fine, self.direct)
+
+
+def head_on_impact(radii, density: float, kn: np.ndarray, speed: float) -> ImpactEstimate:
+    """:class:`ImpactEstimate` for size classes ``radii`` (ascending), contact stiffness matrix ``kn``
+    ((K+1) x (K+1), the last row the walls, N/m) and arrival ``speed`` (m/s)."""
+    r = np.asarray(radii, float)
+    k = len(r)
+    fine, coarse = int(np.argmin(r)), int(np.argmax(r))
+    m_c = float(sphere_mass(r[coarse], density))
+    k_cf = float(kn[coarse][fine])
+    # the softer support gives the larger overlaps of the two
+    supports = {"floor": float(kn[fine][k]), "bed": float(kn[fine][fine])}
+    support = min(supports, key=supports.get)
+    k_fs = supports[support]
+    inertia = 1.0 + 0.4 * (float(sphere_mass(r[fine], density)) / m_c) ** (1.0 / 3.0)
+    force = inertia * speed * math.sqrt(m_c / (1.0 / k_cf + 1.0 / k_fs))
+    # Straight onto the floor: v sqrt(m / kn_wall) over r, the same for every class under the linear law.
+    m = sphere_mass(r, density)
+    direct = float(np.max(speed * np.sqrt(m / np.asarray(kn, float)[:k, k]) / r))
+    return ImpactEstimate(speed, float(r[coarse]), float(r[fine]), force / k_fs / r[fine],
+                          force / k_cf / r[fine], support, direct)
+
+
+def speed_for_overlap(estimate: ImpactEstimate, limit: float) -> float:
+    """The arrival speed (m/s) at which the head-on peak overlap of ``estimate`` would equal ``limit``."""
+    return estimate.speed * limit / estimate.peak

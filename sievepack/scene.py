@@ -123,6 +123,16 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
         "drop_height": (4.0, "float", _within(1e-6, 1e4), "height of the insertion region's bottom above the floor, m"),
         "seed": (1, "int", _nonneg, "random seed (insertion positions and size choice)"),
         "volume_fraction": (0.15, "float", _pos, "solid fraction of a batch inside the insertion region"),
+        "release": ("fixed", "choice:fixed|above_bed", None,
+                    "fixed (the paper's): every batch from the region at drop_height; above_bed: each batch from "
+                    "insertion.gap above the bed's top at that moment, so falls stay short (a departure from the "
+                    "paper, for wide gradings; README, Insertion)"),
+        "gap": (None, "float", _within(0.0, 1e4),
+                "with release = above_bed: height of the batch region's bottom above the bed's top, m "
+                "(default: one largest diameter)"),
+        "impact_limit": (0.5, "float", _within(1e-3, 10.0),
+                         "refuse a scene whose worst head-on coarse-on-fine impact overlaps the fine sphere by more "
+                         "than this fraction of its radius (README, Impact check)"),
     },
     "time": {
         "dt": (None, "float", _pos, "time step, s (default: dt_fraction x the critical step)"),
@@ -144,6 +154,9 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
     "output": {
         "thermo_every": (1000, "int", _within(1, 1e9), "steps between lines of the S_c and energy history"),
         "vtk": (False, "bool", None, "also write LIGGGHTS' VTK dump of the final specimen"),
+        "peak_overlap": (False, "bool", None,
+                         "record every step's largest sphere-wall overlap over the sphere's radius (peak_overlap.txt, "
+                         "metrics impact.measured_peak_wall); costs a per-sphere pass per step"),
     },
 }
 
@@ -285,6 +298,9 @@ def _check_combinations(scene: Scene) -> None:
         raise SievepackError(f"{src}: gsd.classes applies to a sieve table (gsd.table or gsd.rows)")
     if scene["insertion"]["interval_s"] is not None and scene["insertion"]["interval_steps"] != SCHEMA["insertion"]["interval_steps"][0]:
         raise SievepackError(f"{src}: insertion.interval_steps and insertion.interval_s both given; use one")
+    if scene["insertion"]["gap"] is not None and scene["insertion"]["release"] != "above_bed":
+        raise SievepackError(f"{src}: insertion.gap applies to insertion.release = 'above_bed' (the fixed release "
+                             f"starts at insertion.drop_height)")
     if scene["time"]["dt"] is not None and scene["time"]["dt_fraction"] != SCHEMA["time"]["dt_fraction"][0]:
         raise SievepackError(f"{src}: time.dt and time.dt_fraction both given; use one")
 

@@ -103,3 +103,28 @@ def test_surface_choice_changes_porosity():
     centres = M.porosity_paper(*pos.T, r, fp, 0.0, "centres")[0]
     assert centres < tops
 
+
+
+def test_eq15_is_not_applicable_to_a_thin_bed_or_an_impossible_value():
+    from postproc.metrics import EQ15_MIN_DEPTH_DMAX, eq15_not_applicable
+
+    assert eq15_not_applicable(0.38, 10 * 0.02, 0.02) is None
+    thin = eq15_not_applicable(0.22, 0.99 * EQ15_MIN_DEPTH_DMAX * 0.02, 0.02)
+    assert thin and "largest diameters deep" in thin
+    assert eq15_not_applicable(0.38, 1.01 * EQ15_MIN_DEPTH_DMAX * 0.02, 0.02) is None
+    assert "impossible" in eq15_not_applicable(-0.14, 1.0, 0.02)
+    assert "impossible" in eq15_not_applicable(1.0, 1.0, 0.02)
+
+
+def test_rattlers_by_class_weighs_by_mass():
+    from postproc.metrics import rattlers_by_class
+
+    r = np.array([0.001] * 8 + [0.004] * 2)
+    zw = np.array([0] * 6 + [3, 3] + [4, 5])  # six of eight fines loose, the coarse ones loaded
+    out = rattlers_by_class(zw, r, np.array([1] * 8 + [2] * 2))
+    fine, coarse = out["rattlers_by_class"]
+    assert fine["rattler_fraction"] == 0.75 and coarse["rattler_fraction"] == 0.0
+    assert out["rattler_mass_fraction"] == pytest.approx(6 / (8 + 2 * 64))
+    assert fine["mass_fraction"] + coarse["mass_fraction"] == pytest.approx(1.0)
+    # without types the classes are the distinct radii
+    assert rattlers_by_class(zw, r)["rattlers_by_class"] == out["rattlers_by_class"]

@@ -5,7 +5,7 @@ import re
 import numpy as np
 import pytest
 
-from postproc.report import fmt, warnings_for
+from postproc.report import loose_classes, rattler_warning, fmt, warnings_for
 
 ROW = re.compile(r"^\| [^|]+ \| `([^`]+)` \| ([^|]+) \|")
 
@@ -61,13 +61,35 @@ def test_warning_box_rules():
     calm = {"stable": True, "rattler_fraction": 0.01, "h_ave_m": 0.2, "d_mean_m": 0.02, "porosity_core": 0.4,
             "stability_ratio": 0.005, "stability_ratio_recomputed": 0.005, "dt": 1e-5, "dt_critical": 1e-4}
     assert warnings_for(calm, {"dt_check_fraction": 0.2}) == []
-    odd = dict(calm, rattler_fraction=0.2, spheres_without_contact=2, h_ave_m=0.05,
+    odd = dict(calm, rattler_fraction=0.2, spheres_without_contact=3, spheres_in_flight=2, h_ave_m=0.05,
                n_particles=300, n_requested=300, timestep_warnings=["WARNING: time step too large"],
                stable=False, problem="not stable after 1000 steps")
     text = " | ".join(warnings_for(odd, {"dt_check_fraction": 0.2}))
     for phrase in ("not stable", "20.0 % of the spheres are rattlers",
-                   "2.5 mean diameters deep", "time step: WARNING", "2 sphere(s) touch nothing"):
+                   "2.5 mean diameters deep", "time step: WARNING", "2 sphere(s) above the bed's surface touch nothing"):
         assert phrase in text
+    # a sphere caged in a pore touches nothing too, but is no flight
+    assert not any("touch nothing" in w for w in warnings_for(dict(calm, spheres_without_contact=3,
+                                                                   spheres_in_flight=0), None))
+
+
+def _graded(rattler_fractions, mass_fractions):
+    rows = [{"class": k + 1, "radius_m": 0.001 * (k + 1), "n": 10, "rattler_fraction": f, "mass_fraction": m}
+            for k, (f, m) in enumerate(zip(rattler_fractions, mass_fractions))]
+    mass = sum(f * m for f, m in zip(rattler_fractions, mass_fractions))
+    return {"rattlers_by_class": rows, "rattler_mass_fraction": mass, "rattler_fraction": 0.5}
+
+
+def test_loose_fines_in_a_graded_soil_are_named_not_flagged():
+    # half the spheres rattle, all of them fines with 2 % of the mass: physical, no warning
+    light = _graded([0.9, 0.1, 0.0], [0.02, 0.18, 0.8])
+    assert rattler_warning(light) is None
+    assert "1 (r 0.001 m)" in loose_classes(light)
+    # rattlers with 30 % of the mass are a skeleton that does not carry its load
+    heavy = _graded([0.9, 0.6, 0.0], [0.1, 0.4, 0.5])
+    text = rattler_warning(heavy)
+    assert text.startswith("rattlers hold 33.0 % of the solid mass") and "class 2 (r 0.002 m, 60 %)" in text
+    assert "class 3" not in text
 
 
 def test_fmt():

@@ -1,4 +1,5 @@
 """Rendered decks: golden files, only the effects a scene calls for, checks before the solver starts."""
+import math
 import os
 import re
 from pathlib import Path
@@ -135,3 +136,65 @@ def test_render_refuses_a_non_empty_directory(tmp_path):
     assert (out / "in.deposit").exists() and (out / "scene.resolved.toml").exists()
     with pytest.raises(SievepackError, match="exists and is not empty"):
         render_scene(SCENES["small"][0], [], tmp_path / "d")
+
+
+def test_a_violent_impact_is_refused_before_anything_is_written_naming_each_fix(tmp_path):
+    import time
+
+    from sievepack.runner import run_scene
+
+    t0 = time.perf_counter()
+    with pytest.raises(SievepackError) as exc:
+        run_scene(REPO / "scenes" / "table2-real.toml", [], out=tmp_path / "r", progress=False)
+    assert time.perf_counter() - t0 < 1.0  # refused from the scene alone, no solver started
+    msg = str(exc.value)
+    assert "above insertion.impact_limit = 0.5" in msg and "\n" not in msg
+    for key in ("material.youngs_modulus >=", "insertion.drop_height", "insertion.release = 'above_bed' with "
+                "insertion.gap <=", "gsd.scale: no value does"):
+        assert key in msg
+    assert not (tmp_path / "r").exists()
+    with pytest.raises(SievepackError, match="impact_limit"):
+        render_scene(REPO / "scenes" / "table2-real.toml", [], tmp_path / "d")
+    assert not (tmp_path / "d").exists()
+
+
+def test_the_fixes_the_refusal_names_are_enough():
+    def refusal(extra):
+        with pytest.raises(SievepackError) as exc:
+            deck_plan(load_scene(REPO / "scenes" / "table2-real.toml", extra))
+        return str(exc.value)
+
+    msg = refusal([])
+    e_needed = float(re.search(r"material\.youngs_modulus >= ([0-9.e+]+) Pa", msg).group(1))
+    gap = float(re.search(r"insertion\.gap <= ([0-9.e+-]+) m", msg).group(1))
+    for fix in ([f"material.youngs_modulus={e_needed * 1.01}", "stop.max_steps=100000000"],
+                ["insertion.release=above_bed", f"insertion.gap={gap * 0.99}"]):
+        plan = deck_plan(load_scene(REPO / "scenes" / "table2-real.toml", fix))
+        assert plan["impact"]["peak_over_r_fine"] <= plan["impact"]["limit"]
+
+
+def test_above_bed_release_starts_each_batch_over_the_bed_in_both_engines(tmp_path):
+    for engine in ("liggghts", "lammps"):
+        out = render_scene(REPO / "scenes" / "hard-graded.toml", [f"engine.name={engine}", "insertion.gap=0.01"],
+                           tmp_path / engine)
+        deck = (out / "in.deposit").read_text()
+        assert "variable        zbase equal $((count(all)>0)*(bound(all,zmax)+" in deck
+        assert deck.index("variable        zbase") < deck.index("include         batches/batch_${batch}.lmp")
+        batch = (out / "batches" / "batch_2.lmp").read_text()
+        lines = [ln for ln in batch.splitlines() if ln.startswith("create_atoms")]
+        assert lines and all(" $(v_zbase+" in ln for ln in lines)
+        z = [float(re.search(r"\$\(v_zbase\+([0-9.e+-]+)\)", ln).group(1)) for ln in lines]
+        plan = deck_plan(load_scene(REPO / "scenes" / "hard-graded.toml", ["insertion.gap=0.01"]))
+        assert plan["ins"]["zlo"] == 0.01 and min(z) >= 0.01
+        # the domain holds the final bed, one region and the throw room above it, not a fixed drop height
+        assert plan["box"]["height"] < 1.0
+
+
+def test_above_bed_interval_defaults_to_the_landing_time():
+    plan = deck_plan(load_scene(None, ["insertion.release=above_bed"]))
+    landing = math.sqrt(2 * (plan["ins"]["zhi"] + 2 * plan["ins"]["r_max"]) / plan["fall_accel"])
+    assert plan["interval_steps"] == math.ceil(landing / plan["dt"])
+    fixed = deck_plan(load_scene(None, []))
+    assert fixed["interval_steps"] == 5000 and fixed["impact"]["peak_over_r_fine"] < 0.5
+    with pytest.raises(SievepackError, match="insertion.gap applies to insertion.release = 'above_bed'"):
+        load_scene(None, ["insertion.gap=0.1"])
