@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from sievepack.errors import SievepackError
 
@@ -33,6 +34,51 @@ class NoRoomError(SievepackError):
 SHADOW_MARGIN = 0.02  # extra clearance, as a fraction of r_i + r_j, from spheres of earlier batches
 
 
+CANDIDATES = 8       # random points tried at once for one sphere
+REBUILD = 256        # spheres placed between rebuilds of the k-d tree of accepted ones
+
+
+class _Accepted:
+    """The spheres of a batch placed so far: a k-d tree of most of them, the latest few checked directly."""
+
+    def __init__(self, n: int):
+        self.pos, self.r = np.empty((n, 3)), np.empty(n)
+        self.m = self.built = 0
+        self.tree, self.r_max = None, 0.0
+
+    def add(self, p, r) -> None:
+        self.pos[self.m], self.r[self.m] = p, r
+        self.m += 1
+        if self.m - self.built >= REBUILD:
+            self.tree = cKDTree(self.pos[:self.m])
+            self.built, self.r_max = self.m, float(self.r[:self.m].max())
+
+    def clear(self, cand: np.ndarray, r: float) -> np.ndarray:
+        """Which candidate centres keep a sphere of radius ``r`` clear of every accepted one."""
+        ok = np.ones(len(cand), bool)
+        if self.m > self.built:
+            pos, rad = self.pos[self.built:self.m], self.r[self.built:self.m]
+            d2 = np.sum((cand[:, None, :] - pos[None]) ** 2, axis=2)
+            ok &= np.all(d2 >= (rad[None] + r) ** 2, axis=1)
+        if self.tree is not None:
+            for c in np.flatnonzero(ok):
+                near = self.tree.query_ball_point(cand[c], r + self.r_max)
+                if near:
+                    d2 = np.sum((self.pos[near] - cand[c]) ** 2, axis=1)
+                    ok[c] = bool(np.all(d2 >= (self.r[near] + r) ** 2))
+        return ok
+
+
+def _out_of_shadow(cand: np.ndarray, r: float, f_pos: np.ndarray, f_r: np.ndarray) -> np.ndarray:
+    """Which candidates are clear of every earlier falling sphere and of the column below it."""
+    if not len(f_r):
+        return np.ones(len(cand), bool)
+    reach = (f_r[None] + r) * (1.0 + SHADOW_MARGIN)
+    h2 = np.sum((cand[:, None, :2] - f_pos[None, :, :2]) ** 2, axis=2)
+    blocked = (h2 < reach ** 2) & (f_pos[None, :, 2] > cand[:, None, 2] - reach)
+    return ~np.any(blocked, axis=1)
+
+
 def place_batch(radii: np.ndarray, region, rng: np.random.Generator, max_attempts: int = 500,
                 falling: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """Centres (n x 3) for spheres of ``radii`` inside ``region`` = (xlo, xhi, ylo, yhi, zlo, zhi), no overlaps.
@@ -41,16 +87,13 @@ def place_batch(radii: np.ndarray, region, rng: np.random.Generator, max_attempt
     are when this batch is created. They fall faster than the new spheres (which start at rest),
     so a new sphere is kept out of the column below each of them as well as clear of it: then no
     earlier sphere ever catches up with a new one in the air, and each batch falls undisturbed.
+    Candidate points are drawn CANDIDATES at a time and the first that fits is kept.
     """
     xlo, xhi, ylo, yhi, zlo, zhi = region
     f_pos, f_r = falling if falling is not None else (np.zeros((0, 3)), np.zeros(0))
-    r_max = float(max(np.max(radii), np.max(f_r, initial=0.0)))
-    cell = 2.0 * r_max * (1.0 + SHADOW_MARGIN)  # any pair that can touch sits in the same or a neighbouring cell
-    grid: dict[tuple[int, int, int], list[int]] = {}
-    columns: dict[tuple[int, int], list[int]] = {}
-    for j, c in enumerate(f_pos):
-        columns.setdefault((int(c[0] // cell), int(c[1] // cell)), []).append(j)
+    radii = np.asarray(radii, float)
     out = np.empty((len(radii), 3))
+    accepted = _Accepted(len(radii))
     order = np.argsort(-radii, kind="stable")
     for count, i in enumerate(order):
         r = radii[i]
@@ -58,40 +101,22 @@ def place_batch(radii: np.ndarray, region, rng: np.random.Generator, max_attempt
         hi = np.array([xhi - r, yhi - r, zhi - r])
         if np.any(hi < lo):
             raise SievepackError(f"the insertion region {region} is thinner than a sphere of radius {r:g} m")
-        for _ in range(max_attempts):
-            p = lo + rng.random(3) * (hi - lo)
-            if _fits(p, r, out, radii, grid, cell) and _out_of_shadow(p, r, f_pos, f_r, columns, cell):
-                out[i] = p
-                grid.setdefault(tuple((p // cell).astype(int)), []).append(i)
+        tried = 0
+        while tried < max_attempts:
+            k = min(CANDIDATES, max_attempts - tried)
+            cand = lo + rng.random((k, 3)) * (hi - lo)
+            fits = np.flatnonzero(_out_of_shadow(cand, r, f_pos, f_r) & accepted.clear(cand, r))
+            if len(fits):
+                out[i] = cand[fits[0]]
+                accepted.add(out[i], r)
                 break
+            tried += k
         else:
             raise NoRoomError(f"could not place sphere {count + 1} of {len(radii)} of a batch without overlap "
                               f"after {max_attempts} attempts" + (
                                   ", clear of the earlier batches still in the region" if len(f_r) else
                                   "; lower insertion.volume_fraction"), crowded=bool(len(f_r)))
     return out
-
-
-def _fits(p, r, out, radii, grid, cell) -> bool:
-    kx, ky, kz = (p // cell).astype(int)
-    for dx in (-1, 0, 1):
-        for dy in (-1, 0, 1):
-            for dz in (-1, 0, 1):
-                for j in grid.get((kx + dx, ky + dy, kz + dz), ()):
-                    if np.sum((out[j] - p) ** 2) < (radii[j] + r) ** 2:
-                        return False
-    return True
-
-
-def _out_of_shadow(p, r, f_pos, f_r, columns, cell) -> bool:
-    kx, ky = int(p[0] // cell), int(p[1] // cell)
-    for dx in (-1, 0, 1):
-        for dy in (-1, 0, 1):
-            for j in columns.get((kx + dx, ky + dy), ()):
-                reach = (f_r[j] + r) * (1.0 + SHADOW_MARGIN)
-                if (f_pos[j, 0] - p[0]) ** 2 + (f_pos[j, 1] - p[1]) ** 2 < reach ** 2 and f_pos[j, 2] > p[2] - reach:
-                    return False
-    return True
 
 
 def place_batches(batch_class_counts, radii, region, seed: int, interval_s: float = math.inf,

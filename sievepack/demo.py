@@ -5,9 +5,11 @@ Re-running keeps finished results: a demo run that is already complete is report
 from __future__ import annotations
 
 import json
+import os
 import sys
 
 from gsd.table import load_table
+from sievepack.deck import THROUGHPUT_GUESS, deck_plan, plan_cost
 from sievepack.errors import USER_ERRORS
 from sievepack.gsd_commands import format_convert, gsd_convert, gsd_plot
 from sievepack.runner import made_from, run_scene
@@ -15,6 +17,17 @@ from sievepack.scene import REPO, load_scene
 
 TABLE = REPO / "data" / "table2.csv"
 SCENE = REPO / "scenes" / "table2-demo.toml"
+RANKS = max(1, min(2, os.cpu_count() or 1))  # the demo is sized for a 2-core machine
+
+
+def headline(metrics: dict) -> str:
+    """The demo's one-line result: the bulk porosity with its definition, or why there is none."""
+    bulk = metrics.get("porosity_bulk")
+    por = (f"bulk porosity {bulk:.3f} (core box 2 d_max clear of floor, walls and surface)" if bulk is not None
+           else f"bulk porosity n/a ({metrics.get('porosity_bulk_note', 'no core box')})")
+    return (f"specimen: {metrics['n_particles']} spheres, {por}, mean coordination "
+            f"{metrics['coordination_mean']:.2f} (sphere pairs), S_c {metrics['stability_ratio']:.3g}, "
+            f"solver {metrics['wall_s']:.0f} s")
 
 
 def main() -> int:
@@ -23,7 +36,8 @@ def main() -> int:
         print(format_convert(gsd_convert(table, "paper")))
         out = REPO / "runs" / "demo"
         out.mkdir(parents=True, exist_ok=True)
-        print(f"grading plot: {gsd_plot(table, out / 'table2-grading.png')}")
+        plot = out / "table2-grading.png"
+        print(f"grading plot: {plot if plot.exists() else gsd_plot(table, plot)}")  # the same table, so kept
         run_dir = REPO / "runs" / "table2-demo"
         metrics_file = run_dir / "metrics.json"
         if (metrics_file.exists() and json.loads(metrics_file.read_text()).get("stable")
@@ -34,10 +48,11 @@ def main() -> int:
                 from postproc.analyze import analyze_run
                 metrics = analyze_run(run_dir)
         else:
-            metrics = run_scene(SCENE, [], out=run_dir, force=run_dir.exists())
-        print(f"specimen: {metrics['n_particles']} spheres, porosity (Eq. 15, sphere tops) "
-              f"{metrics['porosity_paper']:.3f}, mean coordination {metrics['coordination_mean']:.2f}, "
-              f"S_c {metrics['stability_ratio']:.3g}")
+            plan = deck_plan(load_scene(SCENE))
+            print(f"depositing {plan['n']} spheres: about {plan_cost(plan) / THROUGHPUT_GUESS / 60:.0f} min of solver "
+                  f"time at {THROUGHPUT_GUESS:.0e} particle-steps/s (README, The demo)")
+            metrics = run_scene(SCENE, [], out=run_dir, force=run_dir.exists(), np_ranks=RANKS)
+        print(headline(metrics))
         print(f"results: {run_dir} (metrics.json, plots/, paraview.vtk, specimen.data for your next simulation)")
         print(f"report: {run_dir / 'report.md'}")
         if not metrics["stable"]:

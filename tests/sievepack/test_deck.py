@@ -19,7 +19,7 @@ SCENES = {
     "table2-demo": (REPO / "scenes" / "table2-demo.toml", []),
     "base": (None, []),
     "small-lammps": (REPO / "scenes" / "small.toml", ["engine.name=lammps"]),
-    "table2-demo-lammps": (REPO / "scenes" / "table2-demo.toml", ["engine.name=lammps", "insertion.interval_s=0.3"]),
+    "table2-demo-lammps": (REPO / "scenes" / "table2-demo.toml", ["engine.name=lammps"]),
 }
 
 

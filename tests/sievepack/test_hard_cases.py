@@ -17,12 +17,8 @@ from sievepack.runner import run_scene
 
 pytestmark = pytest.mark.solver
 
-TABLE2 = REPO / "scenes" / "table2-demo.toml"
+# Wide gradings (size ratio 16-32, both engines, five seeds each) are the graded suite below.
 CASES = {
-    # Table 2 curve, size ratio 16 (upscaled x20, E = 100 MPa, as in the demo scene).
-    "wide-grading": (TABLE2, ["particles.count=400"]),
-    # The same in LAMMPS: 14 size classes, so 14 pair-coefficient rows per class and 14 sets of walls.
-    "wide-grading-lammps": (TABLE2, ["particles.count=400", "engine.name=lammps", "insertion.interval_s=0.3"]),
     # 164 diameters of fall (the paper's upper end) for 4 mm spheres.
     "tall-drop": (SMALL_SCENE, ["gsd.radius=0.002", "box.width=0.04", "box.depth=0.04",
                                 "insertion.drop_height=0.656", "insertion.interval_steps=4000"]),
@@ -74,3 +70,52 @@ def test_unsafe_user_time_step_is_refused_before_the_solver(tmp_path):
     with pytest.raises(SievepackError, match=r"time\.dt = 0\.001 s is above the safe bound ([0-9.e-]+) s"):
         run_scene(SMALL_SCENE, ["time.dt=1e-3"], out=tmp_path / "u", progress=False)
     assert not (tmp_path / "u").exists()  # refused before anything was written or run
+
+
+HARD_GRADED = REPO / "scenes" / "hard-graded.toml"
+GRADINGS = {
+    # the paper's Table 2: size ratio 16, 14 classes
+    "table2": ["gsd.table=../data/table2.csv"],
+    # a well-graded sand of size ratio 32; a 93 mm grain on a 3 mm one needs E = 700 MPa to stay under the limit
+    "wide-sand": ["gsd.table=../data/well-graded-wide.csv", "material.youngs_modulus=7e8"],
+    # nothing between 0.6 and 2.36 mm: coarse grains land on a carpet of fines
+    "gap-graded": ["gsd.table=../data/gap-graded.csv"],
+}
+SEEDS = (1, 2, 3, 4, 5)
+
+
+def _graded_run(args):
+    grading, engine, seed, root = args
+    out = root / f"{grading}-{engine}-s{seed}"
+    overrides = GRADINGS[grading] + [f"engine.name={engine}", f"insertion.seed={seed}"]
+    try:
+        return run_scene(HARD_GRADED, overrides, out=out, progress=False, analyze=False), out
+    except SievepackError as exc:  # a lost sphere or a solver error is the failure this suite looks for
+        return {"stable": False, "problem": str(exc)}, out
+
+
+@pytest.mark.parametrize("engine", ["liggghts", "lammps"])
+@pytest.mark.parametrize("grading", sorted(GRADINGS))
+def test_wide_gradings_keep_every_sphere_over_five_seeds(grading, engine, tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
+    # two solver processes at a time: the seeds are independent and the machine has two cores
+    with ThreadPoolExecutor(2) as pool:
+        results = list(pool.map(_graded_run, [(grading, engine, s, tmp_path) for s in SEEDS]))
+    for seed, (result, out) in zip(SEEDS, results):
+        where = f"{grading} {engine} seed {seed}"
+        assert result["stable"], f"{where}: {result.get('problem')}"
+        assert result["stability_ratio"] <= result["stability_threshold"], where
+        atoms = last_frame(out / "atoms.dump")
+        plan = json.loads((out / "plan.json").read_text())
+        assert result["n_particles"] == plan["n"] == len(atoms), where  # all inserted, none lost
+        assert np.all(np.isfinite(atoms.data)) and np.all(atoms["z"] > 0), where
+        types = np.bincount(atoms["type"].astype(int), minlength=plan["k"] + 1)[1:]
+        assert types.tolist() == plan["grading"]["class_counts"], where
+        contacts = read_contacts(out / "contacts.dump", atoms)
+        r = atoms["radius"]
+        if len(contacts):  # a hundred spheres of these gradings mostly lie side by side on the floor
+            index = {int(i): k for k, i in enumerate(atoms["id"])}
+            smaller = np.minimum(r[[index[int(i)] for i in contacts["id1"]]], r[[index[int(i)] for i in contacts["id2"]]])
+            assert np.max(contacts["delta"] / smaller) < 0.05, where
+        assert np.max(np.maximum(r - atoms["z"], 0) / r) < 0.05, where  # nor pressed into the floor

@@ -188,3 +188,15 @@ def test_a_run_from_before_a_new_option_still_counts_as_the_same_scene(tmp_path)
     assert not made_from(tmp_path, load_scene(SMALL_SCENE, ["stop.all_in_contact=true"]))
     assert not made_from(tmp_path, load_scene(SMALL_SCENE, ["insertion.seed=9"]))
     assert made_from(tmp_path, load_scene(SMALL_SCENE, ["scene.name=renamed"]))  # a name is not physics
+
+
+@pytest.mark.solver
+@pytest.mark.parametrize("engine", ["liggghts", "lammps"])
+def test_the_measured_peak_wall_overlap_meets_the_impact_estimate(engine, tmp_path):
+    # Every sphere of the first batch lands straight on the floor, the estimate's third case, so
+    # the largest overlap measured in any step must come close to it and never exceed it.
+    m = run_scene(SMALL_SCENE, [f"engine.name={engine}", "output.peak_overlap=true"], out=tmp_path / engine,
+                  progress=False)
+    imp = m["impact"]
+    assert (tmp_path / engine / "peak_overlap.txt").exists()
+    assert 0.7 * imp["predicted_peak"] < imp["measured_peak_wall"] <= imp["predicted_peak"]
