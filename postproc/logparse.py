@@ -14,6 +14,8 @@ BATCH_RE = re.compile(r"^SIEVEPACK BATCH (\d+) OF (\d+)")
 CHECK_RE = re.compile(r"^SIEVEPACK CHECK step (\d+) S_c (\S+)")
 FINAL_RE = re.compile(r"^SIEVEPACK FINAL step (\d+) spheres (\d+) S_c (\S+)")
 LOST_RE = re.compile(r"Lost atoms: original (\d+) current (\d+)")
+LOOP_RE = re.compile(r"^Loop time of (\S+) on (\d+) procs for (\d+) steps")
+PHASES = ("batches", "landing", "settling", "final")
 THERMO_HEADER = ["Step", "Time", "Atoms", "KinEng"]  # then ncontacts and sc, names cut by LIGGGHTS
 
 
@@ -34,6 +36,9 @@ class LogSummary:
     timestep_warnings: list = field(default_factory=list)
     nan: bool = False
     returncode: int = 0
+    # solver loop time (s) and steps of each phase: batches (the runs that insert), landing (the
+    # wait for the last batch), settling (the S_c checks), final (the step that writes the dumps)
+    phases: dict = field(default_factory=lambda: {p: {"wall_s": 0.0, "steps": 0, "runs": 0} for p in PHASES})
 
 
 def _float(text: str) -> float:
@@ -46,7 +51,7 @@ def _float(text: str) -> float:
 def parse_log(text: str) -> LogSummary:
     """Summarise a LIGGGHTS screen or log.liggghts text written by a sievepack deck."""
     s = LogSummary()
-    in_thermo, width = False, 6
+    in_thermo, width, landed = False, 6, False
     for raw in text.splitlines():
         line = raw.strip()
         if not line:
@@ -65,6 +70,24 @@ def parse_log(text: str) -> LogSummary:
                 s.final_step, s.final_atoms, s.final_sc = int(m.group(1)), int(m.group(2)), _float(m.group(3))
             elif line == "SIEVEPACK END":
                 s.ended = True
+            continue
+        if m := LOOP_RE.match(line):
+            # Each run's loop belongs to the phase the markers say it is in: a batch run is followed
+            # by its BATCH marker, the landing run by nothing, each settling run by a CHECK marker.
+            if s.final_step is not None or s.stable is not None:
+                phase = "final"
+            elif s.checks:
+                phase = "settling"
+            elif s.batches_total and s.batches_done == s.batches_total and landed:
+                phase = "settling"
+            elif s.batches_total and s.batches_done == s.batches_total:
+                phase, landed = "landing", True
+            else:
+                phase = "batches"
+            ph = s.phases[phase]
+            ph["wall_s"] += _float(m.group(1))
+            ph["steps"] += int(m.group(3))
+            ph["runs"] += 1
             continue
         parts = line.split()
         if parts[:4] == THERMO_HEADER and len(parts) in (6, 7):  # a 7th column: spheres in flight

@@ -150,6 +150,15 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
               _row("solver wall time", "wall_s", metrics.get("wall_s"), "wall-clock time of the solver run", "s"),
               _row("throughput", "particle_steps_per_s", metrics.get("particle_steps_per_s"),
                    "spheres x steps / wall time", "1/s")]
+    phases = metrics.get("phases")
+    if phases:
+        lines += ["", "| phase | key | solver loop time (s) | steps | runs |", "|---|---|---|---|---|"]
+        lines += [f"| {name} | `phases.{name}` | {fmt(p.get('wall_s'))} | {p.get('steps')} | {p.get('runs')} |"
+                  for name, p in phases.items()]
+        lines += ["", "Per phase, the solver's own loop time of its `run` commands (setup and the deck's "
+                      "commands between runs excluded): batches (the runs that create and drop the batches), "
+                      "landing (the wait for the last batch), settling (the S_c checks), final (the step that "
+                      "writes the dumps)."]
     if manifest:
         lines += ["", f"Solver: {manifest.get('solver', '-')}, {manifest.get('np', 1)} rank(s), on "
                       f"{manifest.get('host', '-')}, started {manifest.get('started', '-')}."]

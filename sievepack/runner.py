@@ -186,7 +186,7 @@ def judge(s: LogSummary, plan: dict, run_dir: Path, wall: float) -> dict:
         "stability_ratio_at_stop": s.checks[-1][1] if s.checks else None,
         "stability_threshold": plan["threshold"], "stability_definition": plan["sc_definition"],
         "dt": plan["dt"], "dt_critical": plan["time_scales"]["critical_s"], "time_scales": plan["time_scales"],
-        "timestep_warnings": s.timestep_warnings, "batches": s.batches_done,
+        "timestep_warnings": s.timestep_warnings, "batches": s.batches_done, "phases": s.phases,
         "particle_steps_per_s": (s.final_atoms or 0) * (s.final_step or 0) / wall if wall > 0 else None,
     }
     if not s.stable:
