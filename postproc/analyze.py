@@ -27,7 +27,7 @@ def _periodic_delta(d, lengths):
 
 
 def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: Frame | None = None,
-                     plan: dict | None = None, rdf_dr=0.001, tolerance=0.0) -> tuple[dict, dict]:
+                     plan: dict | None = None, rdf_dr=0.001, tolerance=M.CONTACT_TOLERANCE) -> tuple[dict, dict]:
     """All metrics of one specimen. Returns (metrics for metrics.json, arrays for the plots)."""
     x, y, z, r = frame["x"], frame["y"], frame["z"], frame["radius"]
     n = len(r)
@@ -73,7 +73,7 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
     arrays = {"profile_z": zc, "profile_porosity": prof, "diameters": 2 * r}
     out["porosity_profile"] = {"z_m": zc.tolist(), "porosity": prof.tolist(), "dz_m": float(zc[1] - zc[0]) if len(zc) > 1 else d_mean / 2}
 
-    wall_n, wall_delta = M.wall_contacts(x, y, z, r, footprint, z0, periodic)
+    wall_n, wall_delta = M.wall_contacts(x, y, z, r, footprint, z0, periodic, tolerance)
     geo_pairs = M.geometric_contacts(pos, r, tolerance, lengths)
     geo, _ = M.coordination(n, geo_pairs, wall_n)
     out["coordination_geometric"] = {**geo, "tolerance": tolerance}
@@ -107,7 +107,9 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
     arrays["rdf"] = g
 
     if plan is not None and contacts is not None and frame.has("fx", "fy", "fz"):
-        out["stability_ratio_recomputed"] = recompute_stability(frame, contacts, plan, wall_n, wall_delta)
+        # the deck counts a wall contact at strictly positive overlap, so S_c is recomputed that way
+        deck_n, _ = M.wall_contacts(x, y, z, r, footprint, z0, periodic)
+        out["stability_ratio_recomputed"] = recompute_stability(frame, contacts, plan, deck_n, wall_delta)
     return out, arrays
 
 
@@ -284,7 +286,8 @@ def _is_dump(path: Path) -> bool:
     return head.startswith(b"ITEM: TIMESTEP") or head[:2] == b"\x1f\x8b"
 
 
-def analyze_spheres(path, box=None, json_out=None, plots=True, contacts_path=None) -> dict:
+def analyze_spheres(path, box=None, json_out=None, plots=True, contacts_path=None,
+                    tolerance: float = M.CONTACT_TOLERANCE) -> dict:
     """Metrics of any specimen: a sphere CSV (x, y, z, r in m) or a LIGGGHTS/LAMMPS custom dump (last frame).
 
     ``box`` is XMIN XMAX YMIN YMAX ZMIN of the walled container; a dump's own box bounds are
@@ -326,7 +329,9 @@ def analyze_spheres(path, box=None, json_out=None, plots=True, contacts_path=Non
     contacts = read_contacts(contacts_path, frame) if contacts_path else None
     if contacts is not None and not frame.has("id"):
         raise PostprocError(f"{contacts_path}: contacts name sphere ids, but {path} has no id column")
-    metrics, arrays = specimen_metrics(frame, footprint, zmin, False, contacts, None)
+    if not (math.isfinite(tolerance) and 0.0 <= tolerance <= 0.1):
+        raise PostprocError(f"--contact-tolerance {tolerance!r}: must be within 0..0.1 (a relative gap, 1e-4 by default)")
+    metrics, arrays = specimen_metrics(frame, footprint, zmin, False, contacts, None, tolerance=tolerance)
     metrics["gsd"] = _gsd_section(2 * frame["radius"], None)
     metrics["voronoi"] = voronoi_section(frame, metrics, False)
     metrics["source"] = str(path)

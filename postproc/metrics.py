@@ -152,22 +152,32 @@ def porosity_profile(z, r, footprint, z0, top, dz):
     return centres, 1.0 - solid / (area * dz)
 
 
-def wall_contacts(x, y, z, r, footprint, z0=0.0, periodic=False):
+CONTACT_TOLERANCE = 1e-4  # default relative gap still counted as a contact in geometric contacts
+
+
+def wall_contacts(x, y, z, r, footprint, z0=0.0, periodic=False, tolerance=0.0):
     """Per sphere: overlap with each box plane touched (floor, and side walls unless periodic).
 
-    Returns (count, overlap_sum): number of planes each sphere overlaps and the sum of the overlaps (m).
+    Returns (count, overlap_sum): number of planes each sphere touches (overlap >= -tolerance r:
+    a sphere resting exactly on the floor, or a gap from rounding the coordinates, still counts
+    when tolerance > 0) and the sum of the positive overlaps (m).
     """
     x, y, z, r = (np.asarray(a, float) for a in (x, y, z, r))
     (x0, x1), (y0, y1) = footprint
     overlaps = [r - (z - z0)]
     if not periodic:
         overlaps += [r - (x - x0), r - (x1 - x), r - (y - y0), r - (y1 - y)]
-    ov = np.maximum(np.stack(overlaps), 0.0)
-    return (ov > 0).sum(axis=0), ov.sum(axis=0)
+    raw = np.stack(overlaps)
+    touching = raw > 0 if tolerance <= 0 else raw >= -tolerance * r
+    return touching.sum(axis=0), np.maximum(raw, 0.0).sum(axis=0)
 
 
 def geometric_contacts(pos, r, tolerance=0.0, periodic_lengths=None):
     """Sphere pairs whose centre distance is at most (r_i + r_j)(1 + tolerance) (the paper's "1 d" rule).
+
+    A tolerance of zero misses touching spheres whose coordinates were rounded (a touching FCC
+    written with 6 digits loses most of its contacts); CONTACT_TOLERANCE (1e-4) absorbs rounding
+    to 6 significant digits and adds no pair of a random packing that is truly 0.01 % apart.
 
     ``periodic_lengths`` (Lx, Ly) wraps x and y for periodic sides. Returns an (M, 2) index array.
     """

@@ -93,7 +93,7 @@ def _cmd_analyze(args) -> int:
 
     if args.spheres:
         metrics = analyze_spheres(args.spheres, args.box, json_out=args.json, plots=not args.no_plots,
-                                  contacts_path=args.contacts)
+                                  contacts_path=args.contacts, tolerance=args.contact_tolerance)
     else:
         if not args.run_dir:
             raise_error("give a RUN_DIR, or --spheres FILE (a sphere CSV with --box, or a custom dump)")
@@ -209,6 +209,9 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--contacts", help="sievepack contact dump (dump local) belonging to a --spheres dump")
     a.add_argument("--json", help="where to write metrics.json")
     a.add_argument("--no-plots", action="store_true")
+    a.add_argument("--contact-tolerance", type=float, default=1e-4, metavar="T",
+                   help="--spheres without --contacts: spheres (and walls) closer than (r_i + r_j)(1 + T) touch "
+                        "(default 1e-4, which absorbs coordinates rounded to 6 digits)")
     return p
 
 

@@ -128,3 +128,23 @@ def test_rattlers_by_class_weighs_by_mass():
     assert fine["mass_fraction"] + coarse["mass_fraction"] == pytest.approx(1.0)
     # without types the classes are the distinct radii
     assert rattlers_by_class(zw, r)["rattlers_by_class"] == out["rattlers_by_class"]
+
+
+@pytest.mark.parametrize("digits", [17, 6])
+def test_touching_lattices_keep_their_contacts_when_written_with_few_digits(digits):
+    pos, r, _ = fcc(4)
+    rounded = np.array([[float(f"{v:.{digits}g}") for v in row] for row in pos])
+    exact = M.coordination(len(r), M.geometric_contacts(pos, r, 1e-9))[0]["coordination_mean"]
+    got = M.coordination(len(r), M.geometric_contacts(rounded, r, M.CONTACT_TOLERANCE))[0]["coordination_mean"]
+    assert got == pytest.approx(exact)
+    assert M.coordination(len(r), M.geometric_contacts(rounded, r, 0.0))[0]["coordination_mean"] < exact or digits == 17
+    # a random gap of 0.1 % is no contact
+    apart = pos * 1.001
+    assert len(M.geometric_contacts(apart, r, M.CONTACT_TOLERANCE)) == 0
+
+
+def test_a_sphere_resting_exactly_on_the_floor_touches_it_with_a_tolerance():
+    n, _ = M.wall_contacts([0.5], [0.5], [0.01], [0.01], ((0, 1), (0, 1)), 0.0, True)
+    assert n.tolist() == [0]  # exactly touching: zero overlap
+    n, ov = M.wall_contacts([0.5], [0.5], [0.01], [0.01], ((0, 1), (0, 1)), 0.0, True, M.CONTACT_TOLERANCE)
+    assert n.tolist() == [1] and ov.tolist() == [0.0]

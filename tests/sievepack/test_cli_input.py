@@ -73,3 +73,13 @@ def test_render_force_never_replaces_a_runs_deck(tmp_path, capsys):
     deck = (run / "in.deposit").read_text()
     code, err = run_cli(["render", SMALL_SCENE, "-o", run, "--force", "--set", "insertion.seed=2"], capsys)
     assert code == 2 and "holds a run's results (atoms.dump)" in err and (run / "in.deposit").read_text() == deck
+
+
+@pytest.mark.parametrize("value", ["-1e-3", "0.5", "nan"])
+def test_contact_tolerance_out_of_range_is_one_line(value, tmp_path, capsys):
+    csv = tmp_path / "s.csv"
+    csv.write_text("x,y,z,r\n0.5,0.5,0.01,0.01\n")
+    code, err = run_cli(["analyze", "--spheres", csv, "--box", 0, 1, 0, 1, 0, f"--contact-tolerance={value}",
+                         "--no-plots"], capsys)
+    assert code == 2 and "--contact-tolerance" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "s.metrics.json").exists()
