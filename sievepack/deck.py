@@ -171,7 +171,8 @@ def deck_plan(scene: Scene) -> dict:
             "kn_matrix": kn.tolist(),
         },
         "ins": {"xlo": xlo, "xhi": xhi, "ylo": ylo, "yhi": yhi, "zlo": zlo, "zhi": zhi, "seed": seeds[0],
-                "release": ins["release"], "gap": release["gap"], "r_max": float(r.max())},
+                "release": ins["release"], "gap": release["gap"], "r_max": float(r.max()),
+                "zbase_cap": release["zbase_cap"]},
         "impact": impact,
         "density": mat["density"],
         "dist": _dist_context(sizes, ins["seed"]),
@@ -225,6 +226,7 @@ def _release_geometry(scene: Scene, n: int, bed_height: float, thickness: float,
         # so four times the fall height; the default top leaves room for that.
         height = box["height"] if box["height"] is not None else LAUNCH_FACTOR * zhi + d_max
         top, gap, min_drop = zhi, None, bed_height + d_max
+        zbase_cap = None
         fall = zhi - r_max
         fall_to_land = zhi
     else:
@@ -233,6 +235,7 @@ def _release_geometry(scene: Scene, n: int, bed_height: float, thickness: float,
         bed_top = BED_ALLOWANCE * bed_height + d_max
         height = box["height"] if box["height"] is not None else bed_top + LAUNCH_FACTOR * zhi + d_max
         top, min_drop = bed_top + zhi, None
+        zbase_cap = bed_top
         # a fine sphere may sit in a dip of the bed, up to a coarse radius below its highest top
         fall = zhi
         fall_to_land = zhi + d_max
@@ -243,7 +246,7 @@ def _release_geometry(scene: Scene, n: int, bed_height: float, thickness: float,
             f"{'' if gap is None else f', {gap:g} m above a bed of up to {top - zhi:.3g} m'}); "
             f"raise box.height or lower insertion.{'drop_height' if gap is None else 'gap'}")
     return {"zlo": zlo, "zhi": zhi, "height": height, "gap": gap, "thickness": thickness,
-            "fall": fall, "fall_to_land": fall_to_land, "min_drop": min_drop}
+            "fall": fall, "fall_to_land": fall_to_land, "min_drop": min_drop, "zbase_cap": zbase_cap}
 
 
 def impact_check(scene: Scene, radii, kn: np.ndarray, release: dict, accel: float, youngs: float) -> dict:
