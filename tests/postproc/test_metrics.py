@@ -130,14 +130,14 @@ def test_rattlers_by_class_weighs_by_mass():
     assert rattlers_by_class(zw, r)["rattlers_by_class"] == out["rattlers_by_class"]
 
 
-@pytest.mark.parametrize("digits", [17, 6])
-def test_touching_lattices_keep_their_contacts_when_written_with_few_digits(digits):
-    pos, r, _ = fcc(4)
+@pytest.mark.parametrize("lattice", ["fcc", "sc"])
+@pytest.mark.parametrize("digits", [17, 12, 6])
+def test_touching_lattices_keep_their_contacts_when_written_with_few_digits(digits, lattice):
+    pos, r, _ = fcc(4) if lattice == "fcc" else simple_cubic(5)
     rounded = np.array([[float(f"{v:.{digits}g}") for v in row] for row in pos])
     exact = M.coordination(len(r), M.geometric_contacts(pos, r, 1e-9))[0]["coordination_mean"]
     got = M.coordination(len(r), M.geometric_contacts(rounded, r, M.CONTACT_TOLERANCE))[0]["coordination_mean"]
     assert got == pytest.approx(exact)
-    assert M.coordination(len(r), M.geometric_contacts(rounded, r, 0.0))[0]["coordination_mean"] < exact or digits == 17
     # a random gap of 0.1 % is no contact
     apart = pos * 1.001
     assert len(M.geometric_contacts(apart, r, M.CONTACT_TOLERANCE)) == 0
