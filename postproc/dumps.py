@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import gzip
 import io
+import re
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
@@ -190,6 +191,34 @@ def read_spheres_csv(path: str | Path) -> Frame:
     missing = [c for c in ("x", "y", "z", "radius") if c not in header]
     if missing:
         raise DumpError(f"{path}: line 1: header lacks {', '.join(missing)} (found: {lines[0].strip()})")
+    data = _csv_fast(lines, len(header))
+    if data is None:
+        data = _csv_checked(path, lines, header)
+    frame = Frame(0, np.zeros((3, 2)), ("", "", ""), header, data)
+    if np.any(frame["radius"] <= 0):
+        k = int(np.flatnonzero(frame["radius"] <= 0)[0]) + 2
+        raise DumpError(f"{path}: line {k}: radius must be positive")
+    return frame
+
+
+_CELL_RE = re.compile(r"\s*[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\s*", re.ASCII)
+
+
+def _csv_fast(lines: list[str], ncol: int) -> np.ndarray | None:
+    """All rows at once (pandas' C parser), or None when any row needs the line-by-line check."""
+    body = [ln for ln in lines[1:] if ln.strip()]
+    if not body:
+        return None
+    try:
+        arr = pd.read_csv(io.StringIO("\n".join(body)), header=None, engine="c", dtype=np.float64,
+                          na_filter=False).to_numpy()
+    except (ValueError, pd.errors.ParserError):
+        return None
+    return arr if arr.shape == (len(body), ncol) and np.all(np.isfinite(arr)) else None
+
+
+def _csv_checked(path: Path, lines: list[str], header: list[str]) -> np.ndarray:
+    """Rows one by one, so that the first bad one is named: ASCII decimal numbers only."""
     body = [ln for ln in lines[1:]]
     rows = []
     for k, line in enumerate(body, start=2):
@@ -198,21 +227,17 @@ def read_spheres_csv(path: str | Path) -> Frame:
         cells = line.split(",")
         if len(cells) != len(header):
             raise DumpError(f"{path}: line {k}: {len(cells)} cells but the header has {len(header)}")
-        try:
-            vals = [float(c) for c in cells]
-        except ValueError:
-            raise DumpError(f"{path}: line {k}: a cell is not a number: {line.strip()!r}") from None
+        if not all(_CELL_RE.fullmatch(c) for c in cells):
+            if any(c.strip().lower() in ("nan", "inf", "-inf", "+inf", "infinity") for c in cells):
+                raise DumpError(f"{path}: line {k}: NaN or infinite value")
+            raise DumpError(f"{path}: line {k}: a cell is not a number: {line.strip()!r}")
+        vals = [float(c) for c in cells]
         if not all(np.isfinite(vals)):
             raise DumpError(f"{path}: line {k}: NaN or infinite value")
         rows.append(vals)
     if not rows:
         raise DumpError(f"{path}: no spheres")
-    data = np.asarray(rows)
-    frame = Frame(0, np.zeros((3, 2)), ("", "", ""), header, data)
-    if np.any(frame["radius"] <= 0):
-        k = int(np.flatnonzero(frame["radius"] <= 0)[0]) + 2
-        raise DumpError(f"{path}: line {k}: radius must be positive")
-    return frame
+    return np.asarray(rows)
 
 
 # Column layout of sievepack's contact dump (compute pair/gran/local pos id force force_normal contactArea delta).
