@@ -13,9 +13,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.collections import PatchCollection  # noqa: E402
+from matplotlib.collections import EllipseCollection  # noqa: E402
 from matplotlib.colors import LogNorm, Normalize  # noqa: E402
-from matplotlib.patches import Circle, Rectangle  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
 
 
 def section_cut(y, r, plane_y: float) -> tuple[np.ndarray, np.ndarray]:
@@ -45,15 +45,22 @@ def _size_norm(d_mm: np.ndarray):
     return LogNorm(lo, hi) if hi / lo > 3 else Normalize(lo, hi)
 
 
-def draw_section(ax, x, y, z, r, plane_y: float, footprint, floor_z=0.0) -> PatchCollection:
-    """Draw the section on ``ax``; returns the circle collection (one patch per cut sphere)."""
+def _circles(ax, cx, cy, radius, **kw) -> EllipseCollection:
+    """Circles of true radius (data units) at (cx, cy), as one collection: no artist per sphere."""
+    d = 2.0 * np.asarray(radius, float)
+    coll = EllipseCollection(d, d, np.zeros_like(d), units="xy", offsets=np.column_stack([cx, cy]),
+                             offset_transform=ax.transData, edgecolor="k", linewidth=0.2, **kw)
+    ax.add_collection(coll)
+    return coll
+
+
+def draw_section(ax, x, y, z, r, plane_y: float, footprint, floor_z=0.0) -> EllipseCollection:
+    """Draw the section on ``ax``; returns the circle collection (one circle per cut sphere)."""
     idx, rho = section_cut(y, r, plane_y)
     d_mm = 2e3 * np.asarray(r, float)
     norm = _size_norm(d_mm)  # over all spheres, so colours mean the same in every picture
-    circles = [Circle((x[i], z[i]), c) for i, c in zip(idx, rho)]
-    coll = PatchCollection(circles, cmap="viridis", norm=norm, edgecolor="k", linewidth=0.2)
+    coll = _circles(ax, np.asarray(x)[idx], np.asarray(z)[idx], rho, cmap="viridis", norm=norm)
     coll.set_array(d_mm[idx])
-    ax.add_collection(coll)
     top = float(np.max(np.asarray(z)[idx] + rho)) if len(idx) else floor_z + 1e-3
     _outline(ax, footprint[0], (floor_z, top), ("x (m)", "z (m)"))
     return coll
@@ -81,7 +88,7 @@ def section_picture(out: str | Path, x, y, z, r, footprint, floor_z=0.0, plane_y
     plane_y = 0.5 * (y0 + y1) if plane_y is None else float(plane_y)
     fig, ax = _figure(footprint[0][1] - footprint[0][0], float(np.max(np.asarray(z) + np.asarray(r)) - floor_z))
     coll = draw_section(ax, x, y, z, r, plane_y, footprint, floor_z)
-    n_cut = len(coll.get_paths())
+    n_cut = len(coll.get_offsets())
     fig.colorbar(coll, ax=ax, label="sphere diameter (mm)", shrink=0.8)
     ax.set_title(f"vertical section at y = {plane_y:.4g} m: {n_cut} spheres cut, drawn at their cut radius")
     out = _save(fig, out)
@@ -95,11 +102,8 @@ def plan_picture(out: str | Path, x, y, z, r, footprint, floor_z: float, h_ave: 
     idx = top_slab(z, r, floor_z, h_ave, depth)
     (x0, x1), (y0, y1) = footprint
     fig, ax = _figure(x1 - x0, y1 - y0)
-    coll = PatchCollection([Circle((x[i], y[i]), r[i]) for i in idx], cmap="cividis", edgecolor="k",
-                           linewidth=0.2)
-    tops = z[idx] + r[idx]
-    coll.set_array(tops)
-    ax.add_collection(coll)
+    coll = _circles(ax, x[idx], y[idx], r[idx], cmap="cividis")
+    coll.set_array(z[idx] + r[idx])
     _outline(ax, (x0, x1), (y0, y1), ("x (m)", "y (m)"))
     fig.colorbar(coll, ax=ax, label="height of sphere top (m)", shrink=0.8)
     ax.set_title(f"plan view of the top {depth:.3g} m ({len(idx)} spheres; lower ones drawn first)")

@@ -35,11 +35,8 @@ def test_section_of_a_run_draws_every_cut_sphere_and_no_other(small_run):
     assert expected, "the plane should cut some spheres of the small scene"
     fig, ax = plt.subplots()
     coll = draw_section(ax, x, y, z, r, plane, footprint)
-    drawn = []
-    for path in coll.get_paths():
-        verts = path.vertices
-        cx, cz = (verts.max(axis=0) + verts.min(axis=0)) / 2
-        drawn.append((cx, cz, (verts.max(axis=0) - verts.min(axis=0))[0] / 2))
+    # the collection's own centres and widths (data units), as matplotlib draws them
+    drawn = [(cx, cz, w / 2) for (cx, cz), w in zip(coll.get_offsets(), coll.get_widths())]
     plt.close(fig)
     assert len(drawn) == len(expected)
     np.testing.assert_allclose(sorted(drawn), sorted(expected), rtol=1e-6, atol=1e-9)
