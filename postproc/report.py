@@ -103,6 +103,36 @@ def loose_classes(metrics: dict) -> str | None:
             + f"; together the rattlers are {100 * metrics['rattler_mass_fraction']:.1f} % of the solid mass.")
 
 
+PAPER_YOUNGS = 15e6  # Table 1
+
+
+def trades(scene: dict) -> list[str]:
+    """What the scene changes from the paper's material and protocol, each with what it does to time and,
+    where measured, to the specimen (README, Impact check and The demo)."""
+    out = []
+    g, mat, ins, box = (scene.get(k, {}) for k in ("gsd", "material", "insertion", "box"))
+    scale = g.get("scale") or 1.0
+    if scale != 1.0:
+        out.append(f"sizes x{scale:g} (`gsd.scale`): the time step grows as the size and a fall's duration as its "
+                   f"square root, so about {scale ** 0.5:.1f}x fewer steps than the real sizes. Under the linear law "
+                   "overlaps at a given speed and the packing's geometry do not depend on size; gravity's share of "
+                   "the contact force does (not yet measured, issue 18)")
+    youngs = (mat.get("youngs_modulus") or PAPER_YOUNGS) * (mat.get("stiffness_scale") or 1.0)
+    if abs(youngs / PAPER_YOUNGS - 1.0) > 1e-9:
+        f = youngs / PAPER_YOUNGS
+        out.append(f"E = {youngs:.3g} Pa, {f:.3g}x the paper's 15 MPa: {f ** 0.5:.2f}x "
+                   f"{'more' if f > 1 else 'fewer'} steps (the time step goes as 1/sqrt(E)); its effect on the "
+                   "packing is not yet measured (issue 18)")
+    if ins.get("release") == "above_bed":
+        out.append("released on the bed (`insertion.release = above_bed`), not from the paper's fixed height: on "
+                   "the base scene 25 % less wall time at the same steps, core porosity +0.023 and solid-like "
+                   "fraction 5.3 % -> 0.2 % against the fixed 4 m release (README, Impact check)")
+    if box.get("sides") == "periodic":
+        out.append("periodic sides, where the paper has frictionless walls: no wall layers, so the whole footprint "
+                   "is bulk; fewer spheres for the same core box")
+    return out
+
+
 def _na_row(label: str, key: str, value, note: str | None, definition: str, units: str = "-") -> str:
     """A quantity row, or 'n/a' with the reason when the definition does not apply to this specimen."""
     if value is None and note:
@@ -153,7 +183,7 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
     phases = metrics.get("phases")
     if phases:
         lines += ["", "| phase | key | solver loop time (s) | steps | runs |", "|---|---|---|---|---|"]
-        lines += [f"| {name} | `phases.{name}` | {fmt(p.get('wall_s'))} | {p.get('steps')} | {p.get('runs')} |"
+        lines += [f"| {name} | `phases.{name}.wall_s` | {fmt(p.get('wall_s'))} | {p.get('steps')} | {p.get('runs')} |"
                   for name, p in phases.items()]
         lines += ["", "Per phase, the solver's own loop time of its `run` commands (setup and the deck's "
                       "commands between runs excluded): batches (the runs that create and drop the batches), "
@@ -292,6 +322,9 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
         lines += ["", f"ParaView: open `{pictures['vtk']}` (spheres and contact network; see README, Viewing)."]
 
     if manifest and manifest.get("scene"):
+        traded = trades(manifest["scene"])
+        if traded:
+            lines += ["", "## What this scene trades", ""] + [f"- {t}" for t in traded]
         lines += ["", "## Scene", "", "| key | value |", "|---|---|"]
         lines += [f"| {k} | {v} |" for k, v in _flatten(manifest["scene"])]
     return "\n".join(lines) + "\n"

@@ -95,3 +95,15 @@ def test_loose_fines_in_a_graded_soil_are_named_not_flagged():
 def test_fmt():
     assert fmt(None) == "-" and fmt(float("nan")) == "-"
     assert fmt(True) == "yes" and fmt(12) == "12" and fmt(0.123456) == "0.1235"
+
+
+def test_a_scene_that_departs_from_the_paper_says_what_it_trades():
+    from postproc.report import trades
+
+    assert trades({"gsd": {"scale": 1.0}, "material": {"youngs_modulus": 15e6}, "insertion": {"release": "fixed"},
+                   "box": {"sides": "walls"}}) == []
+    text = " | ".join(trades({"gsd": {"scale": 20.0}, "material": {"youngs_modulus": 1.3e8},
+                              "insertion": {"release": "above_bed"}, "box": {"sides": "periodic"}}))
+    for phrase in ("sizes x20", "4.5x fewer steps", "8.67x the paper's 15 MPa: 2.94x more steps",
+                   "core porosity +0.023", "periodic sides"):
+        assert phrase in text
