@@ -248,6 +248,11 @@ def load_table(path: str | Path, units: str | None = None, normalize: bool = Fal
     except csv.Error as exc:  # a cell over the csv module's field limit, a NUL byte
         raise GsdInputError(f"{path}: not a readable CSV ({exc})") from None
     header = [h.strip() for h in rows[0]]
+    seen = [h for h in header if h]
+    twice = sorted({h for h in seen if seen.count(h) > 1})
+    if twice:  # a dict keeps only the last of two equal names: the other column would be ignored
+        raise GsdInputError(f"{path}: line {numbered[0][0]}: column {twice[0]!r} appears {seen.count(twice[0])} times "
+                            f"in the header; a table has one column of each")
     records, lines = [], []
     for (line_no, _), row in zip(numbered[1:], rows[1:]):
         if len(row) != len(header):

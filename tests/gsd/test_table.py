@@ -151,3 +151,13 @@ def test_a_table_longer_than_any_sieve_stack_is_refused_and_the_longest_allowed_
         load_table(write_csv(rows(sizes, np.linspace(0, 100, 201))))
     t = load_table(write_csv(rows(sizes[:200], np.linspace(0, 100, 200)), "long.csv"))
     assert stratified_counts(t, 3000).sum() == 3000 and smallest_k(t, 5.0).k <= 40
+
+
+def test_a_column_named_twice_is_refused(tmp_path):
+    from gsd.errors import GsdInputError
+    from gsd.table import load_table
+
+    p = tmp_path / "t.csv"
+    p.write_text("size_mm,size_mm,passing\n0.3,0.6,0\n4.75,4.75,100\n")
+    with pytest.raises(GsdInputError, match=r"line 1: column 'size_mm' appears 2 times"):
+        load_table(p)
