@@ -287,8 +287,8 @@ def impact_check(scene: Scene, radii, kn: np.ndarray, release: dict, accel: floa
     else:
         thinnest = ABOVE_BED_MIN_THICKNESS * 2 * r_max
         fixes.append(f"insertion.release = 'above_bed': not on its own, a batch region is at least "
-                     f"{thinnest:.3g} m tall" + (" (and this one is {thickness:.3g} m: lower insertion.batch_percent "
-                                                  "or raise insertion.volume_fraction)" if thickness > thinnest else ""))
+                     f"{thinnest:.3g} m tall" + (f" (and this one is {thickness:.3g} m: lower insertion.batch_percent "
+                                                  f"or raise insertion.volume_fraction)" if thickness > thinnest else ""))
     fixes.append("gsd.scale: no value does (under the linear law the overlap over the radius at a given "
                  "speed is the same at every scale)")
     raise SievepackError(
