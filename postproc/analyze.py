@@ -186,6 +186,7 @@ def grading_deviation(gsd: dict) -> float | None:
 
 
 WALL_CUT_LIMIT = 0.05  # largest share of a radius that may lie beyond a wall of --box
+BOX_FILL_LIMIT = 0.5  # the spheres must span at least this share of the --box footprint along x and y
 PLAN_KEYS = ("box", "periodic", "k", "contact", "engine", "youngs_effective", "sc_definition")
 
 
@@ -296,6 +297,8 @@ def analyze_spheres(path, box=None, json_out=None, plots=True, contacts_path=Non
     ``json_out`` (default FILE.metrics.json): STEM-plots/, STEM.vtk and STEM.report.md.
     Nothing existing is overwritten.
     """
+    if not (math.isfinite(tolerance) and 0.0 <= tolerance <= 0.1):
+        raise PostprocError(f"--contact-tolerance {tolerance!r}: must be within 0..0.1 (a relative gap, 1e-4 by default)")
     path = Path(path)
     dump = _is_dump(path)
     frame = check_spheres(last_frame(path) if dump else read_spheres_csv(path), path)
@@ -326,11 +329,16 @@ def analyze_spheres(path, box=None, json_out=None, plots=True, contacts_path=Non
         where = f"atom id {int(frame['id'][k])}" if dump and frame.has("id") else f"line {k + 2}"
         raise PostprocError(f"{path}: {where}: the box {list(box)} cuts through this sphere ({100 * cut[k]:.0f} % of "
                             f"its radius lies outside); give the container's walls and floor as --box")
+    for axis, lo, hi in (("x", xmin, xmax), ("y", ymin, ymax)):
+        span = float(np.max(frame[axis] + r) - np.min(frame[axis] - r))
+        if span < BOX_FILL_LIMIT * (hi - lo):
+            # porosity, RDF density and the core box all divide by the footprint: a box the spheres do not
+            # fill is not their container (often a unit slip: sizes in mm, box in m or the reverse)
+            raise PostprocError(f"{path}: the spheres span {span:.4g} m along {axis}, under {BOX_FILL_LIMIT:g} of the "
+                                f"box's {hi - lo:.4g} m; give the container's walls as --box (and check the units)")
     contacts = read_contacts(contacts_path, frame) if contacts_path else None
     if contacts is not None and not frame.has("id"):
         raise PostprocError(f"{contacts_path}: contacts name sphere ids, but {path} has no id column")
-    if not (math.isfinite(tolerance) and 0.0 <= tolerance <= 0.1):
-        raise PostprocError(f"--contact-tolerance {tolerance!r}: must be within 0..0.1 (a relative gap, 1e-4 by default)")
     metrics, arrays = specimen_metrics(frame, footprint, zmin, False, contacts, None, tolerance=tolerance)
     metrics["gsd"] = _gsd_section(2 * frame["radius"], None)
     metrics["voronoi"] = voronoi_section(frame, metrics, False)

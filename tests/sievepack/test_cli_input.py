@@ -83,3 +83,11 @@ def test_contact_tolerance_out_of_range_is_one_line(value, tmp_path, capsys):
                          "--no-plots"], capsys)
     assert code == 2 and "--contact-tolerance" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "s.metrics.json").exists()
+
+
+def test_a_box_the_spheres_do_not_fill_is_refused(tmp_path, capsys):
+    csv = tmp_path / "mm.csv"
+    csv.write_text("x,y,z,r\n500,500,10,10\n300,300,10,10\n")  # sizes in mm, box in mm: the spheres fill a fifth
+    code, err = run_cli(["analyze", "--spheres", csv, "--box", 0, 1000, 0, 1000, 0, "--no-plots"], capsys)
+    assert code == 2 and "span 220 m along x, under 0.5 of the box's 1000 m" in err
+    assert not (tmp_path / "mm.metrics.json").exists()
