@@ -10,6 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
+from gsd.classify import classify, specimen_grading, table_grading
+from gsd.grading import grading_metrics
+from gsd.table import table_from_records
 from postproc import metrics as M
 from postproc.order import order_metrics
 from postproc.dumps import DumpError, Frame, check_spheres, last_frame, read_contacts, read_spheres_csv
@@ -158,18 +161,20 @@ def recompute_stability(frame: Frame, contacts: Frame, plan: dict, wall_n, wall_
 
 def _gsd_section(diameters, plan: dict | None) -> dict:
     """Achieved grading, and against the plan's target table when it has one (read from the plan, not reloaded)."""
-    from gsd.grading import grading_metrics
-    from gsd.table import table_from_records
 
     sizes = (plan or {}).get("sizes", {})
     target = sizes.get("target")
     if not target:
-        return {"achieved": grading_metrics(diameters)}
+        scale = sizes.get("fidelity", {}).get("size_scale", 1.0)
+        return {"achieved": grading_metrics(diameters),
+                "classification": {"target": None, "specimen": classify(specimen_grading(diameters / scale))}}
     table = table_from_records([{"size_m": s, "passing": p} for s, p in zip(target["size_m"], target["passing_mass"])],
                                str(sizes.get("source")))
     scale = sizes.get("fidelity", {}).get("size_scale", 1.0)
     out = {"target": grading_metrics(table), "achieved": grading_metrics(diameters / scale, table.sizes_m),
-           "table": str(sizes.get("source")), "size_scale": scale}
+           "table": str(sizes.get("source")), "size_scale": scale,
+           "classification": {"target": classify(table_grading(table)),
+                              "specimen": classify(specimen_grading(diameters / scale, table))}}
     bound = (plan or {}).get("grading", {}).get("bound_at_sieves_pp")
     if bound is not None:
         # The class counts fix the specimen's grading: this is what they allow at the sieves.
@@ -249,6 +254,7 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None) ->
     metrics["grading_max_deviation_pp"] = grading_deviation(metrics["gsd"])
     metrics["voronoi"] = voronoi_section(atoms, metrics, plan["periodic"])
     metrics["impact"] = impact_section(run_dir, plan)
+    metrics["density_state"] = M.density_state(metrics, plan.get("e_min"), plan.get("e_max"))
     result = dict(base or {})
     result.update(metrics)
     result["vtk"] = str(write_specimen_vtk(run_dir / "paraview.vtk", atoms, contacts))
@@ -342,6 +348,7 @@ def analyze_spheres(path, box=None, json_out=None, plots=True, contacts_path=Non
     metrics, arrays = specimen_metrics(frame, footprint, zmin, False, contacts, None, tolerance=tolerance)
     metrics["gsd"] = _gsd_section(2 * frame["radius"], None)
     metrics["voronoi"] = voronoi_section(frame, metrics, False)
+    metrics["density_state"] = M.density_state(metrics, None, None)
     metrics["source"] = str(path)
     out = Path(json_out) if json_out else path.with_suffix(".metrics.json")
     stem = out.name[:-len(".metrics.json")] if out.name.endswith(".metrics.json") else out.stem

@@ -344,3 +344,31 @@ def stability_ratio(f_atoms, pair_normal_force, wall_normal_force, n_pair_contac
     if definition == "mean":
         return float(fres.mean() / (fn / nc))
     return float(fres.sum() / fn)
+
+
+POROSITY_KEYS = ("porosity_bulk", "porosity_core", "porosity_paper", "voronoi.porosity_cells")
+
+
+def density_state(metrics: dict, e_min: float | None, e_max: float | None) -> dict:
+    """Void ratio e = n / (1 - n) and solid fraction 1 - n beside every porosity n reported (null where n is),
+    and the relative density D_r = (e_max - e) / (e_max - e_min) of the bulk (core box) when the scene
+    gives the laboratory e_min and e_max (material.e_min, material.e_max)."""
+    out = {}
+    for key in POROSITY_KEYS:
+        n = metrics
+        for part in key.split("."):
+            n = n.get(part) if isinstance(n, dict) else None
+        ok = isinstance(n, float) and 0.0 <= n < 1.0
+        out[key] = {"porosity": n if ok else None, "void_ratio": n / (1.0 - n) if ok else None,
+                    "solid_fraction": 1.0 - n if ok else None}
+    bulk = out["porosity_bulk"]["void_ratio"]
+    if e_min is None or e_max is None:
+        out["relative_density"] = None
+        out["relative_density_note"] = "set material.e_min and material.e_max (laboratory limits) for D_r"
+    elif bulk is None:
+        out["relative_density"] = None
+        out["relative_density_note"] = "no bulk porosity (no core box), so no D_r"
+    else:
+        out["relative_density"] = (e_max - bulk) / (e_max - e_min)
+    return out
+

@@ -238,6 +238,18 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
               _row("h_ave (tops)", "h_ave_m", metrics.get("h_ave_m"), "bed height used by Eq. 15", "m"),
               _row("mean diameter", "d_mean_m", metrics.get("d_mean_m"), "number mean", "m")]
     lines += _picture(pictures, "porosity_profile", "porosity of horizontal slices d_mean/2 thick")
+    state = metrics.get("density_state") or {}
+    if state:
+        lines += ["", "| porosity of | void ratio e | solid fraction | key |", "|---|---|---|---|"]
+        for key in ("porosity_bulk", "porosity_core", "porosity_paper", "voronoi.porosity_cells"):
+            st = state.get(key) or {}
+            lines.append(f"| {key} | {fmt(st.get('void_ratio'))} | {fmt(st.get('solid_fraction'))} | "
+                         f"`density_state.{key}` |")
+        lines += ["", "e = n / (1 - n), solid fraction 1 - n; n/a (-) where the porosity is not applicable.",
+                  "", "| quantity | key | value | units | definition |", "|---|---|---|---|---|",
+                  _na_row("relative density of the bulk", "density_state.relative_density",
+                          state.get("relative_density"), state.get("relative_density_note"),
+                          "D_r = (e_max - e) / (e_max - e_min), e of the core box, e_min and e_max from the scene")]
 
     lines += ["", "## Contacts", "", "| quantity | key | value | units | definition |", "|---|---|---|---|---|",
               _row("coordination number", "coordination_mean", metrics.get("coordination_mean"),
@@ -311,6 +323,17 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
                   _row("what the class counts allow", "gsd.bound_at_sieves_pp", gsd.get("bound_at_sieves_pp"),
                        "the K classes' error at the sieves plus the whole-sphere error of the plan's counts "
                        "(README, Exact grading)", "pp")]
+    cls = gsd.get("classification") or {}
+    if cls:
+        lines += ["", "| soil class (grading alone) | target | specimen |", "|---|---|---|"]
+        tgt_c, spec_c = cls.get("target") or {}, cls.get("specimen") or {}
+        for label, system, field in (("USCS (ASTM D2487)", "uscs", "symbol"), ("AASHTO (M 145)", "aashto", "group")):
+            t = (tgt_c.get(system) or {}).get(field) if tgt_c else None
+            sp = (spec_c.get(system) or {}).get(field)
+            lines.append(f"| {label} (`gsd.classification.*.{system}.{field}`) | {t or 'n/a'} | {sp or 'n/a'} |")
+        needs = [(spec_c.get(system) or {}).get("needs") for system in ("uscs", "aashto")]
+        lines += ["", "Not decided by the grading: " + "; ".join(n for n in needs if n) + "." if any(needs) else
+                  "The grading decides both classes."]
     if gsd.get("size_scale", 1.0) != 1.0:
         lines.append(f"\nSizes graded at the table's scale (the specimen is x{fmt(gsd['size_scale'])}).")
     lines += _picture(pictures, "gsd", "percent passing, target against the specimen")

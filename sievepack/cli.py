@@ -62,6 +62,9 @@ def _cmd_gsd(args) -> int:
     elif args.gsd_cmd == "plot":
         out = g.gsd_plot(table, args.output, args.radii)
         print(f"wrote {out}")
+    elif args.gsd_cmd == "classify":
+        result = g.gsd_classify(table)
+        print(json.dumps(result, indent=2) if args.json else g.format_classification(result, str(args.table)))
     return 0
 
 
@@ -168,6 +171,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--rule", default=DEFAULT_RULE)
     t.add_argument("--density", type=float, default=2600.0, help="particle density, kg/m^3")
     t.add_argument("--seed", type=int, default=1)
+    cl = gs.add_parser("classify", help="USCS (ASTM D2487) and AASHTO (M 145) class from the grading alone")
+    _add_table_args(cl)
+    cl.add_argument("--json", action="store_true")
     pl = gs.add_parser("plot", help="grading curves, target against a sample")
     _add_table_args(pl)
     pl.add_argument("--radii", help="radii file from `gsd sample -o`")

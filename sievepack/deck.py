@@ -174,7 +174,7 @@ def deck_plan(scene: Scene) -> dict:
                 "release": ins["release"], "gap": release["gap"], "r_max": float(r.max()),
                 "zbase_cap": release["zbase_cap"]},
         "impact": impact,
-        "density": mat["density"],
+        "density": mat["density"], "e_min": mat["e_min"], "e_max": mat["e_max"],
         "dist": _dist_context(sizes, ins["seed"]),
         "sc_definition": stop["definition"], "wall_overlap": wall_overlap, "wall_count": wall_count,
         "wall_force": wall_force, "threshold": stop["stability_ratio"], "check_every": stop["check_every"],

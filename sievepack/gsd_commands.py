@@ -142,3 +142,26 @@ def gsd_plot(table: SieveTable, out: str | Path, radii_file: str | Path | None =
 
 
 __all__ = ["load_table", "gsd_convert", "gsd_sample", "gsd_templates", "gsd_plot", "read_radii", "write_radii"]
+
+
+def gsd_classify(table: SieveTable) -> dict:
+    """USCS and AASHTO classes of the table's curve (gsd.classify): what the grading decides, and what it cannot."""
+    from gsd.classify import classify, table_grading
+
+    return classify(table_grading(table))
+
+
+def format_classification(result: dict, source: str) -> str:
+    u, a, g = result["uscs"], result["aashto"], result["grading"]
+    pct = lambda v: "n/a" if v is None else f"{v:.1f} %"  # noqa: E731
+    num = lambda v: "n/a" if v is None else f"{v:.3g}"  # noqa: E731
+    lines = [f"# {source}: classification from the grading alone",
+             f"passing No. 200 (0.075 mm) {pct(g['p200'])}, No. 40 (0.425 mm) {pct(g['p40'])}, "
+             f"No. 10 (2.00 mm) {pct(g['p10'])}, No. 4 (4.75 mm) {pct(g['p4'])}; Cu {num(g['cu'])}, Cc {num(g['cc'])}",
+             f"USCS (ASTM D2487): {u['symbol'] or 'n/a'}" + (f", {u['name']}" if u.get("name") else ""),
+             f"AASHTO (M 145): {a['group'] or 'n/a'}"]
+    for system, part in (("USCS", u), ("AASHTO", a)):
+        if part.get("needs"):
+            lines.append(f"# {system} needs: {part['needs']}")
+    return "\n".join(lines)
+

@@ -111,6 +111,8 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
                           "dashpots with e = sqrt((1-alpha)/(1+alpha)) instead, cheaper but partly crystalline "
                           "on mono-sized spheres"),
         "stiffness_scale": (1.0, "float", _within(1e-6, 1e6), "multiply E (and so every stiffness) by this factor"),
+        "e_min": (None, "float", _within(0.0, 10.0), "laboratory minimum void ratio, for the relative density D_r"),
+        "e_max": (None, "float", _within(0.0, 10.0), "laboratory maximum void ratio, for the relative density D_r"),
     },
     "contact": {
         "model": ("hooke/stiffness", "choice:hooke/stiffness|hooke", None,
@@ -298,6 +300,10 @@ def _check_combinations(scene: Scene) -> None:
         raise SievepackError(f"{src}: gsd.classes applies to a sieve table (gsd.table or gsd.rows)")
     if scene["insertion"]["interval_s"] is not None and scene["insertion"]["interval_steps"] != SCHEMA["insertion"]["interval_steps"][0]:
         raise SievepackError(f"{src}: insertion.interval_steps and insertion.interval_s both given; use one")
+    m = scene["material"]
+    if (m["e_min"] is None) != (m["e_max"] is None) or (m["e_min"] is not None and m["e_min"] >= m["e_max"]):
+        raise SievepackError(f"{src}: material.e_min and material.e_max go together, with e_min < e_max "
+                             f"(got {m['e_min']} and {m['e_max']})")
     if scene["insertion"]["gap"] is not None and scene["insertion"]["release"] != "above_bed":
         raise SievepackError(f"{src}: insertion.gap applies to insertion.release = 'above_bed' (the fixed release "
                              f"starts at insertion.drop_height)")

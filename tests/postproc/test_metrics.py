@@ -148,3 +148,14 @@ def test_a_sphere_resting_exactly_on_the_floor_touches_it_with_a_tolerance():
     assert n.tolist() == [0]  # exactly touching: zero overlap
     n, ov = M.wall_contacts([0.5], [0.5], [0.01], [0.01], ((0, 1), (0, 1)), 0.0, True, M.CONTACT_TOLERANCE)
     assert n.tolist() == [1] and ov.tolist() == [0.0]
+
+
+def test_density_state_beside_every_porosity():
+    m = {"porosity_bulk": 0.375, "porosity_core": 0.375, "porosity_paper": None, "voronoi": {"porosity_cells": 0.4}}
+    st = M.density_state(m, 0.5, 0.9)
+    assert st["porosity_bulk"] == {"porosity": 0.375, "void_ratio": 0.6, "solid_fraction": 0.625}
+    assert st["porosity_paper"]["void_ratio"] is None
+    assert st["voronoi.porosity_cells"]["void_ratio"] == pytest.approx(2 / 3)
+    assert st["relative_density"] == pytest.approx(0.75)  # (0.9 - 0.6) / (0.9 - 0.5)
+    assert M.density_state(m, None, None)["relative_density"] is None
+    assert "no core box" in M.density_state({"porosity_bulk": None}, 0.5, 0.9)["relative_density_note"]
