@@ -108,6 +108,14 @@ def _cmd_analyze(args) -> int:
     return 0
 
 
+def _cmd_export(args) -> int:
+    from postproc.export import export_run
+
+    done = export_run(args.run_dir, args.format, args.output, core=args.core, force=args.force)
+    print(f"wrote {done['spheres']} spheres ({done['format']}{', core box' if done['core'] else ''}) to {done['path']}")
+    return 0
+
+
 def _cmd_study(args) -> int:
     from sievepack import study as S
 
@@ -206,6 +214,13 @@ def build_parser() -> argparse.ArgumentParser:
     pp = sub.add_parser("paper", help="gather every study's finished points into one report against the paper")
     pp.add_argument("--scale", choices=["full", "quick"], default="full")
 
+    e = sub.add_parser("export", help="a finished run's specimen for another code (yade, csv, lammps)")
+    e.add_argument("run_dir")
+    e.add_argument("--format", required=True, choices=["yade", "csv", "lammps"])
+    e.add_argument("-o", "--output", required=True, help="file to write (never replaced without --force)")
+    e.add_argument("--core", action="store_true", help="only the spheres whose centres lie in the core box")
+    e.add_argument("--force", action="store_true")
+
     a = sub.add_parser("analyze", help="specimen metrics from a run directory or a sphere CSV")
     a.add_argument("run_dir", nargs="?")
     a.add_argument("--spheres", help="a specimen: CSV with x,y,z,r columns (m), or a LIGGGHTS/LAMMPS custom dump "
@@ -223,7 +238,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    handler = {"gsd": _cmd_gsd, "render": _cmd_render, "run": _cmd_run, "analyze": _cmd_analyze,
+    handler = {"gsd": _cmd_gsd, "render": _cmd_render, "run": _cmd_run, "analyze": _cmd_analyze, "export": _cmd_export,
                "study": _cmd_study, "paper": _cmd_paper}[args.cmd]
     try:
         return handler(args)
