@@ -90,8 +90,9 @@ def write_docs(study: dict, rows: list[dict], docs: Path) -> Path:
              "- predicted: the check's head-on estimate, the smallest sphere's overlap with its support "
              "over its radius when a sphere of the largest class lands squarely on it (README, Impact check).",
              "- measured: the largest sphere-wall overlap over that sphere's radius in any step of the run "
-             "(output.peak_overlap); sphere-sphere overlaps are not in it.", "",
-             "| case | size ratio | E (Pa) | release | fall (m) | speed (m/s) | predicted | measured | measured / predicted "
+             "(output.peak_overlap); sphere-sphere overlaps are not in it.",
+             "- class size ratio: largest over smallest class radius (Table 2's 14 classes span 11.7 of its 16).", "",
+             "| case | class size ratio | E (Pa) | release | fall (m) | speed (m/s) | predicted | measured | measured / predicted "
              "| all spheres kept | stable | wall (s) |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
