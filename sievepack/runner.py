@@ -22,13 +22,19 @@ from sievepack.errors import SievepackError
 from postproc.logparse import BATCH_RE, CHECK_RE, LogSummary, parse_log
 from sievepack.scene import REPO, load_scene
 
+# Keys that change neither the deck's physics nor its outputs: the run's name, and the threshold of a
+# check made before the run (a run made under another impact limit is the same run).
+NOT_PHYSICS = {("scene", "name"), ("insertion", "impact_limit")}
+
+
 def made_from(run_dir: Path, scene) -> bool:
     """Whether the run in ``run_dir`` was made from ``scene``: its resolved scene has the same values.
 
     A key the run's sievepack did not know yet counts as the same when the scene leaves it at
     its default, so adding an option does not make every finished run look stale. The scene's
     name only names the run directory, so a run of the same physics under another name counts too
-    (the count study's N = 5000 point is the batch study's 2 % point).
+    (the count study's N = 5000 point is the batch study's 2 % point); so does one made under another
+    insertion.impact_limit (NOT_PHYSICS).
     """
     from sievepack.deck import resolved_toml
     from sievepack.scene import SCHEMA, tomllib
@@ -39,7 +45,7 @@ def made_from(run_dir: Path, scene) -> bool:
     old, new = tomllib.loads(done.read_text()), tomllib.loads(resolved_toml(scene))
     for section, keys in new.items():
         for key, value in keys.items():
-            if (section, key) == ("scene", "name"):
+            if (section, key) in NOT_PHYSICS:
                 continue
             if key in old.get(section, {}):
                 if old[section][key] != value:

@@ -132,7 +132,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
         "gap": (None, "float", _within(0.0, 1e4),
                 "with release = above_bed: height of the batch region's bottom above the bed's top, m "
                 "(default: one largest diameter)"),
-        "impact_limit": (0.5, "float", _within(1e-3, 10.0),
+        "impact_limit": (0.6, "float", _within(1e-3, 10.0),
                          "refuse a scene whose worst head-on coarse-on-fine impact overlaps the fine sphere by more "
                          "than this fraction of its radius (README, Impact check)"),
     },

@@ -82,7 +82,7 @@ def test_lammps_reads_the_exported_data_file(run_dir, tmp_path):
     try:
         lmp.commands_list(["units si", "atom_style sphere", "atom_modify map array", f"read_data {tmp_path / 's.data'}"])
         n = lmp.get_natoms()
-        ids = lmp.numpy.extract_atom("id")[:n]
+        ids = np.array(lmp.numpy.extract_atom("id")[:n])  # a copy: the view dies with the instance
         x = np.array(lmp.numpy.extract_atom("x")[:n])
         rad = np.array(lmp.numpy.extract_atom("radius")[:n])
     finally:

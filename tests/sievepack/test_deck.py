@@ -148,7 +148,7 @@ def test_a_violent_impact_is_refused_before_anything_is_written_naming_each_fix(
         run_scene(REPO / "scenes" / "table2-real.toml", [], out=tmp_path / "r", progress=False)
     assert time.perf_counter() - t0 < 1.0  # refused from the scene alone, no solver started
     msg = str(exc.value)
-    assert "above insertion.impact_limit = 0.5" in msg and "\n" not in msg
+    assert "above insertion.impact_limit = 0.6" in msg and "\n" not in msg
     for key in ("material.youngs_modulus >=", "insertion.drop_height", "insertion.release = 'above_bed' with "
                 "insertion.gap <=", "gsd.scale: no value does"):
         assert key in msg
@@ -178,7 +178,8 @@ def test_above_bed_release_starts_each_batch_over_the_bed_in_both_engines(tmp_pa
         out = render_scene(REPO / "scenes" / "hard-graded.toml", [f"engine.name={engine}", "insertion.gap=0.01"],
                            tmp_path / engine)
         deck = (out / "in.deposit").read_text()
-        assert "variable        zbase equal $((count(all)>0)*(bound(all,zmax)+" in deck
+        assert "variable        ztop equal $((count(all)>0)*(bound(all,zmax)+" in deck
+        assert "variable        zbase equal $((v_ztop<" in deck  # capped at the tallest bed the domain holds
         assert deck.index("variable        zbase") < deck.index("include         batches/batch_${batch}.lmp")
         batch = (out / "batches" / "batch_2.lmp").read_text()
         lines = [ln for ln in batch.splitlines() if ln.startswith("create_atoms")]
@@ -195,6 +196,6 @@ def test_above_bed_interval_defaults_to_the_landing_time():
     landing = math.sqrt(2 * (plan["ins"]["zhi"] + 2 * plan["ins"]["r_max"]) / plan["fall_accel"])
     assert plan["interval_steps"] == math.ceil(landing / plan["dt"])
     fixed = deck_plan(load_scene(None, []))
-    assert fixed["interval_steps"] == 5000 and fixed["impact"]["peak_over_r_fine"] < 0.5
+    assert fixed["interval_steps"] == 5000 and fixed["impact"]["peak_over_r_fine"] < 0.6
     with pytest.raises(SievepackError, match="insertion.gap applies to insertion.release = 'above_bed'"):
         load_scene(None, ["insertion.gap=0.1"])

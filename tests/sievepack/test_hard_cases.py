@@ -105,7 +105,8 @@ def test_wide_gradings_keep_every_sphere_over_five_seeds(grading, engine, tmp_pa
     for seed, (result, out) in zip(SEEDS, results):
         where = f"{grading} {engine} seed {seed}"
         assert result["stable"], f"{where}: {result.get('problem')}"
-        assert result["stability_ratio"] <= result["stability_threshold"], where
+        # S_c at the check that stopped the run (the final frame is one step later)
+        assert result["stability_ratio_at_stop"] <= result["stability_threshold"], where
         atoms = last_frame(out / "atoms.dump")
         plan = json.loads((out / "plan.json").read_text())
         assert result["n_particles"] == plan["n"] == len(atoms), where  # all inserted, none lost
