@@ -76,8 +76,8 @@ HARD_GRADED = REPO / "scenes" / "hard-graded.toml"
 GRADINGS = {
     # the paper's Table 2: size ratio 16, 14 classes
     "table2": ["gsd.table=../data/table2.csv"],
-    # a well-graded sand of size ratio 32; a 93 mm grain on a 3 mm one needs E = 700 MPa to stay under the limit
-    "wide-sand": ["gsd.table=../data/well-graded-wide.csv", "material.youngs_modulus=7e8"],
+    # a well-graded sand of size ratio 32; a 93 mm grain on a 3 mm one needs E = 500 MPa to stay under the limit
+    "wide-sand": ["gsd.table=../data/well-graded-wide.csv", "material.youngs_modulus=5e8"],
     # nothing between 0.6 and 2.36 mm: coarse grains land on a carpet of fines
     "gap-graded": ["gsd.table=../data/gap-graded.csv"],
 }
