@@ -236,7 +236,8 @@ def _release_geometry(scene: Scene, n: int, bed_height: float, thickness: float,
         height = box["height"] if box["height"] is not None else bed_top + LAUNCH_FACTOR * zhi + d_max
         top, min_drop = bed_top + zhi, None
         zbase_cap = bed_top
-        # a fine sphere may sit in a dip of the bed, up to a coarse radius below its highest top
+        # a coarse centre starts at most r_max below the region's top and stops r_max above the fine
+        # sphere it lands on; with that fine sphere in a dip up to d_max below the bed's top, it falls zhi
         fall = zhi
         fall_to_land = zhi + d_max
     if top > height:
