@@ -161,16 +161,14 @@ def recompute_stability(frame: Frame, contacts: Frame, plan: dict, wall_n, wall_
 
 def _gsd_section(diameters, plan: dict | None) -> dict:
     """Achieved grading, and against the plan's target table when it has one (read from the plan, not reloaded)."""
-
     sizes = (plan or {}).get("sizes", {})
     target = sizes.get("target")
+    scale = sizes.get("fidelity", {}).get("size_scale", 1.0)  # classes are read at the table's own scale
     if not target:
-        scale = sizes.get("fidelity", {}).get("size_scale", 1.0)
         return {"achieved": grading_metrics(diameters),
                 "classification": {"target": None, "specimen": classify(specimen_grading(diameters / scale))}}
     table = table_from_records([{"size_m": s, "passing": p} for s, p in zip(target["size_m"], target["passing_mass"])],
                                str(sizes.get("source")))
-    scale = sizes.get("fidelity", {}).get("size_scale", 1.0)
     out = {"target": grading_metrics(table), "achieved": grading_metrics(diameters / scale, table.sizes_m),
            "table": str(sizes.get("source")), "size_scale": scale,
            "classification": {"target": classify(table_grading(table)),
