@@ -101,7 +101,9 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
     # in flight above the bed or rattling in a cage of its neighbours.
     out["spheres_without_contact"] = int(np.sum(zw == 0))
     # One whose bottom is above the mean top surface is in flight; one below it is caged in a pore.
-    out["spheres_in_flight"] = int(np.sum((zw == 0) & (z - r > z0 + out["h_ave_m"])))
+    flying = (zw == 0) & (z - r > z0 + out["h_ave_m"])
+    out["spheres_in_flight"] = int(np.sum(flying))
+    out["in_flight_mass_fraction"] = float(np.sum(r[flying] ** 3) / np.sum(r ** 3)) if n else 0.0
     out["fabric"] = M.fabric_tensor(normals)
     top = z0 + out["h_ave_m"]
     g = M.rdf(pos, r, footprint, z0, top, dr=rdf_dr, periodic=periodic)

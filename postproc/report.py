@@ -13,6 +13,10 @@ from postproc.order import DEFINITIONS as ORDER_DEFINITIONS
 # Thresholds of the warning box; each is explained where it is used.
 RATTLER_WARN = 0.05
 THIN_BED_DIAMETERS = 5.0
+# Spheres still in flight at the stop land on the surface, above the core box. Landed, a solid mass
+# fraction f changes the whole bed's porosity by less than f: under 1e-3 that is below the third
+# decimal every porosity is printed to, so they are counted in the table, not warned about.
+IN_FLIGHT_MASS_LIMIT = 1e-3
 
 
 def fmt(x, digits: int = 4) -> str:
@@ -35,11 +39,13 @@ def warnings_for(metrics: dict, plan: dict | None) -> list[str]:
     if rattle:
         out.append(rattle)
     free = metrics.get("spheres_in_flight", metrics.get("spheres_without_contact"))
-    if free:
+    flying_mass = metrics.get("in_flight_mass_fraction")
+    if free and (flying_mass is None or flying_mass > IN_FLIGHT_MASS_LIMIT):
         # S_c <= threshold with one contact per sphere on average still lets a few light spheres bounce.
-        out.append(f"{free} sphere(s) above the bed's surface touch nothing at the final step: they are bouncing "
-                   "or in flight (the mean-based S_c stop tolerates a few light ones); stop.all_in_contact = true "
-                   "waits until none is at a check")
+        out.append(f"{free} sphere(s) above the bed's surface touch nothing at the final step"
+                   + (f" ({100 * flying_mass:.2g} % of the solid mass)" if flying_mass is not None else "")
+                   + ": they are bouncing or in flight (the mean-based S_c stop tolerates a few light ones); "
+                   "stop.all_in_contact = true waits until none is at a check")
     h, d = metrics.get("h_ave_m"), metrics.get("d_mean_m")
     if h and d and h / d < THIN_BED_DIAMETERS:
         # Below a few diameters the wall and surface layers are the whole bed: porosity then
@@ -266,7 +272,9 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
               _row("spheres touching nothing", "spheres_without_contact", metrics.get("spheres_without_contact"),
                    "no sphere or wall contact at the final step: caged in a pore or in flight"),
               _row("spheres in flight", "spheres_in_flight", metrics.get("spheres_in_flight"),
-                   "touching nothing, bottom above the mean top surface")]
+                   "touching nothing, bottom above the mean top surface"),
+              _row("their share of the mass", "in_flight_mass_fraction", metrics.get("in_flight_mass_fraction"),
+                   f"solid volume in flight over the total; a warning above {IN_FLIGHT_MASS_LIMIT:g}")]
     loose = loose_classes(metrics)
     if loose:
         lines += ["", loose]

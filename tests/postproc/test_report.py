@@ -68,6 +68,11 @@ def test_warning_box_rules():
     for phrase in ("not stable", "20.0 % of the spheres are rattlers",
                    "2.5 mean diameters deep", "time step: WARNING", "2 sphere(s) above the bed's surface touch nothing"):
         assert phrase in text
+    # light spheres in flight that cannot move the porosity's third decimal once landed are counted, not warned about
+    assert not any("touch nothing" in w for w in warnings_for(dict(calm, spheres_in_flight=21,
+                                                                   in_flight_mass_fraction=4e-4), None))
+    assert any("(0.2 % of the solid mass)" in w for w in warnings_for(dict(calm, spheres_in_flight=21,
+                                                                         in_flight_mass_fraction=2e-3), None))
     # a sphere caged in a pore touches nothing too, but is no flight
     assert not any("touch nothing" in w for w in warnings_for(dict(calm, spheres_without_contact=3,
                                                                    spheres_in_flight=0), None))
