@@ -40,8 +40,10 @@ bench: setup
 clean-runs:
 	@echo "runs/ holds results; remove them by hand if you mean it: rm -r runs/NAME"
 
+# What accuracy costs in time, on two specimens (studies/accuracy.toml): docs/accuracy.md. Finished runs
+# are reused, so an interrupted study resumes; SCALE=quick runs the whole pipeline in a few minutes.
 study-accuracy: setup
-	$(BIN)/python -m sievepack.accuracy
+	$(BIN)/python -m sievepack.accuracy --scale $(SCALE) --jobs $(JOBS)
 
 # The impact check against measured peak overlaps: docs/impact.md (README, Impact check).
 study-impact: setup

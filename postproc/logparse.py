@@ -15,7 +15,11 @@ CHECK_RE = re.compile(r"^SIEVEPACK CHECK step (\d+) S_c (\S+)")
 FINAL_RE = re.compile(r"^SIEVEPACK FINAL step (\d+) spheres (\d+) S_c (\S+)")
 LOST_RE = re.compile(r"Lost atoms: original (\d+) current (\d+)")
 LOOP_RE = re.compile(r"^Loop time of (\S+) on (\d+) procs for (\d+) steps")
+NBUILD_RE = re.compile(r"^(Neighbor list|Dangerous) builds = (\d+)")
+# the run's timing breakdown: LIGGGHTS "Neigh time (%) = 0.12 (3.4)", LAMMPS "Neigh | min | avg | max | ..."
+SECTION_RE = re.compile(r"^(Pair|Neigh|Comm|Modify)\s+(?:time \(%\) = (\S+)|\|\s*\S+\s*\|\s*(\S+)\s*\|)")
 PHASES = ("batches", "landing", "settling", "final")
+PHASE_KEYS = ("wall_s", "steps", "runs", "neighbor_builds", "dangerous_builds", "pair_s", "neigh_s", "comm_s", "modify_s")
 THERMO_HEADER = ["Step", "Time", "Atoms", "KinEng"]  # then ncontacts and sc, names cut by LIGGGHTS
 
 
@@ -36,9 +40,13 @@ class LogSummary:
     timestep_warnings: list = field(default_factory=list)
     nan: bool = False
     returncode: int = 0
-    # solver loop time (s) and steps of each phase: batches (the runs that insert), landing (the
-    # wait for the last batch), settling (the S_c checks), final (the step that writes the dumps)
-    phases: dict = field(default_factory=lambda: {p: {"wall_s": 0.0, "steps": 0, "runs": 0} for p in PHASES})
+    # Per phase: solver loop time (s), steps, runs, neighbour-list builds (dangerous ones: an atom
+    # moved more than half the skin between builds) and the time in pair forces, neighbour lists,
+    # communication and fixes (s; LIGGGHTS has no Modify line, its fixes are in "Other"). Phases:
+    # batches (the runs that insert), landing (the wait for the last batch), settling (the S_c
+    # checks), final (the step that writes the dumps).
+    phases: dict = field(default_factory=lambda: {p: {k: 0.0 if k.endswith("_s") else 0 for k in PHASE_KEYS}
+                                                  for p in PHASES})
 
 
 def _float(text: str) -> float:
@@ -51,7 +59,10 @@ def _float(text: str) -> float:
 def parse_log(text: str) -> LogSummary:
     """Summarise a LIGGGHTS screen or log.liggghts text written by a sievepack deck."""
     s = LogSummary()
-    in_thermo, width, landed = False, 6, False
+    in_thermo, width, landed, ph, phase = False, 6, False, None, None
+    # The solver resets its build counters only when a run sets up (pre yes: the batch runs and the
+    # final step); the landing and settling runs (pre no) report totals since the last reset.
+    since_setup = {"neighbor_builds": 0, "dangerous_builds": 0}
     for raw in text.splitlines():
         line = raw.strip()
         if not line:
@@ -88,6 +99,14 @@ def parse_log(text: str) -> LogSummary:
             ph["wall_s"] += _float(m.group(1))
             ph["steps"] += int(m.group(3))
             ph["runs"] += 1
+            continue
+        if ph is not None and (m := NBUILD_RE.match(line)):
+            key, total = "neighbor_builds" if m.group(1) == "Neighbor list" else "dangerous_builds", int(m.group(2))
+            ph[key] += total if phase in ("batches", "final") else max(total - since_setup[key], 0)
+            since_setup[key] = total
+            continue
+        if ph is not None and (m := SECTION_RE.match(line)):
+            ph[m.group(1).lower() + "_s"] += _float(m.group(2) or m.group(3))
             continue
         parts = line.split()
         if parts[:4] == THERMO_HEADER and len(parts) in (6, 7):  # a 7th column: spheres in flight

@@ -188,13 +188,21 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
                    "spheres x steps / wall time", "1/s")]
     phases = metrics.get("phases")
     if phases:
-        lines += ["", "| phase | key | solver loop time (s) | steps | runs |", "|---|---|---|---|---|"]
-        lines += [f"| {name} | `phases.{name}.wall_s` | {fmt(p.get('wall_s'))} | {p.get('steps')} | {p.get('runs')} |"
-                  for name, p in phases.items()]
-        lines += ["", "Per phase, the solver's own loop time of its `run` commands (setup and the deck's "
-                      "commands between runs excluded): batches (the runs that create and drop the batches), "
-                      "landing (the wait for the last batch), settling (the S_c checks), final (the step that "
-                      "writes the dumps)."]
+        lines += ["", "| phase | key | solver loop time (s) | steps | runs | ms per step | neighbour builds "
+                      "| steps per build | dangerous builds | pair (s) | neighbour lists (s) |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|"]
+        for name, p in phases.items():
+            steps, builds = p.get("steps") or 0, p.get("neighbor_builds")
+            lines.append(f"| {name} | `phases.{name}` | {fmt(p.get('wall_s'))} | {steps} | {p.get('runs')} | "
+                         f"{fmt(1e3 * p['wall_s'] / steps) if steps else '-'} | {fmt(builds)} | "
+                         f"{fmt(steps / builds) if builds else '-'} | {fmt(p.get('dangerous_builds'))} | "
+                         f"{fmt(p.get('pair_s'))} | {fmt(p.get('neigh_s'))} |")
+        lines += ["", "Per phase, from the solver's statistics after each `run` (setup and the deck's commands "
+                      "between runs excluded): loop time (s), steps, neighbour-list builds (dangerous: a sphere "
+                      "moved more than half the skin between two builds, so a contact may have been missed), "
+                      "and the loop time spent in pair forces and in building neighbour lists (s). Phases: "
+                      "batches (the runs that create and drop the batches), landing (the wait for the last "
+                      "batch), settling (the S_c checks), final (the step that writes the dumps)."]
     if manifest:
         lines += ["", f"Solver: {manifest.get('solver', '-')}, {manifest.get('np', 1)} rank(s), on "
                       f"{manifest.get('host', '-')}, started {manifest.get('started', '-')}."]

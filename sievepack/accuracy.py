@@ -1,182 +1,288 @@
-"""`make study-accuracy`: what each speed knob costs in fidelity, one knob at a time from a base scene.
+"""`make study-accuracy`: what each knob costs in fidelity and saves in time, on two real specimens.
 
-For every point and seed: wall time, steps, particle-steps per second, porosity (Eq. 15),
-core porosity, mean coordination and, for graded soils, the worst mass-passing error against
-the target table. Errors are against the sweep's most accurate point; the seed spread (half the
-range over seeds) says which errors are noise. Results: docs/accuracy.md, docs/accuracy.csv and
-one Pareto plot (error against wall time) per metric. Runs already finished are reused.
+studies/accuracy.toml names the specimens, the points (a reference, a default, and one knob changed
+from the default per point) and the bulk metrics. For each point and seed the run's metrics.json
+gives wall time, steps and the metrics; per point the mean over seeds, the seed spread (half the
+range) and the error (distance of the mean from the specimen's reference mean). Results:
+docs/accuracy.md, docs/accuracy.csv, one Pareto plot per specimen. Finished runs are reused, so a
+study cut short is finished by running it again; `--report` writes the documents from what is there.
 """
 from __future__ import annotations
 
+import argparse
 import csv
-import json
+import math
+import os
+import platform
 import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
-from sievepack.errors import USER_ERRORS
-from sievepack.study import run_or_reuse
-from sievepack.scene import REPO
+from sievepack.errors import USER_ERRORS, SievepackError
+from sievepack.scene import REPO, preset_overrides, read_toml
+from sievepack.study import metric_value, run_or_reuse
 
-BASE = REPO / "scenes" / "accuracy-base.toml"
-GRADED = REPO / "scenes" / "table2-demo.toml"
-SEEDS = (1, 2)
-
-# sweep name -> (scene, key, values, the most accurate value, extra overrides, ranks per value)
-SWEEPS = {
-    "dt_fraction": (BASE, "time.dt_fraction", [0.01, 0.02, 0.05, 0.1, 0.2, 0.5], 0.01, ["time.force=true"]),
-    "stiffness_scale": (BASE, "material.stiffness_scale", [0.1, 0.3, 1.0, 3.0, 10.0], 10.0, []),
-    "stability_ratio": (BASE, "stop.stability_ratio", [0.05, 0.01, 0.001], 0.001, []),
-    "check_every": (BASE, "stop.check_every", [250, 1000, 4000], 250, []),
-    "count": (BASE, "particles.count", [300, 1000, 3000], 3000, []),
-    "classes": (GRADED, "gsd.classes", [4, 8, 14, 24], 24, ["gsd.tolerance=100", "particles.count=400"]),
-    "np": (BASE, "np", [1, 2], 1, []),
-}
-METRICS = ("porosity_paper", "porosity_core", "coordination_mean", "grading_error_pp")
+STUDY = REPO / "studies" / "accuracy.toml"
+LABELS = {"porosity_bulk": "core porosity", "voronoi.porosity_cells": "Voronoi porosity",
+          "order.solid_fraction_core": "solid-like fraction", "coordination_mean": "coordination",
+          "grading_max_deviation_pp": "grading error (pp)", "porosity_paper": "porosity (Eq. 15)"}
 
 
-def _grading_error(m: dict) -> float | None:
-    g = m.get("gsd", {})
-    if "target" not in g:
-        return None
-    target = [s["passing_mass"] for s in g["target"]["sieves"]]
-    got = [s["passing_mass"] for s in g["achieved"]["sieves"]]
-    return float(np.max(np.abs(np.array(target) - np.array(got))))
+def load(path: Path = STUDY, scale: str = "full") -> dict:
+    """The study as data: specimens (scene, overrides), points in run order, seeds, metrics, presets."""
+    if scale not in ("full", "quick"):
+        raise SievepackError(f"--scale must be full or quick, got {scale!r}")
+    raw = read_toml(path, "study")
+    st, quick = raw.get("study", {}), raw.get("quick", {}) if scale == "quick" else {}
+    specimens = {}
+    for name, sp in raw.get("specimens", {}).items():
+        scene = str((path.parent / sp["scene"]).resolve()) if sp.get("scene") else None
+        extra = quick.get("specimens", {}).get(name, {}).get("set", [])
+        specimens[name] = {"scene": scene, "title": sp.get("title", name), "set": list(sp.get("set", [])) + list(extra)}
+    points = []
+    for i, p in enumerate(raw.get("points", [])):
+        for key in ("specimen", "name", "knob"):
+            if key not in p:
+                raise SievepackError(f"{path}: points[{i}] needs {key}")
+        if p["specimen"] not in specimens:
+            raise SievepackError(f"{path}: points[{i}].specimen = {p['specimen']!r} is not a [specimens] table")
+        overrides = list(quick.get("points", {}).get(p["name"], p.get("set", [])))
+        points.append({"specimen": p["specimen"], "name": p["name"], "knob": p["knob"], "set": overrides})
+    for sp in specimens:
+        names = [p["name"] for p in points if p["specimen"] == sp]
+        if "reference" not in names or "default" not in names:
+            raise SievepackError(f"{path}: specimen {sp!r} needs a 'reference' and a 'default' point")
+    presets = {k: v["point"] for k, v in raw.get("presets", {}).items()}
+    for name, point in presets.items():  # a preset is measured by a point that sets exactly its overrides
+        for p in (p for p in points if p["name"] == point):
+            if sorted(p["set"]) != sorted(preset_overrides(name)):
+                raise SievepackError(f"{path}: point {p['specimen']}/{point} measures preset {name} but sets "
+                                     f"{p['set']}, not the preset's {preset_overrides(name)}")
+    return {"name": st.get("name", "accuracy"), "scale": scale, "seeds": list(quick.get("seeds", st.get("seeds", [1, 2, 3]))),
+            "metrics": list(st["metrics"]), "shown": list(st.get("shown", [])), "specimens": specimens,
+            "points": points, "presets": presets}
 
 
-def _any_metrics(point_dir: Path) -> dict | None:
-    f = point_dir / "metrics.json"
+def run_dir(study: dict, point: dict, seed: int) -> Path:
+    return REPO / "runs" / (study["name"] + ("-quick" if study["scale"] == "quick" else "")) / point["specimen"] / \
+        f"{point['name']}-s{seed}"
+
+
+def _metrics_if_done(out: Path) -> dict | None:
+    import json
+    f = out / "metrics.json"
     return json.loads(f.read_text()) if f.exists() else None
 
 
-def run_point(sweep: str, scene, key: str, value, extra: list[str], seed: int) -> dict:
-    out = REPO / "runs" / "accuracy" / f"{sweep}-{value}-s{seed}"
-    overrides = extra + [f"insertion.seed={seed}"] + ([] if key == "np" else [f"{key}={value}"])
-    m = run_or_reuse(scene, overrides, out, int(value) if key == "np" else 1, reuse=_any_metrics)
-    if m.get("failed"):
-        return {"sweep": sweep, "value": value, "seed": seed, "failed": m["failed"], "stable": False,
-                **{k: None for k in ("wall_s", "steps", "particle_steps_per_s", "dt") + METRICS}}
-    return {"sweep": sweep, "value": value, "seed": seed, "wall_s": m["wall_s"], "steps": m["steps"],
-            "particle_steps_per_s": m["particle_steps_per_s"], "stable": m["stable"],
-            "porosity_paper": m["porosity_paper"], "porosity_core": m.get("porosity_core"),
-            "coordination_mean": m["coordination_mean"], "grading_error_pp": _grading_error(m),
-            "dt": m["dt"]}
+def _row(study: dict, point: dict, seed: int, m: dict) -> dict:
+    failed = str(m.get("failed", "")).replace(str(REPO) + os.sep, "")  # no machine's paths in the documents
+    row = {"specimen": point["specimen"], "point": point["name"], "knob": point["knob"], "seed": seed,
+           "stable": bool(m.get("stable")), "failed": failed, "wall_s": m.get("wall_s"), "steps": m.get("steps"),
+           "n_particles": m.get("n_particles")}
+    for key in study["metrics"] + study["shown"]:
+        v = metric_value(m, key)
+        row[key] = float(v) if isinstance(v, (int, float)) and math.isfinite(v) else None
+    return row
 
 
-def summarise(rows: list[dict]) -> list[dict]:
-    """Mean over seeds per point, seed spread, and errors against the sweep's reference point."""
+def run_point(study: dict, point: dict, seed: int) -> dict:
+    spec = study["specimens"][point["specimen"]]
+    overrides = spec["set"] + point["set"] + [f"insertion.seed={seed}"]
+    m = run_or_reuse(spec["scene"], overrides, run_dir(study, point, seed), 1, reuse=_metrics_if_done)
+    return _row(study, point, seed, m)
+
+
+def collect(study: dict) -> list[dict]:
+    """Rows of the runs already finished, nothing run."""
+    rows = []
+    for p in study["points"]:
+        for s in study["seeds"]:
+            m = _metrics_if_done(run_dir(study, p, s))
+            if m is not None:
+                rows.append(_row(study, p, s, m))
+    return rows
+
+
+def summarise(study: dict, rows: list[dict]) -> list[dict]:
+    """Per point: means over its seeds, the seed spread, and the error against its specimen's reference."""
+    keys = study["metrics"] + study["shown"]
+
+    def stats(pts, k):
+        xs = [r[k] for r in pts if r.get(k) is not None and not r.get("failed")]
+        if not xs:
+            return None, None
+        return float(np.mean(xs)), (float((max(xs) - min(xs)) / 2) if len(xs) > 1 else None)
+
     out = []
-    for sweep, (_, _, values, ref, _) in SWEEPS.items():
-        pts = {v: [r for r in rows if r["sweep"] == sweep and r["value"] == v] for v in values}
-        def mean(v, k):
-            xs = [r[k] for r in pts[v] if r.get(k) is not None]
-            return float(np.mean(xs)) if xs else None
-        def spread(v, k):
-            xs = [r[k] for r in pts[v] if r.get(k) is not None]
-            return float((max(xs) - min(xs)) / 2) if len(xs) > 1 else None
-        for v in values:
-            row = {"sweep": sweep, "value": v, "reference": v == ref, "wall_s": mean(v, "wall_s"),
-                   "steps": mean(v, "steps"), "particle_steps_per_s": mean(v, "particle_steps_per_s"),
-                   "stable": all(r["stable"] for r in pts[v]),
-                   "failed": "; ".join(r["failed"] for r in pts[v] if r.get("failed"))}
-            for k in METRICS:
-                row[k] = mean(v, k)
-                row[k + "_spread"] = spread(v, k)
-                ref_mean = mean(ref, k)
-                row[k + "_error"] = abs(row[k] - ref_mean) if row[k] is not None and ref_mean is not None else None
-            out.append(row)
+    for p in study["points"]:
+        pts = [r for r in rows if r["specimen"] == p["specimen"] and r["point"] == p["name"]]
+        ref = [r for r in rows if r["specimen"] == p["specimen"] and r["point"] == "reference"]
+        row = {"specimen": p["specimen"], "point": p["name"], "knob": p["knob"], "set": " ".join(p["set"]),
+               "seeds_done": sum(1 for r in pts if not r.get("failed")), "seeds_planned": len(study["seeds"]),
+               "stable": bool(pts) and all(r["stable"] for r in pts),
+               "failed": "; ".join(sorted({r["failed"] for r in pts if r.get("failed")}))}
+        for k in ("wall_s", "steps", "n_particles"):
+            row[k] = stats(pts, k)[0]
+        ref_wall = stats(ref, "wall_s")[0]
+        row["time_vs_reference"] = row["wall_s"] / ref_wall if row["wall_s"] and ref_wall else None
+        for k in keys:
+            mean, spread = stats(pts, k)
+            ref_mean = stats(ref, k)[0]
+            row[k], row[k + "_spread"] = mean, spread
+            row[k + "_error"] = abs(mean - ref_mean) if mean is not None and ref_mean is not None else None
+        out.append(row)
     return out
 
 
 def _fmt(x, spec=".3f"):
-    return "" if x is None else format(x, spec)
+    return "-" if x is None else format(x, spec)
 
 
-def write_report(summary: list[dict], docs: Path) -> None:
-    docs.mkdir(exist_ok=True)
+def _cell(r: dict, k: str) -> str:
+    if r[k] is None:
+        return "n/a"
+    digits = ".1f" if k.endswith("_pp") else ".2f" if k == "coordination_mean" else ".3f"
+    spread = f" +- {_fmt(r[k + '_spread'], digits)}" if r[k + "_spread"] is not None else ""
+    err = "" if r["point"] == "reference" else f" ({_fmt(r[k + '_error'], digits)})"
+    return f"{_fmt(r[k], digits)}{spread}{err}"
+
+
+def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | None, jobs: int = 1) -> list[Path]:
+    docs.mkdir(parents=True, exist_ok=True)
     with open(docs / "accuracy.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(summary[0].keys()))
         w.writeheader()
         w.writerows(summary)
-    import os
-    import platform
-    import time
-
+    keys = study["metrics"] + study["shown"]
+    done = sum(r["seeds_done"] for r in summary)
+    planned = sum(r["seeds_planned"] for r in summary)
+    core_s = sum((r["wall_s"] or 0) * r["seeds_done"] for r in summary)
     lines = ["# What accuracy costs in time", "",
-             f"Measured {time.strftime('%Y-%m-%d')} on {platform.node()} ({os.cpu_count()} cores, "
-             f"{platform.machine()}, LIGGGHTS 3.8 from Debian), one run at a time; wall times are per run.", "",
-             "`make study-accuracy` (sievepack/accuracy.py). Each sweep changes one knob from its base scene "
-             "(`scenes/accuracy-base.toml`: 1000 mono spheres r = 1 cm; the `classes` sweep uses "
-             "`scenes/table2-demo.toml` with 400 spheres). Values are means over seeds "
-             f"{', '.join(map(str, SEEDS))}; +- is the seed spread (half the range). The error is the distance "
-             "of the mean from the sweep's reference point (marked *); an error below the spread is noise.", ""]
-    for sweep in SWEEPS:
-        rows = [r for r in summary if r["sweep"] == sweep]
-        lines += [f"## {sweep} ({SWEEPS[sweep][1]})", "",
-                  "| value | wall (s) | steps | particle-steps/s | porosity (Eq. 15) | error | coordination | error | grading error (pp) | stable |",
-                  "|---|---|---|---|---|---|---|---|---|---|"]
+             f"Measured {time.strftime('%Y-%m-%d')} on {platform.node()} ({os.cpu_count()} cores, {platform.machine()}; "
+             "LIGGGHTS 3.8 from Debian unless a point says otherwise), each run on 1 rank, "
+             f"{'one' if jobs == 1 else jobs} at a time, so wall times are per run and comparable within this "
+             "document only.", "",
+             f"`make study-accuracy{' SCALE=quick' if study['scale'] == 'quick' else ''}` (sievepack/accuracy.py, "
+             f"points in studies/accuracy.toml). {done} of {planned} runs done; their solver time adds up to "
+             f"{core_s / 60:.0f} core-minutes" + (f", this invocation took {study_s / 60:.1f} min" if study_s else "")
+             + ". A point not yet run says so; running the study again runs only what is missing.", "",
+             "**How to read it.** Each specimen has a *reference* (time step half the default, S_c threshold "
+             "ten times stricter: the numerically converged specimen) and a *default* (the scene as a user runs "
+             "it). Every other point changes one knob from the default. A cell is the mean over seeds "
+             f"{', '.join(map(str, study['seeds']))}, +- the seed spread (half the range), and in brackets the error: "
+             "the distance of the mean from the reference's mean. An error no larger than the spreads is noise. "
+             "Errors are taken on bulk measures: core porosity (`porosity_bulk`, the core box 2 d_max clear of "
+             "floor, walls and surface), volume-weighted Voronoi porosity of the core spheres "
+             "(`voronoi.porosity_cells`), the solid-like fraction of core spheres (`order.solid_fraction_core`, "
+             "q6 bond order), coordination (`coordination_mean`) and the worst error in percent passing at the "
+             "table's sieves (`grading_max_deviation_pp`, graded specimen). Eq. 15 porosity is shown for the paper, "
+             "not used as an accuracy measure (it depends on how the surface is defined). README, Metrics, has "
+             "every definition.", ""]
+    for sp, spec in study["specimens"].items():
+        rows = [r for r in summary if r["specimen"] == sp]
+        lines += [f"## {sp}: {spec['title']}", "",
+                  "| point | knob | overrides | runs | wall (s) | x reference | steps | "
+                  + " | ".join(LABELS.get(k, k) for k in keys) + " | stable |",
+                  "|---|---|---|---|---|---|---|" + "---|" * len(keys) + "---|"]
         for r in rows:
-            lines.append("| {}{} | {} | {} | {} | {} +- {} | {} | {} +- {} | {} | {} | {} |".format(
-                r["value"], " *" if r["reference"] else "", _fmt(r["wall_s"], ".1f"), _fmt(r["steps"], ".0f"),
-                _fmt(r["particle_steps_per_s"], ".3g"), _fmt(r["porosity_paper"]), _fmt(r["porosity_paper_spread"]),
-                _fmt(r["porosity_paper_error"]), _fmt(r["coordination_mean"], ".2f"),
-                _fmt(r["coordination_mean_spread"], ".2f"), _fmt(r["coordination_mean_error"], ".2f"),
-                _fmt(r["grading_error_pp"], ".1f"), "yes" if r["stable"] else "NO"))
+            if not r["seeds_done"] and not r["failed"]:
+                lines.append(f"| {r['point']} | {r['knob']} | `{r['set'] or '-'}` | 0/{r['seeds_planned']} | "
+                             "not yet run |" + " |" * (len(keys) + 3))
+                continue
+            lines.append(f"| {r['point']} | {r['knob']} | `{r['set'] or '-'}` | {r['seeds_done']}/{r['seeds_planned']} | "
+                         f"{_fmt(r['wall_s'], '.0f')} | {_fmt(r['time_vs_reference'], '.2f')} | {_fmt(r['steps'], '.0f')} | "
+                         + " | ".join(_cell(r, k) for k in keys) + f" | {'yes' if r['stable'] else 'NO'} |")
             if r["failed"]:
-                lines.append(f"|  | failed: {r['failed'][:300]} |||||||||")
+                lines.append(f"| | failed: {r['failed'][:300]} |" + " |" * (len(keys) + 6))
+        lines += ["", f"![Pareto: error against wall time, {sp}](accuracy-{sp}.png)", ""]
+    if study["presets"]:
+        lines += ["## Presets", "", "`sievepack run --preset NAME` (sievepack/presets.toml). Measured as the study "
+                  "point each names, on both specimens; error against the reference.", "",
+                  "| preset | point | specimen | wall (s) | x reference | core porosity error | solid-like error | "
+                  "coordination error | grading error (pp) |", "|---|---|---|---|---|---|---|---|---|"]
+        for name, point in study["presets"].items():
+            for r in summary:
+                if r["point"] == point:
+                    lines.append(f"| {name} | {point} | {r['specimen']} | {_fmt(r['wall_s'], '.0f')} | "
+                                 f"{_fmt(r['time_vs_reference'], '.2f')} | {_fmt(r.get('porosity_bulk_error'))} | "
+                                 f"{_fmt(r.get('order.solid_fraction_core_error'))} | "
+                                 f"{_fmt(r.get('coordination_mean_error'), '.2f')} | "
+                                 f"{_fmt(r.get('grading_max_deviation_pp'), '.1f')} |")
         lines.append("")
     (docs / "accuracy.md").write_text("\n".join(lines) + "\n")
-    _pareto_plots(summary, docs)
+    return [docs / "accuracy.md", docs / "accuracy.csv"] + _pareto_plots(study, summary, docs)
 
 
-def _pareto_plots(summary, docs: Path) -> None:
+def _pareto_plots(study: dict, summary: list[dict], docs: Path) -> list[Path]:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    for metric, label in (("porosity_paper", "porosity error"), ("coordination_mean", "coordination error"),
-                          ("grading_error_pp", "grading error (pp)")):
-        fig, ax = plt.subplots(figsize=(6.5, 4.5))
-        for i, sweep in enumerate(SWEEPS):
-            rows = [r for r in summary if r["sweep"] == sweep and r[metric + "_error"] is not None
-                    and r["wall_s"] is not None]
-            if not rows:
-                continue
-            xs = [r["wall_s"] for r in rows]
-            ys = [max(r[metric + "_error"], 1e-6) for r in rows]
-            ax.plot(xs, ys, "o-", color=f"C{i}", label=sweep)
-            for r, x, y in zip(rows, xs, ys):
-                ax.annotate(str(r["value"]), (x, y), fontsize=7, xytext=(3, 3), textcoords="offset points")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("wall time per run (s)")
-        ax.set_ylabel(label + " vs the sweep's reference\n(reference points sit on the 1e-6 floor)")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
+    paths = []
+    for sp, spec in study["specimens"].items():
+        rows = [r for r in summary if r["specimen"] == sp and r["wall_s"]]
+        keys = [k for k in study["metrics"] if any(r[k] is not None for r in rows)]
+        if not rows or not keys:
+            continue
+        fig, axes = plt.subplots(1, len(keys), figsize=(3.6 * len(keys), 3.6), squeeze=False)
+        ref = next((r for r in rows if r["point"] == "reference"), None)
+        for ax, k in zip(axes[0], keys):
+            for i, r in enumerate(rows):
+                if r[k + "_error"] is None:
+                    continue
+                ax.plot(r["wall_s"], r[k + "_error"], "o", color=f"C{i % 10}", label=r["point"])
+                ax.annotate(r["point"], (r["wall_s"], r[k + "_error"]), fontsize=6, xytext=(3, 3),
+                            textcoords="offset points")
+            if ref is not None and ref[k + "_spread"] is not None:
+                ax.axhspan(0, ref[k + "_spread"], color="0.85", label="reference seed spread")
+            ax.set_xscale("log")
+            ax.set_xlabel("wall time per run (s)")
+            ax.set_ylabel(f"{LABELS.get(k, k)} error")
+            ax.grid(True, which="both", alpha=0.3)
+        axes[0][0].legend(fontsize=6)
+        fig.suptitle(spec["title"], fontsize=9)
         fig.tight_layout()
-        fig.savefig(docs / f"accuracy-{metric}.png", dpi=110)
+        path = docs / f"accuracy-{sp}.png"
+        fig.savefig(path, dpi=110)
         plt.close(fig)
+        paths.append(path)
+    return paths
 
 
-def main() -> int:
-    total = sum(len(v[2]) for v in SWEEPS.values()) * len(SEEDS)
-    print(f"study-accuracy: {total} runs (reused when already in runs/accuracy/)")
-    from tqdm import tqdm
-
-    rows = []
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m sievepack.accuracy", description=__doc__.splitlines()[0])
+    ap.add_argument("--scale", default="full", help="full or quick (a few minutes, not a measurement)")
+    ap.add_argument("--jobs", type=int, default=1, help="runs at a time, one rank each")
+    ap.add_argument("--report", action="store_true", help="write the documents from the runs already done")
+    ap.add_argument("--docs", default=None, help="where the documents go (default docs/, docs/accuracy-quick/)")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
     try:
-        with tqdm(total=total, unit="run") as bar:
-            for sweep, (scene, key, values, _, extra) in SWEEPS.items():
-                for v in values:
-                    for seed in SEEDS:
-                        rows.append(run_point(sweep, scene, key, v, extra, seed))
-                        bar.update()
+        study = load(STUDY, args.scale)
+        if args.jobs < 1:
+            raise SievepackError(f"--jobs must be at least 1, got {args.jobs}")
+        if args.report:
+            rows = collect(study)
+        else:
+            todo = [(p, s) for p in study["points"] for s in study["seeds"]]
+            print(f"study-accuracy ({args.scale}): {len(todo)} runs, finished ones reused", file=sys.stderr)
+            from tqdm import tqdm
+            with ThreadPoolExecutor(max_workers=args.jobs) as pool, tqdm(total=len(todo), unit="run") as bar:
+                futures = [pool.submit(run_point, study, p, s) for p, s in todo]
+                rows = []
+                for f in futures:
+                    rows.append(f.result())
+                    bar.update()
     except USER_ERRORS as exc:
         print(f"sievepack: error: {exc}", file=sys.stderr)
         return 2
-    write_report(summarise(rows), REPO / "docs")
-    print(f"wrote {REPO / 'docs' / 'accuracy.md'}, accuracy.csv and accuracy-*.png")
+    docs = Path(args.docs) if args.docs else REPO / "docs" / ("" if args.scale == "full" else "accuracy-quick")
+    paths = write_report(study, summarise(study, rows), docs, None if args.report else time.perf_counter() - t0,
+                         args.jobs)
+    print("wrote " + ", ".join(str(p.relative_to(REPO)) if p.is_relative_to(REPO) else str(p) for p in paths))
     return 0
 
 

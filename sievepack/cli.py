@@ -10,7 +10,7 @@ import json
 import sys
 
 from sievepack.errors import USER_ERRORS
-from sievepack.scene import SCHEMA
+from sievepack.scene import SCHEMA, preset_overrides
 
 DEFAULT_RULE = SCHEMA["gsd"]["rule"][0]
 
@@ -71,7 +71,7 @@ def _cmd_gsd(args) -> int:
 def _cmd_render(args) -> int:
     from sievepack.deck import render_scene
 
-    out = render_scene(args.scene, args.set, args.output, force=args.force)
+    out = render_scene(args.scene, preset_overrides(args.preset) + args.set, args.output, force=args.force)
     print(f"rendered {out / 'in.deposit'}")
     return 0
 
@@ -79,7 +79,7 @@ def _cmd_render(args) -> int:
 def _cmd_run(args) -> int:
     from sievepack.runner import run_scene
 
-    result = run_scene(args.scene, args.set, out=args.out, np_ranks=args.np, force=args.force,
+    result = run_scene(args.scene, preset_overrides(args.preset) + args.set, out=args.out, np_ranks=args.np, force=args.force,
                        launcher=args.launcher, progress=not args.quiet)
     print(json.dumps({k: result[k] for k in ("run_dir", "n_particles", "steps", "wall_s", "stable",
                                               "stability_ratio", "porosity_bulk", "porosity_paper", "coordination_mean")
@@ -190,12 +190,14 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("render", help="write the LIGGGHTS deck of a scene, run nothing")
     r.add_argument("scene", nargs="?", help="scene TOML (default: the paper's base case)")
     r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
+    r.add_argument("--preset", help="named overrides applied before --set: paper or fast (docs/accuracy.md, Presets)")
     r.add_argument("-o", "--output", required=True, help="directory to write the deck into")
     r.add_argument("--force", action="store_true", help="write into an existing directory")
 
     u = sub.add_parser("run", help="render, run LIGGGHTS to a stable specimen, measure it")
     u.add_argument("scene", nargs="?", help="scene TOML (default: the paper's base case)")
     u.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
+    u.add_argument("--preset", help="named overrides applied before --set: paper or fast (docs/accuracy.md, Presets)")
     u.add_argument("--out", help="run directory (default runs/NAME)")
     u.add_argument("--np", type=int, default=1, help="MPI ranks")
     u.add_argument("--launcher", help="command prefix for --np > 1 (default 'mpirun -np {np}')")

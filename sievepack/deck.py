@@ -23,9 +23,19 @@ from sievepack.scene import REPO, SAFE_DT_FRACTION, SCHEMA, Scene, load_scene
 from sievepack.sizes import SizeClasses, size_classes
 from sievepack.templating import render
 
-MIN_BOX_DIAMETERS = 4  # a box narrower than this many largest diameters is refused
+MIN_BOX_DIAMETERS = 4  # a walled box narrower than this many largest diameters is refused (wall layers)
+# A periodic cell has no walls; under 2 largest diameters a coarse grain and its own image would
+# squeeze one sphere between them, so the cell would be a crystal of one grain, not a soil.
+MIN_PERIODIC_DIAMETERS = 2
 POROSITY_GUESS = 0.42
-LAUNCH_FACTOR = 4.0
+# The domain's top starts one largest diameter above the insertion region and is shrink-wrapped
+# upwards (boundary "fm" in z): a sphere thrown up from the bed stays in play however high it goes,
+# and the neighbour bins cover the work instead of empty space.
+HEADROOM_DIAMETERS = 1.0
+# Neighbour skin, in smallest radii. From the sweep in docs/bench.md (base protocol, N 1000): 0.1,
+# 0.25, 0.5 and 1 r_min gave 127, 90, 63 and 56 s, with no dangerous build at any of them; falling
+# spheres dominate the rebuilds, and a wider skin costs little in the pair loop of a loose bed.
+SKIN_RADII = 1.0
 
 
 def _matrix(a: np.ndarray) -> str:
@@ -62,10 +72,12 @@ def deck_plan(scene: Scene) -> dict:
     periodic = box["sides"] == "periodic"
     r = sizes.radii
     d_max, r_min = 2 * r.max(), r.min()
+    least = MIN_PERIODIC_DIAMETERS if box["sides"] == "periodic" else MIN_BOX_DIAMETERS
     for key in ("width", "depth"):
-        if box[key] < MIN_BOX_DIAMETERS * d_max:
-            raise SievepackError(f"{src}: box.{key} = {box[key]:g} m is narrower than {MIN_BOX_DIAMETERS} largest "
-                                 f"diameters ({MIN_BOX_DIAMETERS * d_max:g} m); widen the box or shrink the spheres")
+        if box[key] < least * d_max:
+            raise SievepackError(f"{src}: box.{key} = {box[key]:g} m is narrower than {least} largest diameters "
+                                 f"({least * d_max:g} m{' for a periodic cell' if least != MIN_BOX_DIAMETERS else ''}); "
+                                 "widen the box or shrink the spheres")
     area = box["width"] * box["depth"]
     part = scene["particles"]
     if part["target_height"] is not None:
@@ -160,7 +172,7 @@ def deck_plan(scene: Scene) -> dict:
         "box": {"width": box["width"], "depth": box["depth"], "height": height},
         "k": k, "ntypes": k + 1, "n": n, "batch": batch, "n_batches": n_batches, "interval_steps": interval,
         "fall_steps": fall_steps,
-        "skin": max(0.5 * r_min, 1e-6), "dt": dt, "time_scales": scales, "safe_dt": safe,
+        "skin": max(SKIN_RADII * r_min, 1e-6), "dt": dt, "time_scales": scales, "safe_dt": safe,
         "dt_check_fraction": SAFE_DT_FRACTION, "rotate": rotate, "bed_height_estimate": bed_height,
         "contact": {
             "model": model, "restitution": tables.restitution, "kn": _matrix(tables.kn), "kt": _matrix(tables.kt),
@@ -222,9 +234,7 @@ def _release_geometry(scene: Scene, n: int, bed_height: float, thickness: float,
                 f"{src}: insertion.drop_height = {zlo:g} m is below the top of the expected bed "
                 f"(about {bed_height:.3g} m for {n} spheres at porosity {POROSITY_GUESS}); raise the drop height, "
                 f"widen the box, insert fewer spheres or use insertion.release = 'above_bed'")
-        # A fine sphere struck by a falling coarse one can leave at up to twice the coarse one's speed,
-        # so four times the fall height; the default top leaves room for that.
-        height = box["height"] if box["height"] is not None else LAUNCH_FACTOR * zhi + d_max
+        height = box["height"] if box["height"] is not None else zhi + HEADROOM_DIAMETERS * d_max
         top, gap, min_drop = zhi, None, bed_height + d_max
         zbase_cap = None
         fall = zhi - r_max
@@ -233,7 +243,7 @@ def _release_geometry(scene: Scene, n: int, bed_height: float, thickness: float,
         gap = ins["gap"] if ins["gap"] is not None else d_max
         zlo, zhi = gap, gap + thickness
         bed_top = BED_ALLOWANCE * bed_height + d_max
-        height = box["height"] if box["height"] is not None else bed_top + LAUNCH_FACTOR * zhi + d_max
+        height = box["height"] if box["height"] is not None else bed_top + zhi + HEADROOM_DIAMETERS * d_max
         top, min_drop = bed_top + zhi, None
         zbase_cap = bed_top
         # a coarse centre starts at most r_max below the region's top and stops r_max above the fine

@@ -76,7 +76,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
     "box": {
         "width": (1.0, "float", _within(1e-6, 1e3), "footprint along x, m"),
         "depth": (0.3, "float", _within(1e-6, 1e3), "footprint along y, m"),
-        "height": (None, "float", _within(1e-6, 1e4), "domain height, m (default: just above the insertion region)"),
+        "height": (None, "float", _within(1e-6, 1e4), "initial domain height, m (default: one largest diameter above the insertion region); the top then follows a sphere thrown higher"),
         "sides": ("walls", "choice:walls|periodic", None, "side boundaries: frictional walls or periodic"),
     },
     "gsd": {
@@ -244,6 +244,19 @@ def read_toml(path: Path, what: str) -> dict:
         raise SievepackError(f"{path}: no such {what} file") from None
     except tomllib.TOMLDecodeError as exc:
         raise SievepackError(f"{path}: not valid TOML ({exc})") from None
+
+
+PRESETS = Path(__file__).resolve().parent / "presets.toml"
+
+
+def preset_overrides(name: str | None) -> list[str]:
+    """The --set overrides of a named preset (sievepack/presets.toml); none for no preset."""
+    if name is None:
+        return []
+    presets = read_toml(PRESETS, "presets")
+    if name not in presets:
+        raise SievepackError(f"--preset {name}: no such preset (one of: {', '.join(sorted(presets))})")
+    return list(presets[name]["set"])
 
 
 def load_scene(path: str | Path | None = None, overrides: list[str] | None = None) -> Scene:

@@ -1,22 +1,66 @@
-"""The accuracy study's bookkeeping: means over seeds, spreads, errors against the reference point."""
+"""The accuracy study's bookkeeping: the study file, means over seeds, spreads, errors against the reference."""
 import pytest
 
 from sievepack import accuracy
+from sievepack.errors import SievepackError
+from sievepack.scene import load_scene, preset_overrides
 
 
-def test_summary_errors_are_against_the_reference_point(monkeypatch):
-    monkeypatch.setattr(accuracy, "SWEEPS", {"k": (None, "stop.check_every", [1, 2], 1, [])})
-    rows = []
-    for value, porosities in ((1, (0.40, 0.42)), (2, (0.45, 0.47))):
-        for seed, p in enumerate(porosities):
-            rows.append({"sweep": "k", "value": value, "seed": seed, "wall_s": value * 10.0, "steps": 100,
-                         "particle_steps_per_s": 1e6, "stable": True, "porosity_paper": p, "porosity_core": None,
-                         "coordination_mean": 5.0, "grading_error_pp": None, "dt": 1e-5})
-    rows.append({"sweep": "k", "value": 2, "seed": 9, "failed": "blew up", "stable": False,
-                 **{k: None for k in ("wall_s", "steps", "particle_steps_per_s", "dt") + accuracy.METRICS}})
-    summary = {r["value"]: r for r in accuracy.summarise(rows)}
-    assert summary[1]["reference"] and summary[1]["porosity_paper_error"] == pytest.approx(0)
-    assert summary[2]["porosity_paper"] == pytest.approx(0.46)
-    assert summary[2]["porosity_paper_spread"] == pytest.approx(0.01)
-    assert summary[2]["porosity_paper_error"] == pytest.approx(0.05)
-    assert summary[2]["stable"] is False and "blew up" in summary[2]["failed"]
+def _row(point, seed, porosity, wall=10.0, failed=""):
+    return {"specimen": "base", "point": point, "knob": point, "seed": seed, "stable": not failed, "failed": failed,
+            "wall_s": wall, "steps": 100, "n_particles": 5000, "porosity_bulk": porosity}
+
+
+def _study(points=("reference", "default", "dt0.2")):
+    return {"metrics": ["porosity_bulk"], "shown": [], "seeds": [1, 2],
+            "points": [{"specimen": "base", "name": p, "knob": p, "set": []} for p in points]}
+
+
+def test_errors_are_against_the_specimens_reference_and_failures_do_not_count():
+    rows = [_row("reference", 1, 0.40, 20.0), _row("reference", 2, 0.42, 20.0),
+            _row("default", 1, 0.45), _row("default", 2, 0.47),
+            _row("dt0.2", 1, None, failed="blew up")]
+    s = {r["point"]: r for r in accuracy.summarise(_study(), rows)}
+    assert s["reference"]["porosity_bulk_error"] == pytest.approx(0)
+    assert s["default"]["porosity_bulk"] == pytest.approx(0.46)
+    assert s["default"]["porosity_bulk_spread"] == pytest.approx(0.01)
+    assert s["default"]["porosity_bulk_error"] == pytest.approx(0.05)
+    assert s["default"]["time_vs_reference"] == pytest.approx(0.5)
+    assert s["dt0.2"]["seeds_done"] == 0 and s["dt0.2"]["porosity_bulk"] is None and "blew up" in s["dt0.2"]["failed"]
+
+
+def test_the_study_file_loads_and_every_point_is_a_valid_scene():
+    for scale in ("full", "quick"):
+        study = accuracy.load(accuracy.STUDY, scale)
+        assert {p["name"] for p in study["points"]} >= {"reference", "default"}
+        for p in study["points"]:
+            spec = study["specimens"][p["specimen"]]
+            load_scene(spec["scene"], spec["set"] + p["set"])  # raises on a key the schema does not know
+    assert len(accuracy.load(accuracy.STUDY, "full")["seeds"]) >= 3
+
+
+def test_a_preset_is_measured_by_a_point_that_sets_exactly_its_overrides(tmp_path):
+    text = accuracy.STUDY.read_text().replace('set = ["time.dt_fraction=0.2", "stop.stability_ratio=0.01"]',
+                                             'set = ["time.dt_fraction=0.3"]', 1)
+    bad = tmp_path / "accuracy.toml"
+    bad.write_text(text.replace('"../scenes/', f'"{accuracy.STUDY.parent.parent}/scenes/'))
+    with pytest.raises(SievepackError, match="measures preset fast"):
+        accuracy.load(bad)
+
+
+def test_presets_are_overrides_and_an_unknown_one_names_the_choices():
+    assert "time.dt_fraction=0.2" in preset_overrides("fast")
+    assert load_scene(None, preset_overrides("fast"))["time"]["dt_fraction"] == 0.2
+    with pytest.raises(SievepackError, match=r"--preset turbo: no such preset \(one of: fast, paper\)"):
+        preset_overrides("turbo")
+
+
+def test_the_report_marks_points_not_yet_run_and_prints_no_machine_path(tmp_path):
+    study = accuracy.load(accuracy.STUDY, "quick")
+    ref, default = study["points"][0], study["points"][1]
+    rows = [accuracy._row(study, ref, 1, {"stable": True, "wall_s": 3.0, "porosity_bulk": 0.4}),
+            accuracy._row(study, default, 1, {"stable": False, "failed": f"{accuracy.REPO}/scenes/x.toml: broken"})]
+    accuracy.write_report(study, accuracy.summarise(study, rows), tmp_path, None)
+    text = (tmp_path / "accuracy.md").read_text()
+    assert "not yet run" in text and "failed: scenes/x.toml: broken" in text
+    assert str(accuracy.REPO) not in text
