@@ -1,103 +1,362 @@
-"""`make bench`: the paper's base case in both engines on 1 and 2 MPI ranks, and the post-processing at 10^6 spheres.
+"""`make bench`: sievepack's deck against a plain hand-written one, the skin, the damping's cost, cost
+against N, and the post-processing of 10^6 spheres. Writes docs/bench.md.
 
-Prints one table and writes it to docs/bench.md. Numbers are measurements on this machine
-in one run (compare ratios, not absolute times, across machines).
+Every figure is a measurement on this machine in one run of this module; compare the ratios, which
+hold on a shared machine, more than the absolute times, which do not.
+
+The plain deck is written here from a rendered sievepack deck: its physics blocks as they are
+(contact law, gravity, walls, local damping, integration) and nothing of sievepack's own: a fixed
+domain one largest diameter above the insertion region, a skin of one mean radius, the same
+batches run for the same steps, no S_c, no stop, one atom dump at the end. It is the simplest
+correct hand-written deck of the same protocol, and it is analysed like ours, so the specimens
+can be compared too.
 """
 from __future__ import annotations
 
+import json
 import os
 import platform
+import re
+import resource
+import shutil
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
+from postproc.logparse import parse_log
+from sievepack.deck import render_scene
+from sievepack.engines import ENGINES
+from sievepack.runner import run_scene
 from sievepack.scene import REPO
 
-
-def _solver_rows(np_list=(1, 2), engines=("liggghts", "lammps")) -> list[dict]:
-    from sievepack.runner import run_scene
-
-    rows = []
-    for engine in engines:
-        for np_ranks in np_list:
-            with tempfile.TemporaryDirectory() as tmp:
-                t0 = time.perf_counter()
-                res = run_scene(None, [f"engine.name={engine}"], out=Path(tmp) / "base", np_ranks=np_ranks,
-                                progress=False, analyze=False)
-                total = time.perf_counter() - t0
-            rows.append(_solver_row(engine, np_ranks, res, total))
-    return rows
+# The plain deck's skin: one mean radius, the usual hand-written choice. LAMMPS' SI default (1 mm) is
+# no choice at all here: at the base case's 9 m/s impacts a sphere moves 0.8 mm per step, so with it
+# nearly every step rebuilds and most builds are dangerous (N 200: 206020 of 226908, 7.7x our time).
+PLAIN_SKIN_RADII = 1.0
+KEEP_BLOCKS = ("contact law", "gravity", "size-class groups", "walls", "local damping", "integration")
+SKIN_SWEEP = (0.25, 0.5, 1.0, 2.0)  # in smallest radii
+GROWTH_N = (1000, 5000, 20000, 50000)
+GROWTH_STEPS = 1000
 
 
-def _solver_row(engine: str, np_ranks: int, res: dict, total: float) -> dict:
-    return {"what": f"base case, {engine}, N {res['n_particles']}, {np_ranks} rank(s)", "wall_s": total,
-            "solver_s": res["wall_s"], "steps": res["steps"], "stable": res["stable"],
-            "particle_steps_per_s": res["particle_steps_per_s"], "overhead_pct": 100.0 * (total - res["wall_s"]) / total}
+def _blocks(deck: str) -> dict[str, str]:
+    """A rendered deck's '# --- name' blocks by name (the text up to the next block)."""
+    parts = re.split(r"(?m)^(?=# --- )", deck)
+    return {re.match(r"# --- ([^:(,]+)", p).group(1).strip(): p for p in parts if p.startswith("# --- ")}
 
 
-def _postproc_rows(n=1_000_000) -> list[dict]:
-    from gsd.sample import sample_diameters
-    from gsd.table import load_table
-    from postproc.analyze import specimen_metrics
-    from postproc.dumps import read_dump
+def plain_deck(deck: str, plan: dict, total_steps: int) -> str:
+    """The plain deck of the protocol a rendered sievepack deck runs, for ``total_steps`` steps in all."""
+    b = plan["box"]
+    engine = "lammps" if plan.get("lammps") else "liggghts"
+    top = plan["ins"]["zhi"] + 2 * plan["ins"]["r_max"]
+    if plan["ins"]["release"] == "above_bed":
+        top += plan["ins"]["zbase_cap"]
+    head = [f"# plain {engine} deck written by sievepack.bench: same physics and batches, none of sievepack's extras",
+            "atom_style      " + ("sphere" if engine == "lammps" else "granular"), "atom_modify     map array",
+            f"boundary        {'p p' if plan['periodic'] else 'f f'} f", "newton          off",
+            "comm_modify     vel yes" if engine == "lammps" else "communicate     single vel yes",
+            "units           si", "processors      * * 1",
+            f"region          domain block 0 {b['width']:.10g} 0 {b['depth']:.10g} 0 {top:.10g} units box",
+            f"create_box      {plan['k'] if engine == 'lammps' else plan['ntypes']} domain",
+            f"neighbor        {PLAIN_SKIN_RADII * float(np.mean(plan['sizes']['radii'])):.6g} bin",
+            "neigh_modify    delay 0", ""]
+    if plan.get("soft_particles"):
+        head.insert(-1, "soft_particles  yes")
+    blocks = _blocks(deck)
+    body = []
+    for name, text in blocks.items():
+        if name.startswith(KEEP_BLOCKS):
+            body.append("\n".join(ln for ln in text.splitlines() if "check/timestep/gran" not in ln))
+    # the timestep and soft_particles lines sit in the contact block already; above-bed batches need zbase
+    loop_steps = plan["n_batches"] * plan["interval_steps"]
+    batches = ["thermo_style    custom step atoms ke", "thermo          1000", "thermo_modify   lost warn norm no", "",
+               f"variable        batch loop {plan['n_batches']}", "label           next_batch"]
+    if plan["ins"]["release"] == "above_bed":
+        batches += [ln for ln in blocks["deposition"].splitlines() if ln.startswith("variable        z")]
+    batches += [f"include         {plan['batch_include']}", f"run             {plan['interval_steps']}",
+                f"print           \"SIEVEPACK BATCH ${{batch}} OF {plan['n_batches']}\"", "next            batch",
+                "jump            SELF next_batch", f"run             {max(total_steps - loop_steps, 1)}",
+                "print           \"SIEVEPACK STABLE\"",
+                "dump            d_atoms all custom 1 atoms.dump id type x y z radius vx vy vz fx fy fz",
+                "dump_modify     d_atoms sort id", "run             0", "print           \"SIEVEPACK END\""]
+    return "\n".join(head + body + batches) + "\n"
 
-    rows = []
-    table = load_table(REPO / "data" / "table2.csv")
+
+def _solve(run_dir: Path, engine: str, np_ranks: int) -> tuple[float, dict]:
+    """Run a deck in place; wall time (s) and the phases of its log."""
+    eng = ENGINES[engine]
     t0 = time.perf_counter()
-    sample_diameters(table, n, 1)
-    rows.append({"what": f"sample {n} radii (Eq. 11)", "wall_s": time.perf_counter() - t0})
-    # A random loose packing stand-in: jittered simple-cubic lattice, so every metric has work to do.
+    proc = subprocess.run(eng.command(np_ranks), cwd=run_dir, env=eng.env(), capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(f"{run_dir}: {engine} failed: {proc.stdout[-500:]} {proc.stderr[-500:]}")
+    return wall, parse_log((run_dir / eng.log).read_text()).phases
+
+
+def _specimen(run_dir: Path) -> dict:
+    """Bulk measures of a plain run's specimen, by the same analysis as ours."""
+    from postproc.analyze import analyze_spheres
+
+    m = analyze_spheres(run_dir / "atoms.dump", json_out=run_dir / "metrics.json", plots=False)
+    return _measures(m)
+
+
+def _measures(m: dict) -> dict:
+    order = m.get("order") or {}
+    return {"porosity_bulk": m.get("porosity_bulk"), "coordination_mean": m.get("coordination_mean"),
+            "solid_fraction_core": order.get("solid_fraction_core"), "solid_fraction": order.get("solid_fraction")}
+
+
+def compare_plain(tmp: Path, n: int, seeds, ours_np: int, plain_np: int) -> dict:
+    """Ours (``ours_np`` ranks) and the plain deck (``plain_np``) on the base protocol at N = n, per seed."""
+    rows = []
+    for seed in seeds:
+        sets = [f"particles.count={n}", f"insertion.seed={seed}"]
+        t0 = time.perf_counter()
+        res = run_scene(None, sets, out=tmp / f"ours-{n}-s{seed}", np_ranks=ours_np, progress=False)
+        ours_wall = time.perf_counter() - t0
+        ours = json.loads((tmp / f"ours-{n}-s{seed}" / "metrics.json").read_text())
+        plain_dir = tmp / f"plain-{n}-s{seed}"
+        render_scene(None, sets, plain_dir)
+        plan = json.loads((plain_dir / "plan.json").read_text())
+        (plain_dir / "in.deposit").write_text(plain_deck((plain_dir / "in.deposit").read_text(), plan, res["steps"]))
+        plain_wall, plain_phases = _solve(plain_dir, "liggghts", plain_np)
+        rows.append({"seed": seed, "ours_wall_s": ours_wall, "ours_solver_s": res["wall_s"], "steps": res["steps"],
+                     "ours_phases": ours["phases"], "plain_wall_s": plain_wall, "plain_phases": plain_phases,
+                     "ours": _measures(ours), "plain": _specimen(plain_dir), "stable": res["stable"]})
+    return {"n": n, "ours_np": ours_np, "plain_np": plain_np, "rows": rows}
+
+
+def skin_sweep(tmp: Path, n: int = 1000) -> list[dict]:
+    """Our deck at N = n on 1 rank with the skin at several multiples of the smallest radius."""
+    out = []
+    for k in SKIN_SWEEP:
+        d = tmp / f"skin-{k}"
+        render_scene(None, [f"particles.count={n}"], d)
+        plan = json.loads((d / "plan.json").read_text())
+        r_min = min(plan["sizes"]["radii"])
+        deck = re.sub(r"(?m)^neighbor\s+\S+ bin", f"neighbor        {k * r_min:.6g} bin", (d / "in.deposit").read_text())
+        (d / "in.deposit").write_text(deck)
+        wall, phases = _solve(d, "liggghts", 1)
+        out.append({"skin_r_min": k, "skin_m": k * r_min, "wall_s": wall, "phases": phases})
+    return out
+
+
+def _truncated(deck: str) -> str:
+    """Our deck up to and including its first batch run: the per-step cost of the deck as rendered."""
+    lines, out = deck.splitlines(), []
+    for ln in lines:
+        out.append(ln)
+        if ln.startswith("run ") and "pre yes" in ln:
+            break
+    return "\n".join(out) + "\n"
+
+
+def _undamped(deck: str) -> str:
+    """The same deck with its local damping block's commands commented out."""
+    blocks = _blocks(deck)
+    damp = next((t for name, t in blocks.items() if name.startswith("local damping")), "")
+    return deck.replace(damp, "\n".join("# " + ln if ln and not ln.startswith("#") else ln for ln in damp.splitlines())
+                        + "\n") if damp else deck
+
+
+def growth(tmp: Path) -> list[dict]:
+    """Per-step cost of our deck against N, both engines, 1 and 2 ranks, with and without local damping.
+
+    One batch of all N spheres on the floor at the batch solid fraction (released on the bed), run
+    GROWTH_STEPS steps: the spheres fall into a bed and touch, so pair forces and damping have work.
+    The footprint grows with N, so the bed's depth is the same at every N.
+    """
+    out = []
+    for n in GROWTH_N:
+        side = 0.3 * (n / 1000) ** 0.5
+        for engine in ("liggghts", "lammps"):
+            d = tmp / f"growth-{engine}-{n}"
+            render_scene(None, [f"particles.count={n}", f"engine.name={engine}", f"box.width={side:.6g}",
+                                f"box.depth={side:.6g}", "insertion.batch_percent=100", "insertion.release=above_bed",
+                                "insertion.gap=0", f"insertion.interval_steps={GROWTH_STEPS}"], d)
+            full = (d / "in.deposit").read_text()
+            for np_ranks in (1, 2):
+                for damped in (True, False):
+                    if not damped and np_ranks == 2:
+                        continue
+                    (d / "in.deposit").write_text(_truncated(full if damped else _undamped(full)))
+                    wall, phases = _solve(d, engine, np_ranks)
+                    loop = phases["batches"]["wall_s"]
+                    out.append({"n": n, "engine": engine, "np": np_ranks, "damped": damped, "loop_s": loop,
+                                "us_per_particle_step": 1e6 * loop / (n * GROWTH_STEPS)})
+    return out
+
+
+def analyze_big(tmp: Path, n: int = 1_000_000) -> list[dict]:
+    """`sievepack analyze --spheres` of n spheres (a jittered lattice), the whole command, with and without plots."""
     side = int(round(n ** (1 / 3)))
     g = (np.arange(side) + 0.5) * 1.0
     x, y, z = (a.ravel() for a in np.meshgrid(g, g, g, indexing="ij"))
-    rng = np.random.default_rng(0)
-    pos = np.column_stack([x, y, z]) + rng.normal(0, 0.02, (len(x), 3))
-    r = np.full(len(x), 0.5)
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "big.dump"
-        with open(path, "w") as fh:
-            fh.write(f"ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n{len(x)}\nITEM: BOX BOUNDS ff ff ff\n"
-                     f"0 {side}\n0 {side}\n0 {side}\nITEM: ATOMS id type x y z radius vx vy vz fx fy fz\n")
-            data = np.column_stack([np.arange(1, len(x) + 1), np.ones(len(x)), pos, r, np.zeros((len(x), 6))])
-            np.savetxt(fh, data, fmt="%d %d %.15g %.15g %.15g %.15g %g %g %g %g %g %g")
+    pos = np.column_stack([x, y, z]) + np.random.default_rng(0).normal(0, 0.02, (len(x), 3))
+    path = tmp / "big.csv"
+    np.savetxt(path, np.column_stack([pos, np.full(len(x), 0.5)]), fmt="%.9g", delimiter=",", header="x,y,z,r",
+               comments="")
+    rows = []
+    for extra in ([], ["--no-plots"]):
+        out = tmp / f"big{''.join(extra)}"
+        cmd = [sys.executable, "-m", "sievepack.cli", "analyze", "--spheres", str(path), "--box", "0", str(side), "0",
+               str(side), "0", "--json", str(out / "metrics.json")] + extra
+        out.mkdir()
         t0 = time.perf_counter()
-        frame = read_dump(path)[-1]
-        rows.append({"what": f"parse a {len(x)}-atom dump frame", "wall_s": time.perf_counter() - t0})
-    t0 = time.perf_counter()
-    import resource
-    specimen_metrics(frame, ((0, side), (0, side)), 0.0, False, None, None, rdf_dr=0.02, tolerance=0.05)
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 ** 2
-    rows.append({"what": f"all metrics of {len(x)} spheres", "wall_s": time.perf_counter() - t0, "peak_rss_gb": peak})
-    from postproc.voronoi import cell_volumes
-    m = 100_000
-    t0 = time.perf_counter()
-    cell_volumes(pos[:m], r[:m], ((0, side), (0, side), (0, side)))
-    rows.append({"what": f"radical Voronoi cells of {m} spheres (LAMMPS in-process)", "wall_s": time.perf_counter() - t0})
+        before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO)
+        wall = time.perf_counter() - t0
+        peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+        rows.append({"what": f"sievepack analyze --spheres, {len(x)} spheres{' ' + ' '.join(extra) if extra else ''}",
+                     "wall_s": wall, "peak_rss_gb": max(peak, before) / 1024 ** 2, "ok": proc.returncode == 0,
+                     "err": proc.stderr[-300:] if proc.returncode else ""})
     return rows
 
 
-def main() -> int:
-    rows = _postproc_rows()
-    if not os.environ.get("SIEVEPACK_BENCH_SKIP_SOLVER"):
-        rows = _solver_rows() + rows
+# ---------------------------------------------------------------- the document
+
+def _phase_table(label: str, phases: dict) -> list[str]:
+    rows = []
+    for name, p in phases.items():
+        if not p["steps"]:
+            continue
+        builds = p.get("neighbor_builds") or 0
+        rows.append(f"| {label} | {name} | {p['wall_s']:.2f} | {p['steps']} | {1e3 * p['wall_s'] / p['steps']:.4f} | "
+                    f"{builds} | {p['steps'] / builds if builds else float('nan'):.1f} | {p.get('dangerous_builds', 0)} | "
+                    f"{p.get('pair_s', 0):.2f} | {p.get('neigh_s', 0):.2f} |")
+    return rows
+
+
+def _mean(xs):
+    xs = [x for x in xs if x is not None]
+    return (float(np.mean(xs)), float((max(xs) - min(xs)) / 2)) if xs else (None, None)
+
+
+def _pm(xs, spec=".3f"):
+    m, s = _mean(xs)
+    return "n/a" if m is None else f"{m:{spec}} +- {s:{spec}}"
+
+
+def document(cmp_small: dict, cmp_base: dict, skins: list[dict], grow: list[dict], post: list[dict], took: float) -> str:
     lines = [f"# sievepack benchmark ({time.strftime('%Y-%m-%d')}, {platform.node()}, {os.cpu_count()} cores)", "",
-             "| what | wall (s) | solver (s) | steps | particle-steps/s | sievepack overhead | notes |",
-             "|---|---|---|---|---|---|---|"]
-    for r in rows:
-        lines.append("| {} | {:.2f} | {} | {} | {} | {} | {} |".format(
-            r["what"], r["wall_s"], f"{r['solver_s']:.2f}" if "solver_s" in r else "",
-            r.get("steps", ""), f"{r['particle_steps_per_s']:.3g}" if r.get("particle_steps_per_s") else "",
-            f"{r['overhead_pct']:.1f} %" if "overhead_pct" in r else "",
-            ("stable" if r.get("stable") else "NOT stable") if "stable" in r else
-            (f"peak RSS {r['peak_rss_gb']:.2f} GB" if "peak_rss_gb" in r else "")))
-    text = "\n".join(lines) + "\n"
+             f"`make bench` (sievepack/bench.py) took {took / 60:.1f} min. Every number below is from that one run "
+             "on this machine; the machine is shared, so the ratios (measured minutes apart) hold better than the "
+             "absolute times. LIGGGHTS 3.8 (Debian) and LAMMPS (PyPI) as installed by `make setup`.", "",
+             "## Ours against a plain hand-written deck", "",
+             "The plain deck (written by the benchmark from our rendered deck, sievepack/bench.py): the same "
+             "contact law, gravity, walls, local damping and batches, for the same number of steps; a fixed domain "
+             "one largest diameter above the insertion region, a skin of one mean radius (LAMMPS' SI default of 1 mm "
+             "rebuilds the lists nearly every step at these impact speeds, most builds dangerous), no stability ratio, "
+             "no stop, one dump at the end. Ours adds the S_c computes, the checks, the contact dump, the "
+             "shrink-wrapped top and the analysis of the specimen (included in its wall time).", ""]
+    lines += ["| protocol | ours: ranks | wall (s) | plain: ranks | wall (s) | ours / plain | target |", "|---|---|---|---|---|---|---|"]
+    for c, target in ((cmp_small, "<= 0.65"), (cmp_base, "ours <= 60 s")):
+        ow, _ = _mean([r["ours_wall_s"] for r in c["rows"]])
+        pw, _ = _mean([r["plain_wall_s"] for r in c["rows"]])
+        lines.append(f"| base, N {c['n']} ({len(c['rows'])} seed(s)) | {c['ours_np']} | {ow:.1f} | {c['plain_np']} | "
+                     f"{pw:.1f} | {ow / pw:.2f} | {target} |")
+    lines += ["", "### Per phase", "",
+              "| deck | phase | loop (s) | steps | ms/step | neighbour builds | steps/build | dangerous | pair (s) | "
+              "neighbour lists (s) |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for c in (cmp_small, cmp_base):
+        r = c["rows"][0]
+        lines += _phase_table(f"ours N {c['n']}, {c['ours_np']} rank(s), seed {r['seed']}", r["ours_phases"])
+        lines += _phase_table(f"plain N {c['n']}, {c['plain_np']} rank(s), seed {r['seed']}", r["plain_phases"])
+    lines += ["", "The plain deck has no stop: its landing row is our landing and settling together.", "",
+              "### The same specimen", "",
+              "Bulk measures of both specimens, by the same analysis (mean +- half the range over seeds). The deck "
+              "changes of this round (the shrink-wrapped top, the skin) move only the neighbour bins and lists, "
+              "which reorders force sums and so changes the realisation, not the physics: the two agree within "
+              "the seed spread when the columns overlap.", "",
+              "| protocol | deck | core porosity | coordination | solid-like fraction (core) | solid-like fraction |",
+              "|---|---|---|---|---|---|"]
+    for c in (cmp_small, cmp_base):
+        for deck in ("ours", "plain"):
+            rs = [r[deck] for r in c["rows"]]
+            lines.append(f"| base, N {c['n']} | {deck} | {_pm([r['porosity_bulk'] for r in rs])} | "
+                         f"{_pm([r['coordination_mean'] for r in rs], '.2f')} | "
+                         f"{_pm([r['solid_fraction_core'] for r in rs])} | {_pm([r['solid_fraction'] for r in rs])} |")
+    lines += ["", "## Skin", "", "Our deck, base protocol at N 1000, 1 rank, the skin as a multiple of the smallest "
+              "radius (the default is `SKIN_RADII` in sievepack/deck.py). Bins are LAMMPS' default, half the "
+              "neighbour cutoff.", "",
+              "| skin (r_min) | skin (m) | wall (s) | batches: ms/step | builds | settling: ms/step | builds | dangerous |",
+              "|---|---|---|---|---|---|---|---|"]
+    for s in skins:
+        b, st = s["phases"]["batches"], s["phases"]["settling"]
+        dang = sum(p.get("dangerous_builds", 0) for p in s["phases"].values())
+        lines.append(f"| {s['skin_r_min']} | {s['skin_m']:.4g} | {s['wall_s']:.1f} | {1e3 * b['wall_s'] / b['steps']:.4f} | "
+                     f"{b['neighbor_builds']} | {1e3 * st['wall_s'] / max(st['steps'], 1):.4f} | {st['neighbor_builds']} | {dang} |")
+    lines += ["", "## Cost against N, ranks and damping", "",
+              f"Our deck cut after its first batch: all N spheres released on the floor at the batch solid fraction "
+              f"and run {GROWTH_STEPS} steps (they fall into a bed and touch). The footprint grows with N, so the bed "
+              "is equally deep at every N. Microseconds of loop time per sphere per step: flat means O(N).", "",
+              "| N | engine | ranks | local damping | loop (s) | us per sphere-step |", "|---|---|---|---|---|---|"]
+    for g in grow:
+        lines.append(f"| {g['n']} | {g['engine']} | {g['np']} | {'yes' if g['damped'] else 'no'} | {g['loop_s']:.2f} | "
+                     f"{g['us_per_particle_step']:.3f} |")
+    lines += [""] + _damping_lines(grow) + [""] + _projection_lines(grow, cmp_base)
+    lines += ["", "## Post-processing", "", "| what | wall (s) | peak RSS (GB) | ok |", "|---|---|---|---|"]
+    for p in post:
+        lines.append(f"| {p['what']} | {p['wall_s']:.1f} | {p['peak_rss_gb']:.2f} | {'yes' if p['ok'] else 'NO ' + p['err']} |")
+    return "\n".join(lines) + "\n"
+
+
+def _damping_lines(grow: list[dict]) -> list[str]:
+    out = ["Local damping's share of a step, 1 rank (damped over undamped loop time, minus 1):", ""]
+    for engine in ("liggghts", "lammps"):
+        for n in GROWTH_N:
+            d = [g for g in grow if g["engine"] == engine and g["n"] == n and g["np"] == 1]
+            on = next((g["loop_s"] for g in d if g["damped"]), None)
+            off = next((g["loop_s"] for g in d if not g["damped"]), None)
+            if on and off:
+                out.append(f"- {engine}, N {n}: +{100 * (on / off - 1):.0f} %"
+                           + (" (`fix damping/cundall`)" if engine == "lammps" else " (`fix addforce` of atom-style variables)"))
+    return out
+
+
+def _projection_lines(grow: list[dict], cmp_base: dict) -> list[str]:
+    """10^5 and 10^6 graded spheres on a cluster, from the measured per-sphere-step cost (projected, not measured)."""
+    big = [g for g in grow if g["engine"] == "liggghts" and g["damped"] and g["n"] == max(GROWTH_N)]
+    one = next((g for g in big if g["np"] == 1), None)
+    two = next((g for g in big if g["np"] == 2), None)
+    if not one or not two:
+        return []
+    eff = one["loop_s"] / (2 * two["loop_s"])
+    steps = cmp_base["rows"][0]["steps"]
+    out = ["## Projection to a cluster (projected, not measured)", "",
+           f"Measured: {one['us_per_particle_step']:.3f} us per sphere-step on 1 rank at N {one['n']} (LIGGGHTS), "
+           f"parallel efficiency {100 * eff:.0f} % on 2 ranks, {steps} steps for the base protocol. Assumed: the "
+           "cost stays O(N) (the table above), a graded specimen needs about the same steps as the demo "
+           "(2.4 x 10^5, README, The demo), and the efficiency at 2 ranks holds per doubling up to ~10^4 spheres "
+           "per rank, a common figure for granular LAMMPS that this machine cannot check. Run with "
+           "`sievepack study FILE --emit slurm --np RANKS`.", "",
+           "| spheres | ranks | spheres per rank | projected wall time |", "|---|---|---|---|"]
+    for n, ranks in ((100_000, 16), (1_000_000, 128)):
+        t = one["us_per_particle_step"] * 1e-6 * n * 2.4e5 / (ranks * eff)
+        out.append(f"| {n:,} | {ranks} | {n // ranks:,} | {t / 3600:.1f} h |")
+    return out
+
+
+def main() -> int:
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmpname:
+        tmp = Path(tmpname)
+        post = analyze_big(tmp)
+        cmp_small = compare_plain(tmp, 1000, (1, 2, 3), ours_np=2, plain_np=1)
+        cmp_base = compare_plain(tmp, 5000, (1,), ours_np=2, plain_np=2)
+        skins = skin_sweep(tmp)
+        grow = growth(tmp)
+    text = document(cmp_small, cmp_base, skins, grow, post, time.perf_counter() - t0)
     print(text)
     out = REPO / "docs" / "bench.md"
-    out.parent.mkdir(exist_ok=True)
     out.write_text(text)
-    print(f"written to {out}")
+    print(f"written to {out.relative_to(REPO)}")
     return 0
 
 
