@@ -19,6 +19,8 @@ from postproc.dumps import DumpError, Frame, check_spheres, last_frame, read_con
 from postproc.vtk import write_specimen_vtk
 from postproc.errors import PostprocError
 from postproc.logparse import histogram_peak, parse_log
+from postproc.report import report_markdown
+from postproc.voronoi import local_porosity
 
 
 def _periodic_delta(d, lengths):
@@ -123,8 +125,6 @@ def voronoi_section(frame: Frame, metrics: dict, periodic: bool) -> dict:
     core = metrics.get("core_box_m")
     if core is None:
         return {"note": "no core box (bed too thin), so no cell is clear of the walls and the surface"}
-    from postproc.voronoi import local_porosity
-
     pos = np.column_stack([frame["x"], frame["y"], frame["z"]])
     r = frame["radius"]
     (x0, x1), (y0, y1) = metrics["footprint_m"]
@@ -146,7 +146,7 @@ def recompute_stability(frame: Frame, contacts: Frame, plan: dict, wall_n, wall_
     f = np.column_stack([frame["fx"], frame["fy"], frame["fz"]])
     kn = np.asarray(plan["contact"]["kn_matrix"], float)
     wall_fn = kn[frame["type"].astype(int) - 1, plan["k"]] * wall_delta
-    if plan.get("engine") == "lammps":  # the deck sums the pair style's normal force (spring and dashpot)
+    if plan.get("sc_pair_force") == "pair_style":  # the deck sums the pair style's normal force (spring and dashpot)
         pair_fn = np.linalg.norm(np.column_stack([contacts["fnx"], contacts["fny"], contacts["fnz"]]), axis=1)
     elif plan["contact"]["model"] == "hooke/stiffness":
         pair_fn = youngs / math.pi * contacts["area"]
@@ -264,7 +264,7 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None) ->
         result = {**_read_json(own), **result}
     manifest = _read_json(run_dir / "manifest.json") if (run_dir / "manifest.json").exists() else None
     if plots:
-        from postproc.plots import run_plots
+        from postproc.plots import run_plots  # matplotlib, only when there are pictures to draw
         history = None
         if (run_dir / "stdout.txt").exists():
             history = parse_log((run_dir / "stdout.txt").read_text()).history
@@ -277,8 +277,6 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None) ->
 
 
 def _write_report(path: Path, metrics: dict, plan, manifest, figures: dict, vtk: Path) -> None:
-    from postproc.report import report_markdown
-
     rel = {k: str(Path(p).relative_to(path.parent)) for k, p in figures.items()}
     rel["vtk"] = str(vtk.relative_to(path.parent))
     path.write_text(report_markdown(metrics, plan, manifest, rel))
@@ -359,7 +357,7 @@ def analyze_spheres(path, box=None, json_out=None, plots=True, contacts_path=Non
                                  f"(results are never overwritten)")
     metrics["vtk"] = str(write_specimen_vtk(vtk, frame, contacts))
     if plots:
-        from postproc.plots import run_plots
+        from postproc.plots import run_plots  # matplotlib, only when there are pictures to draw
         figures = run_plots(plot_dir, metrics, arrays, None, None, frame, footprint, zmin)
         metrics["plots"] = [str(p) for p in figures.values()]
         metrics["report"] = str(report)

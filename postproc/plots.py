@@ -15,7 +15,8 @@ import numpy as np  # noqa: E402
 from gsd.convert import RULES, convert  # noqa: E402
 from gsd.curve import TargetCurve  # noqa: E402
 from gsd.grading import passing_curve  # noqa: E402
-from gsd.table import SieveTable  # noqa: E402
+from gsd.table import SieveTable, load_table  # noqa: E402
+from postproc.pictures import plan_picture, section_picture  # noqa: E402
 
 # pyplot and its mathtext parser are not thread-safe, and studies analyse runs in threads.
 _PLOT_LOCK = threading.RLock()
@@ -88,8 +89,6 @@ def run_plots(out_dir: str | Path, metrics: dict, arrays: dict, history, plan, f
               floor_z: float) -> dict[str, Path]:
     """The specimen's figures, name -> PNG: porosity profile, RDF, fabric, grading, S_c history
     (when the log is known), and the section and plan pictures of :mod:`postproc.pictures`."""
-    from postproc.pictures import plan_picture, section_picture
-
     out_dir = Path(out_dir)
     paths = {}
     fig, ax = plt.subplots(figsize=(4.5, 5))
@@ -126,7 +125,6 @@ def run_plots(out_dir: str | Path, metrics: dict, arrays: dict, history, plan, f
 
     gsd = metrics.get("gsd", {})
     if "table" in gsd:
-        from gsd.table import load_table
         paths["gsd"] = grading_plot(load_table(gsd["table"]), out_dir / "gsd.png",
                                     np.asarray(arrays["diameters"]) / gsd.get("size_scale", 1.0), label="specimen")
     else:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import math
 import os
 import platform
@@ -20,6 +21,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from sievepack.errors import USER_ERRORS, SievepackError
 from sievepack.scene import REPO, preset_overrides, read_toml
@@ -72,7 +74,6 @@ def run_dir(study: dict, point: dict, seed: int) -> Path:
 
 
 def _metrics_if_done(out: Path) -> dict | None:
-    import json
     f = out / "metrics.json"
     return json.loads(f.read_text()) if f.exists() else None
 
@@ -217,7 +218,7 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
 
 
 def _pareto_plots(study: dict, summary: list[dict], docs: Path) -> list[Path]:
-    import matplotlib
+    import matplotlib  # deferred: only the report draws
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -269,7 +270,6 @@ def main(argv: list[str] | None = None) -> int:
         else:
             todo = [(p, s) for p in study["points"] for s in study["seeds"]]
             print(f"study-accuracy ({args.scale}): {len(todo)} runs, finished ones reused", file=sys.stderr)
-            from tqdm import tqdm
             with ThreadPoolExecutor(max_workers=args.jobs) as pool, tqdm(total=len(todo), unit="run") as bar:
                 futures = [pool.submit(run_point, study, p, s) for p, s in todo]
                 rows = []

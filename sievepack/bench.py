@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from postproc.analyze import analyze_spheres
 from postproc.logparse import parse_log
 from sievepack.deck import render_scene
 from sievepack.engines import ENGINES
@@ -52,7 +53,7 @@ def _blocks(deck: str) -> dict[str, str]:
 def plain_deck(deck: str, plan: dict, total_steps: int) -> str:
     """The plain deck of the protocol a rendered sievepack deck runs, for ``total_steps`` steps in all."""
     b = plan["box"]
-    engine = "lammps" if plan.get("lammps") else "liggghts"
+    engine = plan["engine"]
     top = plan["ins"]["zhi"] + 2 * plan["ins"]["r_max"]
     if plan["ins"]["release"] == "above_bed":
         top += plan["ins"]["zbase_cap"]
@@ -100,8 +101,6 @@ def _solve(run_dir: Path, engine: str, np_ranks: int) -> tuple[float, dict]:
 
 def _specimen(run_dir: Path) -> dict:
     """Bulk measures of a plain run's specimen, by the same analysis as ours."""
-    from postproc.analyze import analyze_spheres
-
     m = analyze_spheres(run_dir / "atoms.dump", json_out=run_dir / "metrics.json", plots=False)
     return _measures(m)
 

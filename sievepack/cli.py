@@ -2,6 +2,10 @@
 
 User errors (bad tables, scenes, failed runs) print one line, ``sievepack: error: ...``,
 and exit with status 2; nothing else is caught, so a bug still shows its traceback.
+
+Each subcommand imports its module when it runs, on purpose: the whole package (numpy, scipy,
+jinja2, matplotlib, the post-processing) takes over a second to import, and `sievepack --help` or
+`sievepack gsd ...` need a fraction of it.
 """
 from __future__ import annotations
 
@@ -9,7 +13,7 @@ import argparse
 import json
 import sys
 
-from sievepack.errors import USER_ERRORS
+from sievepack.errors import USER_ERRORS, SievepackError
 from sievepack.scene import SCHEMA, preset_overrides
 
 DEFAULT_RULE = SCHEMA["gsd"]["rule"][0]
@@ -142,8 +146,6 @@ def _cmd_paper(args) -> int:
 
 
 def raise_error(msg: str):
-    from sievepack.errors import SievepackError
-
     raise SievepackError(msg)
 
 

@@ -15,6 +15,7 @@ from sievepack import __version__
 from gsd.counts import batch_counts, largest_remainder
 from sievepack.batches import NoRoomError, batch_clearance_time, place_batches
 from sievepack.distribution import distribution_context
+from sievepack.engines import ENGINES
 from sievepack.errors import SievepackError
 from sievepack.physics import (G, contact_tables, effective_modulus, head_on_impact, hooke_kn, impact_speed,
                                speed_for_overlap, sphere_mass, time_scales)
@@ -162,13 +163,13 @@ def deck_plan(scene: Scene) -> dict:
     else:
         wall_force = f"{youngs:.10g}*c_rad*v_wdel"
     restitution_table = np.full((k + 1, k + 1), tables.restitution)
-    engine = scene["engine"]["name"]
-    lammps = _lammps_context(scene, tables) if engine == "lammps" else None
+    engine = ENGINES[scene["engine"]["name"]]
+    engine_context = engine.deck_context(scene, tables)
     clearance = batch_clearance_time(thickness, d_max, fall_accel)
     grading = _grading_plan(sizes, n, batch, n_batches, g_tol=scene["gsd"]["tolerance"])
     return {
-        "version": __version__, "name": scene.name, "source": display_path(src), "engine": engine,
-        "periodic": periodic, "lammps": lammps,
+        "version": __version__, "name": scene.name, "source": display_path(src), "engine": engine.name,
+        "periodic": periodic, "engine_context": engine_context, "sc_pair_force": engine.sc_pair_force,
         "box": {"width": box["width"], "depth": box["depth"], "height": height},
         "k": k, "ntypes": k + 1, "n": n, "batch": batch, "n_batches": n_batches, "interval_steps": interval,
         "fall_steps": fall_steps,
@@ -334,32 +335,6 @@ def grading_warning(plan: dict) -> str | None:
             f"{THROUGHPUT_GUESS:.0e} particle-steps/s)")
 
 
-def _lammps_context(scene: Scene, tables) -> dict:
-    """pair_coeff and wall coefficients of the linear law for LAMMPS' granular styles; checks what LAMMPS cannot do.
-
-    LAMMPS multiplies the hooke damping coefficient by m_eff (damping mass_velocity), as LIGGGHTS
-    does gamman, so gamma_n carries over unchanged; its tangential dashpot is x_gamma gamma_n,
-    so x_gamma = gammat/gamman.
-    """
-    src = scene.source
-    if scene["contact"]["model"] != "hooke/stiffness":
-        raise SievepackError(f"{src}: contact.model = {scene['contact']['model']!r} is LIGGGHTS' material-based "
-                             f"Hooke law; with engine.name = 'lammps' use contact.model = 'hooke/stiffness' (the paper's law)")
-    if scene["output"]["vtk"]:
-        raise SievepackError(f"{src}: output.vtk asks for LIGGGHTS' VTK dump, which the LAMMPS wheel lacks; "
-                             f"drop it (paraview.vtk is written for every run of either engine)")
-    k = tables.kn.shape[0] - 1
-
-    def coeffs(i, j):
-        x = tables.gammat[i, j] / tables.gamman[i, j] if tables.gamman[i, j] > 0 else 0.0
-        return {"kn": f"{tables.kn[i, j]:.10g}", "gn": f"{tables.gamman[i, j]:.10g}", "kt": f"{tables.kt[i, j]:.10g}",
-                "xg": f"{x:.10g}", "mu": f"{tables.mu[i, j]:.10g}"}
-
-    pairs = [{"i": i + 1, "j": j + 1, **coeffs(i, j)} for i in range(k) for j in range(i, k)]
-    walls = [{"type": i + 1, **coeffs(i, k)} for i in range(k)]
-    return {"pairs": pairs, "walls": walls}
-
-
 def _grading_plan(sizes: SizeClasses, n: int, batch: int, n_batches: int, g_tol: float) -> dict:
     """Whole-sphere counts per class and per batch, and the grading error at the sieves they allow.
 
@@ -402,11 +377,10 @@ def _dist_context(sizes: SizeClasses, seed: int) -> dict:
                                 fid.get("sup_deviation_pp", 0.0))
 
 
-TEMPLATES = {"liggghts": "deposit.lmp.j2", "lammps": "lammps/deposit.lmp.j2"}
 
 
 def render_deck(plan: dict) -> str:
-    return render(TEMPLATES[plan["engine"]], **plan)
+    return render(ENGINES[plan["engine"]].template, **plan)
 
 
 def batch_files(plan: dict) -> dict[str, str]:
@@ -433,11 +407,11 @@ def batch_files(plan: dict) -> dict[str, str]:
         spheres = [{"type": int(t) + 1, "x": x, "y": y, "z": z} for t, (x, y, z) in zip(types, centres)]
         out[f"batches/batch_{b}.lmp"] = render("common/batch.lmp.j2", b=b, n_batches=len(drawn), spheres=spheres,
                                                classes=dist["classes"], density=plan["density"],
-                                               groups=plan["engine"] == "lammps", above_bed=above_bed)
+                                               groups=ENGINES[plan["engine"]].class_groups, above_bed=above_bed)
     return out
 
 
-RUN_RESULTS = ("atoms.dump", "metrics.json", "log.liggghts", "log.lammps", "manifest.json")
+RUN_RESULTS = ("atoms.dump", "metrics.json", "manifest.json") + tuple(e.log for e in ENGINES.values())
 
 
 def render_scene(scene_path, overrides=None, out=None, force: bool = False) -> Path:

@@ -9,6 +9,7 @@ import os
 import sys
 
 from gsd.table import load_table
+from postproc.analyze import analyze_run
 from sievepack.deck import THROUGHPUT_GUESS, deck_plan, plan_cost
 from sievepack.errors import USER_ERRORS
 from sievepack.gsd_commands import format_convert, gsd_convert, gsd_plot
@@ -45,7 +46,6 @@ def main() -> int:
             print(f"the demo specimen is already there, from the same scene (remove {run_dir} to redo it)")
             metrics = json.loads(metrics_file.read_text())
             if not (run_dir / "report.md").exists():  # a specimen from before reports existed
-                from postproc.analyze import analyze_run
                 metrics = analyze_run(run_dir)
         else:
             plan = deck_plan(load_scene(SCENE))

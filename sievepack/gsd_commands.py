@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gsd.classify import classify, table_grading
 from gsd.convert import check_rule, convert
 from gsd.discrete import Discretisation, discretise, smallest_k
 from gsd.grading import grading_metrics
@@ -146,8 +147,6 @@ __all__ = ["load_table", "gsd_convert", "gsd_sample", "gsd_templates", "gsd_plot
 
 def gsd_classify(table: SieveTable) -> dict:
     """USCS and AASHTO classes of the table's curve (gsd.classify): what the grading decides, and what it cannot."""
-    from gsd.classify import classify, table_grading
-
     return classify(table_grading(table))
 
 

@@ -17,7 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
-from sievepack.errors import SievepackError
+from gsd.table import load_table
+from postproc.dumps import last_frame
+from postproc.logparse import parse_log
+from postproc.metrics import rdf
+from sievepack.errors import USER_ERRORS, SievepackError
+from sievepack.runner import judge
 from sievepack.scene import REPO
 from sievepack.study import (PAPER_RESULTS, _row, load_study, paper_values, point_name, point_result, study_dir,
                              summarise, value_label)
@@ -62,10 +67,6 @@ def _gather(study: dict) -> tuple[list[dict], dict]:
 
 def _why_missing(point: Path) -> str:
     """Why a point has no result: the solver's verdict when it ran (judged again from its log), else not run."""
-    from sievepack.errors import USER_ERRORS
-    from postproc.logparse import parse_log
-    from sievepack.runner import judge
-
     if not (point / "stdout.txt").exists() or not (point / "plan.json").exists():
         return "not run yet"
     summary = parse_log((point / "stdout.txt").read_text())
@@ -91,9 +92,6 @@ def _ours(mean, std, done: int) -> str:
 
 
 def _rdf_curves(study: dict) -> dict:
-    from postproc.dumps import last_frame
-    from postproc.metrics import rdf
-
     curves = {}
     for v in study["values"]:
         for s in study["seeds"]:
@@ -111,9 +109,6 @@ def _rdf_curves(study: dict) -> dict:
 
 
 def _grading_sets(study: dict) -> dict:
-    from gsd.table import load_table
-    from postproc.dumps import last_frame
-
     soils = {}
     for v in study["values"]:
         table, specimens = None, []
@@ -131,7 +126,7 @@ def _grading_sets(study: dict) -> dict:
 
 def build_paper(scale: str = "full", out: Path | None = None) -> Path:
     """Write the combined report; returns the path of report.md."""
-    from postproc.plots import grading_overlay_plot, rdf_overlay_plot, study_plot
+    from postproc.plots import grading_overlay_plot, rdf_overlay_plot, study_plot  # matplotlib, deferred
 
     t0 = time.perf_counter()
     out = Path(out) if out else REPO / "docs" / ("paper" if scale == "full" else "paper-quick")

@@ -16,11 +16,14 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from sievepack import __version__
-from sievepack.deck import deck_files, deck_plan, grading_warning, write_files
+from tqdm import tqdm
+
+from postproc.analyze import analyze_run
+from sievepack.deck import deck_files, deck_plan, grading_warning, resolved_toml, write_files
 from sievepack.engines import ENGINES
 from sievepack.errors import SievepackError
 from postproc.logparse import BATCH_RE, CHECK_RE, LogSummary, parse_log
-from sievepack.scene import REPO, load_scene
+from sievepack.scene import REPO, SCHEMA, load_scene, tomllib
 
 # Keys that change neither the deck's physics nor its outputs: the run's name, and the threshold of a
 # check made before the run (a run made under another impact limit is the same run).
@@ -36,9 +39,6 @@ def made_from(run_dir: Path, scene) -> bool:
     (the count study's N = 5000 point is the batch study's 2 % point); so does one made under another
     insertion.impact_limit (NOT_PHYSICS).
     """
-    from sievepack.deck import resolved_toml
-    from sievepack.scene import SCHEMA, tomllib
-
     done = run_dir / "scene.resolved.toml"
     if not done.exists():
         return False
@@ -126,8 +126,6 @@ def conclude(run_dir: Path, plan: dict, summary: LogSummary, wall: float, analyz
     """
     result = judge(summary, plan, run_dir, wall)
     if analyze:
-        from postproc.analyze import analyze_run
-
         result.update(analyze_run(run_dir, json_out=None, plots=True, base=result))
     (run_dir / "metrics.json").write_text(json.dumps(result, indent=2))
     return result
@@ -136,8 +134,6 @@ def conclude(run_dir: Path, plan: dict, summary: LogSummary, wall: float, analyz
 def _launch(cmd: list[str], run_dir: Path, plan: dict, progress: bool, env: dict) -> LogSummary:
     bar = None
     if progress:
-        from tqdm import tqdm
-
         bar = tqdm(total=plan["n_batches"], desc="batches", unit="batch", leave=False, mininterval=2.0)
     lines = []
     with open(run_dir / "stdout.txt", "w") as sink:
@@ -169,7 +165,7 @@ def judge(s: LogSummary, plan: dict, run_dir: Path, wall: float) -> dict:
     run that ended unstable at max_steps is a result with ``stable`` false and a ``problem``.
     """
     where = f"{run_dir}"
-    solver = "LAMMPS" if plan.get("engine") == "lammps" else "LIGGGHTS"
+    solver = ENGINES[plan["engine"]].title
     if s.errors:
         raise SievepackError(f"{where}: {solver} stopped with {s.errors[0]} (see stdout.txt; partial outputs kept)")
     if s.returncode != 0 or not s.ended:

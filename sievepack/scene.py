@@ -21,6 +21,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
+from sievepack.engines import ENGINES
 from sievepack.errors import SievepackError
 
 REPO = Path(__file__).resolve().parent.parent
@@ -71,7 +72,8 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
         "name": ("base", "str", _name, "run name; the run directory is runs/NAME"),
     },
     "engine": {
-        "name": ("liggghts", "choice:liggghts|lammps", None, "solver: LIGGGHTS 3.8 (Debian) or LAMMPS with GRANULAR (PyPI lammps)"),
+        "name": ("liggghts", "choice:" + "|".join(ENGINES), None,
+                 "solver: " + " or ".join(f"{e.name} ({e.title})" for e in ENGINES.values()) + "; one module each in sievepack/engines/"),
     },
     "box": {
         "width": (1.0, "float", _within(1e-6, 1e3), "footprint along x, m"),

@@ -33,10 +33,15 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
-from sievepack.deck import THROUGHPUT_GUESS, plan_cost
+from postproc.logparse import parse_log
+from sievepack.deck import THROUGHPUT_GUESS, deck_plan, plan_cost, write_deck
+from sievepack.engines import ENGINES
 from sievepack.errors import USER_ERRORS, SievepackError
-from sievepack.scene import REPO, read_toml
+from sievepack.runner import conclude, keep_aside, made_from, prepare_run_dir, run_scene
+from sievepack.scene import REPO, load_scene, read_toml
+from sievepack.templating import render
 
 PAPER_RESULTS = REPO.parent / "shared" / "paper" / "paper-results.json"
 
@@ -102,8 +107,6 @@ def _complete(point_dir: Path) -> dict | None:
 
 def point_result(study: dict, v, s) -> dict | None:
     """The metrics of a finished point of the study, or None (not run, failed, or made from another scene)."""
-    from sievepack.runner import made_from
-    from sievepack.scene import load_scene
 
     point = study_dir(study) / f"{point_name(v)}-s{s}"
     done = _complete(point)
@@ -116,8 +119,6 @@ def run_or_reuse(scene, overrides: list[str], out: Path, np_ranks: int = 1, reus
     A failure is a result too. A finished run made from a different scene (a study or scene file
     edited since) is redone, its directory kept aside.
     """
-    from sievepack.runner import made_from, run_scene
-    from sievepack.scene import load_scene
 
     done = reuse(out)
     if done and made_from(out, load_scene(scene, overrides)):
@@ -152,8 +153,6 @@ def _point_overrides(study: dict, v, s) -> list[str]:
 
 
 def _value_plan(study: dict, v) -> dict:
-    from sievepack.deck import deck_plan
-    from sievepack.scene import load_scene
 
     return deck_plan(load_scene(study["scene"], study["set"] + [f"{study['key']}={_toml(v)}"]))
 
@@ -166,10 +165,6 @@ def emit_slurm(path, scale: str = "full", np_ranks: int = 1) -> Path:
     `sievepack study FILE --collect` then judges and measures them. Finished points are not
     rendered again, and nothing existing is overwritten (a partial point is renamed aside).
     """
-    from sievepack.deck import deck_plan, write_deck
-    from sievepack.engines import ENGINES
-    from sievepack.runner import keep_aside, prepare_run_dir
-    from sievepack.scene import load_scene
 
     study = load_study(path, scale)
     if np_ranks < 1:
@@ -188,7 +183,7 @@ def emit_slurm(path, scale: str = "full", np_ranks: int = 1) -> Path:
             engine = ENGINES[plan["engine"]]
             run_dir = prepare_run_dir(out / point, force=True)
             write_deck(run_dir, scene, plan)
-            solver = "lmp" if engine.name == "lammps" else "liggghts"
+            solver = engine.executable_name
             manifest = {"engine": engine.name, "solver": f"{solver} on the cluster", "np": np_ranks,
                         "command": ["srun", solver, "-in", "in.deposit", "-log", engine.log, "-echo", "none"],
                         "scene_source": scene.source, "scene": scene.values, "seed": s, "host": "slurm"}
@@ -199,43 +194,19 @@ def emit_slurm(path, scale: str = "full", np_ranks: int = 1) -> Path:
         raise SievepackError(f"{out}: every point of {study['name']} is complete already; nothing to submit")
     (out / "points.txt").write_text("\n".join(lines) + "\n")
     limit = int(3 * longest / np_ranks + 600)  # three times the estimate, plus ten minutes
-    script = SBATCH.format(name=study["name"], scale=scale, n=len(lines), np=np_ranks,
-                           time=f"{limit // 3600:02d}:{limit % 3600 // 60:02d}:00", source=study["source"])
+    solvers = ", ".join(f"{e.title} as `{e.executable_name}`" for e in ENGINES.values())
+    script = render("slurm/array.sh.j2", name=study["name"], scale=scale, n=len(lines), np=np_ranks,
+                    time=f"{limit // 3600:02d}:{limit % 3600 // 60:02d}:00", source=study["source"], solvers=solvers)
     target = out / "study.sbatch"
     keep_aside(target)
     target.write_text(script)
     return target
 
 
-SBATCH = """#!/bin/bash
-# sievepack study {name} ({scale} scale): {n} points, one Slurm array task each.
-# Each task runs one rendered deck (its directory is named in points.txt) with srun, as
-# `sievepack run` would. Submit from this directory, then gather the results:
-#     cd runs/<study dir> && sbatch study.sbatch
-#     sievepack study {source} --scale {scale} --collect
-# Solvers: LIGGGHTS as `liggghts`, LAMMPS as `lmp` on the compute nodes' PATH (module load ...).
-#SBATCH --job-name=sievepack-{name}
-#SBATCH --array=1-{n}
-#SBATCH --ntasks={np}
-#SBATCH --time={time}
-#SBATCH --output=slurm-%A_%a.out
-set -euo pipefail
-cd "${{SLURM_SUBMIT_DIR:-.}}"
-read -r point solver log < <(sed -n "${{SLURM_ARRAY_TASK_ID}}p" points.txt)
-cd "$point"
-start=$(date +%s.%N)
-status=0
-srun "$solver" -in in.deposit -log "$log" -echo none > stdout.txt 2>&1 || status=$?
-echo "$start $(date +%s.%N) $status" > cluster-run.txt
-exit "$status"
-"""
 
 
 def collect(path, scale: str = "full") -> dict:
     """Judge and measure the points a cluster ran (cluster-run.txt present), then write the study report."""
-    from sievepack.errors import USER_ERRORS as _errors
-    from postproc.logparse import parse_log
-    from sievepack.runner import conclude
 
     study = load_study(path, scale)
     out = study_dir(study)
@@ -254,7 +225,7 @@ def collect(path, scale: str = "full") -> dict:
                     m = conclude(point_dir, plan, summary, float(end) - float(start))
                 except (ValueError, FileNotFoundError) as exc:
                     m = {"stable": False, "failed": f"{point_dir}: cannot read the cluster's outputs ({exc})"}
-                except _errors as exc:
+                except USER_ERRORS as exc:
                     m = {"stable": False, "failed": str(exc)}
             elif m is None:
                 m = {"stable": False, "failed": f"{point_dir}: not run yet (no cluster-run.txt)"}
@@ -305,7 +276,6 @@ def run_study(path, scale: str = "full", jobs: int = 1, progress: bool = True) -
     rows = []
     bar = None
     if progress:
-        from tqdm import tqdm
         bar = tqdm(total=len(points), unit="run", desc=study["name"])
     with ThreadPoolExecutor(max_workers=jobs) as pool:
         for fut in as_completed([pool.submit(one, v, s) for v, s in points]):

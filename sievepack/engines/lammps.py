@@ -1,0 +1,72 @@
+"""LAMMPS from PyPI (`pip install 'lammps[mpi]'`, in sievepack's venv): its `lmp` and the MPICH
+`mpirun` it brings sit in the venv's bin/, its MPI library (libmpi.so.12) in the venv's lib/,
+which must be on LD_LIBRARY_PATH. Deck: templates/lammps/deposit.lmp.j2 (GRANULAR package)."""
+from __future__ import annotations
+
+import os
+import shutil
+from importlib.metadata import PackageNotFoundError, version
+
+from sievepack.engines import base
+from sievepack.engines.base import Engine
+from sievepack.errors import SievepackError
+
+
+class Lammps(Engine):
+    name = "lammps"
+    title = "LAMMPS"
+    log = "log.lammps"
+    executable_name = "lmp"
+    template = "lammps/deposit.lmp.j2"
+    sc_pair_force = "pair_style"
+    class_groups = True  # a LAMMPS wall has one stiffness, and the linear law's kn = E r differs per class
+
+    def executable(self) -> str:
+        exe = base.VENV_BIN / "lmp"
+        if exe.exists():
+            return str(exe)
+        found = shutil.which("lmp")
+        if not found:
+            raise SievepackError("LAMMPS' 'lmp' is not installed; run `make setup` (PyPI package lammps[mpi])")
+        return found
+
+    def env(self) -> dict:
+        env = dict(os.environ)
+        if (base.VENV_LIB / "libmpi.so.12").exists():
+            env["LD_LIBRARY_PATH"] = os.pathsep.join(p for p in (str(base.VENV_LIB), env.get("LD_LIBRARY_PATH")) if p)
+        return env
+
+    def mpirun(self) -> list[str]:
+        mpirun = base.VENV_BIN / "mpirun"  # the wheel's lmp is linked to the MPICH it brings
+        return [str(mpirun) if mpirun.exists() else "mpirun"]
+
+    def version(self) -> str:
+        try:
+            return f"LAMMPS {version('lammps')} (PyPI lammps)"
+        except PackageNotFoundError:
+            return "LAMMPS (unknown version)"
+
+    def deck_context(self, scene, tables) -> dict:
+        """pair_coeff and wall coefficients of the linear law for LAMMPS' granular styles; checks what LAMMPS cannot do.
+
+        LAMMPS multiplies the hooke damping coefficient by m_eff (damping mass_velocity), as LIGGGHTS
+        does gamman, so gamma_n carries over unchanged; its tangential dashpot is x_gamma gamma_n,
+        so x_gamma = gammat/gamman.
+        """
+        src = scene.source
+        if scene["contact"]["model"] != "hooke/stiffness":
+            raise SievepackError(f"{src}: contact.model = {scene['contact']['model']!r} is LIGGGHTS' material-based "
+                                 f"Hooke law; with engine.name = 'lammps' use contact.model = 'hooke/stiffness' (the paper's law)")
+        if scene["output"]["vtk"]:
+            raise SievepackError(f"{src}: output.vtk asks for LIGGGHTS' VTK dump, which the LAMMPS wheel lacks; "
+                                 f"drop it (paraview.vtk is written for every run of either engine)")
+        k = tables.kn.shape[0] - 1
+
+        def coeffs(i, j):
+            x = tables.gammat[i, j] / tables.gamman[i, j] if tables.gamman[i, j] > 0 else 0.0
+            return {"kn": f"{tables.kn[i, j]:.10g}", "gn": f"{tables.gamman[i, j]:.10g}", "kt": f"{tables.kt[i, j]:.10g}",
+                    "xg": f"{x:.10g}", "mu": f"{tables.mu[i, j]:.10g}"}
+
+        pairs = [{"i": i + 1, "j": j + 1, **coeffs(i, j)} for i in range(k) for j in range(i, k)]
+        walls = [{"type": i + 1, **coeffs(i, k)} for i in range(k)]
+        return {"pairs": pairs, "walls": walls}

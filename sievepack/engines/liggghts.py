@@ -1,0 +1,42 @@
+"""LIGGGHTS 3.8 from Debian (`liggghts` on PATH); --np uses the system's mpirun (OpenMPI, which
+needs --allow-run-as-root as root). Deck: templates/deposit.lmp.j2."""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+
+from sievepack.engines.base import Engine
+from sievepack.errors import SievepackError
+
+
+class Liggghts(Engine):
+    name = "liggghts"
+    title = "LIGGGHTS"
+    log = "log.liggghts"
+    executable_name = "liggghts"
+    template = "deposit.lmp.j2"
+
+    def executable(self) -> str:
+        exe = shutil.which("liggghts")
+        if not exe:
+            raise SievepackError("'liggghts' is not on PATH; install it with `make setup` (Debian package liggghts)")
+        return exe
+
+    def mpirun(self) -> list[str]:
+        if hasattr(os, "geteuid") and os.geteuid() == 0:
+            return ["mpirun", "--allow-run-as-root"]  # OpenMPI refuses root without it
+        return ["mpirun"]
+
+    def version(self) -> str:
+        exe = shutil.which("liggghts")
+        if not exe:
+            return "missing"
+        try:
+            out = subprocess.run(["dpkg-query", "-W", "-f=${Version}", "liggghts"], capture_output=True, text=True,
+                                 timeout=10)
+            if out.returncode == 0 and out.stdout:
+                return f"LIGGGHTS {out.stdout.strip()} (Debian)"
+        except (OSError, subprocess.SubprocessError):
+            pass
+        return exe
