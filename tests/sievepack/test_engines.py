@@ -144,3 +144,19 @@ def test_local_damping_makes_the_first_batch_fall_at_0_8_g(tmp_path, engine, dam
     mass = plan["density"] * 4 / 3 * np.pi * plan["sizes"]["radii"][0] ** 3
     free_fall = atoms * 0.5 * mass * (9.81 * t) ** 2
     assert atoms == plan["batch"] and ke / free_fall == pytest.approx(accel ** 2, rel=0.01)
+
+
+def test_every_engine_is_one_module_with_a_template_on_the_shared_base():
+    # what makes "a third engine is its module and its template" true: the scene's choices, the
+    # template and the run-result names all come from the engine classes
+    from sievepack.deck import RUN_RESULTS
+    from sievepack.engines import ENGINES
+    from sievepack.scene import SCHEMA
+    from sievepack.templating import TEMPLATE_DIR
+
+    assert SCHEMA["engine"]["name"][1] == "choice:" + "|".join(ENGINES)
+    for name, engine in ENGINES.items():
+        assert engine.name == name and engine.log in RUN_RESULTS and engine.executable_name
+        assert engine.__module__ == f"sievepack.engines.{name}"
+        text = (TEMPLATE_DIR / engine.template).read_text()
+        assert text.startswith('{% extends "common/base.lmp.j2" %}')
