@@ -148,7 +148,7 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
             if all(r[metric + "_mean"] is None for r in summary):
                 continue
             png = study_plot(out / f"{study['name']}-{metric}.png", study["key"], metric, summary, paper.get(metric),
-                             log_x=numeric and name == "count")
+                             log_x=numeric and study["log_x"])
             lines += [f"![{metric} against {study['key']}]({png.name})", ""]
         lines += ["| value | " + " | ".join(study["metrics"]) + " | stable |",
                   "|---" * (len(study["metrics"]) + 2) + "|"]
@@ -161,14 +161,13 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
                     comparison.append((study["name"], metric, r["value"], r[metric + "_paper"], r[metric + "_mean"],
                                        r[metric + "_std"], r[metric + "_diff"],
                                        study["definitions"].get(metric, "README, Metrics"), r["stable"]))
-        if name == "count" and book["done"]:
-            png = rdf_overlay_plot(out / "study-count-rdf.png", _rdf_curves(study))
-            lines += ["", f"![g(r) per N]({png.name})", "",
-                      "The paper (Fig. 8) finds the split second peak at sqrt(3) d and 2 d and no clear difference "
-                      "between N = 1000 and 20000."]
-        if name == "gsd" and book["done"]:
-            png = grading_overlay_plot(out / "study-gsd-grading.png", _grading_sets(study))
-            lines += ["", f"![grading, target against specimens]({png.name})"]
+        if study["overlay"] and book["done"]:
+            if study["overlay"] == "rdf":
+                png = rdf_overlay_plot(out / f"{study['name']}-rdf.png", _rdf_curves(study))
+            else:
+                png = grading_overlay_plot(out / f"{study['name']}-grading.png", _grading_sets(study))
+            lines += ["", f"![{study['overlay']} over every value of {study['key']}]({png.name})"]
+            lines += ["", study["overlay_note"]] if study["overlay_note"] else []
         failed = [r for r in rows if not r["stable"]]
         if failed:
             lines += ["", "Points without a result:", ""] + [f"- {r['value']} seed {r['seed']}: {r['failed']}"

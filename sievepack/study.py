@@ -17,6 +17,9 @@ Study file (TOML)::
     set = []                             # extra --set overrides for every point
     metrics = ["porosity_paper", "coordination_mean"]
     paper = { porosity_paper = "porosity_vs_batch_percent_N5000" }   # keys of paper-results.json
+    log_x = false                        # the combined report plots the swept key on a log axis
+    overlay = ""                         # and draws one figure over all values: "rdf" or "grading"
+    overlay_note = ""                    # text under that figure
 
     [quick]                              # what --scale quick changes
     values = [2, 20]
@@ -46,6 +49,9 @@ from sievepack.templating import render
 PAPER_RESULTS = REPO.parent / "shared" / "paper" / "paper-results.json"
 
 
+OVERLAYS = ("", "rdf", "grading")
+
+
 def load_study(path: str | Path, scale: str = "full") -> dict:
     path = Path(path)
     raw = read_toml(path, "study")
@@ -57,10 +63,14 @@ def load_study(path: str | Path, scale: str = "full") -> dict:
             raise SievepackError(f"{path}: study.{key} is required")
     if scale not in ("full", "quick"):
         raise SievepackError(f"--scale must be full or quick, got {scale!r}")
+    if st.get("overlay", "") not in OVERLAYS:
+        raise SievepackError(f"{path}: study.overlay = {st['overlay']!r}: must be one of {', '.join(map(repr, OVERLAYS))}")
     study = {"name": st["name"], "key": st["key"], "values": list(st["values"]), "seeds": list(st.get("seeds", [1, 2, 3])),
              "set": list(st.get("set", [])), "metrics": list(st.get("metrics", ["porosity_paper", "coordination_mean"])),
              "paper": dict(st.get("paper", {})), "definitions": dict(st.get("definitions", {})),
              "discussion": str(st.get("discussion", "")).strip(), "scale": scale,
+             "log_x": bool(st.get("log_x", False)), "overlay": str(st.get("overlay", "")),
+             "overlay_note": str(st.get("overlay_note", "")).strip(),
              "source": str(path)}
     study["scene"] = str((path.parent / st["scene"]).resolve()) if st.get("scene") else None
     if scale == "quick":
