@@ -136,7 +136,7 @@ def run_plots(out_dir: str | Path, metrics: dict, arrays: dict, history, plan, f
         ok = (h[:, 4] > 0) & (h[:, 5] > 0) & (h[:, 5] < 1e29)
         a1.semilogy(h[ok, 0], h[ok, 5], "k-", lw=0.8)
         if plan is not None:
-            a1.axhline(plan["threshold"], color="C3", ls="--", lw=0.8, label=f"threshold {plan['threshold']}")
+            a1.axhline(plan["stability_threshold"], color="C3", ls="--", lw=0.8, label=f"threshold {plan['stability_threshold']}")
             a1.legend(fontsize=8)
         a1.set_ylabel("S_c")
         live = h[:, 3] > 0

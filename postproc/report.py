@@ -193,7 +193,7 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
                   "|---|---|---|---|---|---|---|---|---|---|---|"]
         for name, p in phases.items():
             steps, builds = p.get("steps") or 0, p.get("neighbor_builds")
-            lines.append(f"| {name} | `phases.{name}` | {fmt(p.get('wall_s'))} | {steps} | {p.get('runs')} | "
+            lines.append(f"| {name} | `phases.{name}.wall_s` | {fmt(p.get('wall_s'))} | {steps} | {p.get('runs')} | "
                          f"{fmt(1e3 * p['wall_s'] / steps) if steps else '-'} | {fmt(builds)} | "
                          f"{fmt(steps / builds) if builds else '-'} | {fmt(p.get('dangerous_builds'))} | "
                          f"{fmt(p.get('pair_s'))} | {fmt(p.get('neigh_s'))} |")

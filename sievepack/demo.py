@@ -10,7 +10,7 @@ import sys
 
 from gsd.table import load_table
 from postproc.analyze import analyze_run
-from sievepack.deck import THROUGHPUT_GUESS, deck_plan, plan_cost
+from sievepack.plan import THROUGHPUT_GUESS, deck_plan, plan_cost
 from sievepack.errors import USER_ERRORS
 from sievepack.gsd_commands import format_convert, gsd_convert, gsd_plot
 from sievepack.runner import made_from, run_scene

@@ -17,7 +17,7 @@ import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from sievepack.deck import deck_plan
+from sievepack.plan import deck_plan
 from sievepack.errors import USER_ERRORS
 from sievepack.scene import REPO, load_scene, read_toml
 from sievepack.study import run_or_reuse

@@ -19,9 +19,10 @@ from sievepack import __version__
 from tqdm import tqdm
 
 from postproc.analyze import analyze_run
-from sievepack.deck import deck_files, deck_plan, grading_warning, resolved_toml, write_files
+from sievepack.deck import deck_files, resolved_toml, write_files
 from sievepack.engines import ENGINES
 from sievepack.errors import SievepackError
+from sievepack.plan import deck_plan, grading_warning
 from postproc.logparse import BATCH_RE, CHECK_RE, LogSummary, parse_log
 from sievepack.scene import REPO, SCHEMA, load_scene, tomllib
 
@@ -186,12 +187,12 @@ def judge(s: LogSummary, plan: dict, run_dir: Path, wall: float) -> dict:
         "run_dir": str(run_dir), "n_particles": s.final_atoms, "n_requested": plan["n"], "steps": s.final_step,
         "wall_s": wall, "stable": bool(s.stable), "stability_ratio": s.final_sc,
         "stability_ratio_at_stop": s.checks[-1][1] if s.checks else None,
-        "stability_threshold": plan["threshold"], "stability_definition": plan["sc_definition"],
+        "stability_threshold": plan["stability_threshold"], "stability_definition": plan["sc_definition"],
         "dt": plan["dt"], "dt_critical": plan["time_scales"]["critical_s"], "time_scales": plan["time_scales"],
         "timestep_warnings": s.timestep_warnings, "batches": s.batches_done, "phases": s.phases,
         "particle_steps_per_s": (s.final_atoms or 0) * (s.final_step or 0) / wall if wall > 0 else None,
     }
     if not s.stable:
         result["problem"] = (f"not stable after {plan['max_steps']} steps (S_c = {s.final_sc:.3g} > "
-                             f"{plan['threshold']}); raise stop.max_steps or loosen stop.stability_ratio")
+                             f"{plan['stability_threshold']}); raise stop.max_steps or loosen stop.stability_ratio")
     return result

@@ -39,9 +39,10 @@ import numpy as np
 from tqdm import tqdm
 
 from postproc.logparse import parse_log
-from sievepack.deck import THROUGHPUT_GUESS, deck_plan, plan_cost, write_deck
+from sievepack.deck import write_deck
 from sievepack.engines import ENGINES
 from sievepack.errors import USER_ERRORS, SievepackError
+from sievepack.plan import THROUGHPUT_GUESS, deck_plan, plan_cost
 from sievepack.runner import conclude, keep_aside, made_from, prepare_run_dir, run_scene
 from sievepack.scene import REPO, load_scene, read_toml
 from sievepack.templating import render

@@ -26,7 +26,19 @@ def _comment(value) -> str:
     return " ".join(str(value).replace('"', "'").split()).rstrip("&").rstrip()
 
 
+def _numbers(values) -> str:
+    """A row of numbers as a deck writes them: 10 significant digits, space-separated."""
+    return " ".join(f"{v:.10g}" for v in values)
+
+
+def _matrix(rows) -> str:
+    """A per-type-pair matrix, one row per line ('&' continues a LIGGGHTS command)."""
+    return " &\n    ".join(_numbers(row) for row in rows)
+
+
 _env.filters["comment"] = _comment
+_env.filters["numbers"] = _numbers
+_env.filters["matrix"] = _matrix
 
 
 def render(template: str, **context) -> str:

@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sievepack.deck import deck_plan, render_deck, render_scene
+from sievepack.deck import render_deck, render_scene
+from sievepack.plan import deck_plan
 from sievepack.errors import SievepackError
 from sievepack.scene import REPO, load_scene
 

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from postproc.dumps import last_frame, read_contacts
-from sievepack.deck import deck_plan, render_scene
+from sievepack.deck import render_scene
+from sievepack.plan import deck_plan
 from sievepack.errors import SievepackError
 from sievepack.runner import run_scene
 from sievepack.scene import REPO, load_scene

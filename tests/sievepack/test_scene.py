@@ -106,7 +106,8 @@ def test_a_name_with_a_trailing_newline_is_refused(tmp_path):
 
 
 def test_a_scene_path_cannot_turn_the_deck_into_a_comment(tmp_path):
-    from sievepack.deck import deck_plan, render_deck
+    from sievepack.deck import render_deck
+    from sievepack.plan import deck_plan
 
     odd = tmp_path / 'x"""y&.toml'
     odd.write_text((REPO / "scenes" / "small.toml").read_text())
