@@ -230,8 +230,12 @@ def _read_json(path: Path) -> dict:
     return out
 
 
-def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None) -> dict:
-    """Metrics of a finished run directory; writes metrics.json (merged with ``base``) and plots/."""
+def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None, trades: dict | None = None) -> dict:
+    """Metrics of a finished run directory; writes metrics.json (merged with ``base``) and plots/.
+
+    ``trades``: what the accuracy study measured of the scene's trades (docs/accuracy-trades.json),
+    quoted by the report; it is not a metric of this run and stays out of metrics.json.
+    """
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise PostprocError(f"{run_dir}: not a run directory")
@@ -271,15 +275,15 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None) ->
         figures = run_plots(run_dir / "plots", result, arrays, history, plan, atoms, footprint, 0.0)
         result["plots"] = [str(p) for p in figures.values()]
         result["report"] = str(run_dir / "report.md")
-        _write_report(run_dir / "report.md", result, plan, manifest, figures, run_dir / "paraview.vtk")
+        _write_report(run_dir / "report.md", result, plan, manifest, figures, run_dir / "paraview.vtk", trades)
     out.write_text(json.dumps(result, indent=2))
     return result
 
 
-def _write_report(path: Path, metrics: dict, plan, manifest, figures: dict, vtk: Path) -> None:
+def _write_report(path: Path, metrics: dict, plan, manifest, figures: dict, vtk: Path, trades=None) -> None:
     rel = {k: str(Path(p).relative_to(path.parent)) for k, p in figures.items()}
     rel["vtk"] = str(vtk.relative_to(path.parent))
-    path.write_text(report_markdown(metrics, plan, manifest, rel))
+    path.write_text(report_markdown(metrics, plan, manifest, rel, trades))
 
 
 def _is_dump(path: Path) -> bool:

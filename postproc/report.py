@@ -112,30 +112,49 @@ def loose_classes(metrics: dict) -> str | None:
 PAPER_YOUNGS = 15e6  # Table 1
 
 
-def trades(scene: dict) -> list[str]:
+def _measured(effect: dict | None, source: str) -> str:
+    """One trade's effect on the specimen as the accuracy study measured it, or why there is none."""
+    if not effect:
+        return "its effect on the packing is not yet measured (make study-accuracy)"
+    parts = []
+    for key, label, digits in (("porosity_bulk", "core porosity", 3), ("order.solid_fraction_core", "solid-like "
+                               "fraction", 3), ("coordination_mean", "coordination", 2)):
+        e = effect.get(key)
+        if e:
+            spread = max(x for x in (e["spread_default"], e["spread_point"], 0.0) if x is not None)
+            parts.append(f"{label} {e['difference']:+.{digits}f} (seed spread {spread:.{digits}f})")
+    ratio = effect.get("time_ratio")
+    return (f"measured against `{effect['set']}` ({effect['seeds']} seeds, {source}): " + ", ".join(parts)
+            + (f", for {ratio:.2f}x its wall time" if ratio else ""))
+
+
+def trades(scene: dict, measured: dict | None = None) -> list[str]:
     """What the scene changes from the paper's material and protocol, each with what it does to time and,
-    where measured, to the specimen (README, Impact check and The demo)."""
+    where the accuracy study measured it (``measured``: docs/accuracy-trades.json), to the specimen."""
     out = []
+    effects = (measured or {}).get("trades", {})
+    source = f"{(measured or {}).get('specimen', 'the graded specimen')}, docs/accuracy.md"
     g, mat, ins, box = (scene.get(k, {}) for k in ("gsd", "material", "insertion", "box"))
     scale = g.get("scale") or 1.0
     if scale != 1.0:
         out.append(f"sizes x{scale:g} (`gsd.scale`): the time step grows as the size and a fall's duration as its "
                    f"square root, so about {scale ** 0.5:.1f}x fewer steps than the real sizes. Under the linear law "
                    "overlaps at a given speed and the packing's geometry do not depend on size; gravity's share of "
-                   "the contact force does (not yet measured, issue 18)")
+                   "the contact force does: " + _measured(effects.get("gsd.scale"), source))
     youngs = (mat.get("youngs_modulus") or PAPER_YOUNGS) * (mat.get("stiffness_scale") or 1.0)
     if abs(youngs / PAPER_YOUNGS - 1.0) > 1e-9:
         f = youngs / PAPER_YOUNGS
         out.append(f"E = {youngs:.3g} Pa, {f:.3g}x the paper's 15 MPa: {f ** 0.5:.2f}x "
-                   f"{'more' if f > 1 else 'fewer'} steps (the time step goes as 1/sqrt(E)); its effect on the "
-                   "packing is not yet measured (issue 18)")
+                   f"{'more' if f > 1 else 'fewer'} steps (the time step goes as 1/sqrt(E)); stiffer still: "
+                   + _measured(effects.get("stiffness"), source))
     if ins.get("release") == "above_bed":
         out.append("released on the bed (`insertion.release = above_bed`), not from the paper's fixed height: on "
                    "the base scene 25 % less wall time at the same steps, core porosity +0.023 and solid-like "
-                   "fraction 5.3 % -> 0.2 % against the fixed 4 m release (README, Impact check)")
+                   "fraction 5.3 % -> 0.2 % against the fixed 4 m release (one seed each, README, Impact check)")
     if box.get("sides") == "periodic":
         out.append("periodic sides, where the paper has frictionless walls: no wall layers, so the whole footprint "
-                   "is bulk; fewer spheres for the same core box")
+                   "is bulk, and a walled box must be 4 d_max wide where a periodic cell may be 2, so the same depth "
+                   "takes 4x the spheres at 2 d_max; walls: " + _measured(effects.get("sides"), source))
     return out
 
 
@@ -166,8 +185,10 @@ def _get(d: dict, path: str):
     return d
 
 
-def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pictures: dict) -> str:
-    """The report's Markdown; ``pictures`` maps a name (section, plan, rdf, ...) to a path relative to it."""
+def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pictures: dict,
+                    measured_trades: dict | None = None) -> str:
+    """The report's Markdown; ``pictures`` maps a name (section, plan, rdf, ...) to a path relative to it;
+    ``measured_trades`` is docs/accuracy-trades.json, when the accuracy study has written it."""
     name = (plan or {}).get("name") or metrics.get("source") or "specimen"
     lines = [f"# Run report: {name}", ""]
     warns = warnings_for(metrics, plan)
@@ -361,7 +382,7 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
         lines += ["", f"ParaView: open `{pictures['vtk']}` (spheres and contact network; see README, Viewing)."]
 
     if manifest and manifest.get("scene"):
-        traded = trades(manifest["scene"])
+        traded = trades(manifest["scene"], measured_trades)
         if traded:
             lines += ["", "## What this scene trades", ""] + [f"- {t}" for t in traded]
         lines += ["", "## Scene", "", "| key | value |", "|---|---|"]

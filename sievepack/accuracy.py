@@ -151,8 +151,35 @@ def _cell(r: dict, k: str) -> str:
     return f"{_fmt(r[k], digits)}{spread}{err}"
 
 
+# The demo's trades, measured on the graded specimen: the point that undoes each, against the default.
+TRADE_POINTS = {"gsd.scale": "scale10", "stiffness": "E4.5e8", "sides": "walls"}
+
+
+def trade_effects(summary: list[dict], specimen: str = "graded") -> dict:
+    """For each trade the default makes, what undoing it changes: the default's mean minus the point's
+    (per bulk metric, with both seed spreads) and the default's wall time over the point's."""
+    rows = {r["point"]: r for r in summary if r["specimen"] == specimen}
+    default = rows.get("default")
+    out = {}
+    for trade, point in TRADE_POINTS.items():
+        r = rows.get(point)
+        if not default or not r or not r["seeds_done"] or not default["seeds_done"]:
+            continue
+        effect = {"point": point, "set": r["set"], "seeds": min(r["seeds_done"], default["seeds_done"]),
+                  "time_ratio": default["wall_s"] / r["wall_s"] if r["wall_s"] else None}
+        for k in ("porosity_bulk", "order.solid_fraction_core", "coordination_mean"):
+            if default[k] is not None and r[k] is not None:
+                effect[k] = {"difference": default[k] - r[k], "spread_default": default[k + "_spread"],
+                             "spread_point": r[k + "_spread"]}
+        out[trade] = effect
+    return out
+
+
 def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | None, jobs: int = 1) -> list[Path]:
     docs.mkdir(parents=True, exist_ok=True)
+    (docs / "accuracy-trades.json").write_text(json.dumps(
+        {"source": "docs/accuracy.md (make study-accuracy)", "specimen": study["specimens"]["graded"]["title"],
+         "scale": study["scale"], "trades": trade_effects(summary)}, indent=2))
     with open(docs / "accuracy.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(summary[0].keys()))
         w.writeheader()
@@ -214,7 +241,8 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
                                  f"{_fmt(r.get('grading_max_deviation_pp'), '.1f')} |")
         lines.append("")
     (docs / "accuracy.md").write_text("\n".join(lines) + "\n")
-    return [docs / "accuracy.md", docs / "accuracy.csv"] + _pareto_plots(study, summary, docs)
+    return [docs / "accuracy.md", docs / "accuracy.csv", docs / "accuracy-trades.json"] + \
+        _pareto_plots(study, summary, docs)
 
 
 def _pareto_plots(study: dict, summary: list[dict], docs: Path) -> list[Path]:

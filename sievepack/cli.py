@@ -97,6 +97,7 @@ def _cmd_run(args) -> int:
 
 def _cmd_analyze(args) -> int:
     from postproc.analyze import analyze_run, analyze_spheres
+    from sievepack.trades import measured_trades
 
     if args.spheres:
         metrics = analyze_spheres(args.spheres, args.box, json_out=args.json, plots=not args.no_plots,
@@ -106,7 +107,7 @@ def _cmd_analyze(args) -> int:
             raise_error("give a RUN_DIR, or --spheres FILE (a sphere CSV with --box, or a custom dump)")
         if args.contacts or args.box:
             raise_error("--box and --contacts go with --spheres; a run directory has its own")
-        metrics = analyze_run(args.run_dir, json_out=args.json, plots=not args.no_plots)
+        metrics = analyze_run(args.run_dir, json_out=args.json, plots=not args.no_plots, trades=measured_trades())
     print(json.dumps({k: metrics[k] for k in ("n_particles", "porosity_bulk", "porosity_paper", "porosity_core",
                                                "coordination_mean", "stability_ratio", "report", "vtk") if k in metrics}, indent=2))
     return 0

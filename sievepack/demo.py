@@ -15,6 +15,7 @@ from sievepack.errors import USER_ERRORS
 from sievepack.gsd_commands import format_convert, gsd_convert, gsd_plot
 from sievepack.runner import made_from, run_scene
 from sievepack.scene import REPO, load_scene
+from sievepack.trades import measured_trades
 
 TABLE = REPO / "data" / "table2.csv"
 SCENE = REPO / "scenes" / "table2-demo.toml"
@@ -46,7 +47,7 @@ def main() -> int:
             print(f"the demo specimen is already there, from the same scene (remove {run_dir} to redo it)")
             metrics = json.loads(metrics_file.read_text())
             if not (run_dir / "report.md").exists():  # a specimen from before reports existed
-                metrics = analyze_run(run_dir)
+                metrics = analyze_run(run_dir, trades=measured_trades())
         else:
             plan = deck_plan(load_scene(SCENE))
             print(f"depositing {plan['n']} spheres: about {plan_cost(plan) / THROUGHPUT_GUESS / 60:.0f} min of solver "

@@ -25,6 +25,7 @@ from sievepack.errors import SievepackError
 from sievepack.plan import deck_plan, grading_warning
 from postproc.logparse import BATCH_RE, CHECK_RE, LogSummary, parse_log
 from sievepack.scene import REPO, SCHEMA, load_scene, tomllib
+from sievepack.trades import measured_trades
 
 # Keys that change neither the deck's physics nor its outputs: the run's name, and the threshold of a
 # check made before the run (a run made under another impact limit is the same run).
@@ -127,7 +128,7 @@ def conclude(run_dir: Path, plan: dict, summary: LogSummary, wall: float, analyz
     """
     result = judge(summary, plan, run_dir, wall)
     if analyze:
-        result.update(analyze_run(run_dir, json_out=None, plots=True, base=result))
+        result.update(analyze_run(run_dir, json_out=None, plots=True, base=result, trades=measured_trades()))
     (run_dir / "metrics.json").write_text(json.dumps(result, indent=2))
     return result
 

@@ -112,3 +112,17 @@ def test_a_scene_that_departs_from_the_paper_says_what_it_trades():
     for phrase in ("sizes x20", "4.5x fewer steps", "8.67x the paper's 15 MPa: 2.94x more steps",
                    "core porosity +0.023", "periodic sides"):
         assert phrase in text
+
+
+def test_a_trade_quotes_what_the_accuracy_study_measured_of_it():
+    from postproc.report import trades
+
+    scene = {"gsd": {"scale": 20.0}, "material": {"youngs_modulus": 1.5e8}, "box": {"sides": "periodic"}}
+    assert all("not yet measured" in t for t in trades(scene) if not t.startswith("periodic")) and trades(scene)
+    measured = {"specimen": "Table 2 x20", "trades": {"gsd.scale": {
+        "point": "scale10", "set": "gsd.scale=10", "seeds": 3, "time_ratio": 0.7,
+        "porosity_bulk": {"difference": 0.004, "spread_default": 0.002, "spread_point": 0.003}}}}
+    text = " | ".join(trades(scene, measured))
+    assert "against `gsd.scale=10` (3 seeds, Table 2 x20, docs/accuracy.md): core porosity +0.004 (seed spread " \
+           "0.003), for 0.70x its wall time" in text
+    assert "stiffer still: its effect on the packing is not yet measured" in text
