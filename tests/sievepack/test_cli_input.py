@@ -91,3 +91,11 @@ def test_a_box_the_spheres_do_not_fill_is_refused(tmp_path, capsys):
     code, err = run_cli(["analyze", "--spheres", csv, "--box", 0, 1000, 0, 1000, 0, "--no-plots"], capsys)
     assert code == 2 and "span 220 m along x, under 0.5 of the box's 1000 m" in err
     assert not (tmp_path / "mm.metrics.json").exists()
+
+
+@pytest.mark.parametrize("command", ["render", "run"])
+def test_an_unknown_preset_names_the_choices_and_writes_nothing(tmp_path, capsys, command):
+    out = tmp_path / "d"
+    code, err = run_cli([command, SMALL_SCENE, "--preset", "turbo", "-o" if command == "render" else "--out", out], capsys)
+    assert code == 2 and "--preset turbo: no such preset (one of: fast, paper)" in err
+    assert len(err.strip().splitlines()) == 1 and not out.exists()
