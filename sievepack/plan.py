@@ -175,7 +175,7 @@ class Insertion:
 
 
 def insertion_plan(scene: Scene, sizes: SizeClasses, bed: Bed, contact: Contact, step: TimeStep) -> Insertion:
-    src, mat, ins = scene.source, scene["material"], scene["insertion"]
+    src, ins = scene.source, scene["insertion"]
     dt = step.dt
     interval = ins["interval_steps"] if ins["interval_s"] is None else max(1, int(round(ins["interval_s"] / dt)))
     batch = max(1, int(round(bed.n * ins["batch_percent"] / 100.0)))
