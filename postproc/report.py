@@ -196,7 +196,23 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
         lines += ["> **Warnings**", ">"] + [f"> - {w}" for w in warns] + [""]
     else:
         lines += ["> No warnings: stable, every sphere inserted, few rattlers, a bed deep enough to measure.", ""]
+    for section in (_run_section(metrics, manifest),
+                    _impact_section(metrics),
+                    _stability_section(metrics, pictures),
+                    _porosity_section(metrics, pictures),
+                    _contacts_section(metrics, pictures),
+                    _order_section(metrics),
+                    _rdf_section(metrics, pictures),
+                    _grading_section(metrics, pictures),
+                    _pictures_section(pictures),
+                    _scene_section(manifest, measured_trades)):
+        lines += section
+    return "\n".join(lines) + "\n"
 
+
+def _run_section(metrics: dict, manifest: dict | None) -> list[str]:
+    """The report's the run: counts, steps, time step, wall time, and each phase's cost."""
+    lines = []
     lines += ["## Run", "", "| quantity | key | value | units | definition |", "|---|---|---|---|---|"]
     lines += [_row("spheres in the specimen", "n_particles", metrics.get("n_particles"), "count at the end"),
               _row("stable", "stable", metrics.get("stable"), "S_c at or below the threshold before max_steps"),
@@ -227,7 +243,12 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
     if manifest:
         lines += ["", f"Solver: {manifest.get('solver', '-')}, {manifest.get('np', 1)} rank(s), on "
                       f"{manifest.get('host', '-')}, started {manifest.get('started', '-')}."]
+    return lines
 
+
+def _impact_section(metrics: dict) -> list[str]:
+    """The report's the impact check's estimate and, when measured, the peak wall overlap."""
+    lines = []
     imp = metrics.get("impact")
     if imp:
         lines += ["", "## Impact", "", "| quantity | key | value | units | definition |", "|---|---|---|---|---|",
@@ -240,7 +261,12 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
                   _na_row("measured peak wall overlap", "impact.measured_peak_wall", imp.get("measured_peak_wall"),
                           imp.get("measured_peak_wall_note"),
                           "largest sphere-wall overlap over that sphere's radius in any step (output.peak_overlap)")]
+    return lines
 
+
+def _stability_section(metrics: dict, pictures: dict) -> list[str]:
+    """The report's S_c at the stop, recomputed, and the threshold."""
+    lines = []
     lines += ["", "## Stability", "", "| quantity | key | value | units | definition |", "|---|---|---|---|---|",
               _row("S_c at the final step", "stability_ratio", metrics.get("stability_ratio"),
                    "unbalanced-force ratio, definition "
@@ -249,7 +275,12 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
                    metrics.get("stability_ratio_recomputed"), "the same ratio from atoms.dump and contacts.dump"),
               _row("threshold", "stability_threshold", metrics.get("stability_threshold"), "stop when S_c is below")]
     lines += _picture(pictures, "stability", "S_c and kinetic energy against the step")
+    return lines
 
+
+def _porosity_section(metrics: dict, pictures: dict) -> list[str]:
+    """The report's every porosity with its definition, and the density state."""
+    lines = []
     lines += ["", "## Porosity", "", "| quantity | key | value | units | definition |", "|---|---|---|---|---|",
               _na_row("**bulk porosity (headline)**", "porosity_bulk", metrics.get("porosity_bulk"),
                       metrics.get("porosity_bulk_note"),
@@ -285,7 +316,12 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
                   _na_row("relative density of the bulk", "density_state.relative_density",
                           state.get("relative_density"), state.get("relative_density_note"),
                           "D_r = (e_max - e) / (e_max - e_min), e of the core box, e_min and e_max from the scene")]
+    return lines
 
+
+def _contacts_section(metrics: dict, pictures: dict) -> list[str]:
+    """The report's coordination, rattlers (per class for a grading), flights, fabric."""
+    lines = []
     lines += ["", "## Contacts", "", "| quantity | key | value | units | definition |", "|---|---|---|---|---|",
               _row("coordination number", "coordination_mean", metrics.get("coordination_mean"),
                    f"2 N_c / N, sphere pairs only (from {metrics.get('coordination_source', '-')})"),
@@ -324,7 +360,12 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
                   _row("horizontal anisotropy", "fabric.anisotropy_horizontal", fab.get("anisotropy_horizontal"),
                        "abs(F_xx - F_yy)")]
     lines += _picture(pictures, "fabric", "diagonal of the fabric tensor")
+    return lines
 
+
+def _order_section(metrics: dict) -> list[str]:
+    """The report's random or crystalline: solid-like fraction and q6."""
+    lines = []
     order = metrics.get("order") or {}
     lines += ["", "## Order: random or crystalline", "", "| quantity | key | value | units | definition |",
               "|---|---|---|---|---|"]
@@ -337,7 +378,12 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
         lines.append(shown)
     lines += ["", "A random packing reads a few percent solid-like at most (the paper's own code: about 1 % in the "
                   "core); an FCC or HCP crystal 100 %. Definitions: README, \"Order\"."]
+    return lines
 
+
+def _rdf_section(metrics: dict, pictures: dict) -> list[str]:
+    """The report's the RDF's peaks."""
+    lines = []
     peaks = metrics.get("rdf_peaks") or {}
     lines += ["", "## Radial distribution function", "", "| peak | key | r / d | g |", "|---|---|---|---|"]
     for key, label in (("first", "first (contact)"), ("second_sqrt3", "second, sqrt(3) d part"),
@@ -346,7 +392,12 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
         lines.append(f"| {label} | `rdf_peaks.{key}` | {fmt(p.get('r_over_d'))} | {fmt(p.get('g'))} |")
     lines += ["", "Eq. 13 with bin 0.001 m; r in mean diameters; the figure marks d, sqrt(3) d and 2 d."]
     lines += _picture(pictures, "rdf", "g(r)")
+    return lines
 
+
+def _grading_section(metrics: dict, pictures: dict) -> list[str]:
+    """The report's the grading against the target, and the soil classes."""
+    lines = []
     gsd = metrics.get("gsd") or {}
     lines += ["", "## Grading", "", "D_x read linearly in log(size) between the sieves, for target and specimen alike.", "",
               "| quantity | target | achieved | units |", "|---|---|---|---|"]
@@ -374,20 +425,30 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
     if gsd.get("size_scale", 1.0) != 1.0:
         lines.append(f"\nSizes graded at the table's scale (the specimen is x{fmt(gsd['size_scale'])}).")
     lines += _picture(pictures, "gsd", "percent passing, target against the specimen")
+    return lines
 
+
+def _pictures_section(pictures: dict) -> list[str]:
+    """The report's the section and plan pictures and the ParaView file."""
+    lines = []
     lines += ["", "## Pictures", ""]
     lines += _picture(pictures, "section", "vertical section at mid-depth, each cut sphere at its cut radius")
     lines += _picture(pictures, "plan", "plan view of the top slab")
     if "vtk" in pictures:
         lines += ["", f"ParaView: open `{pictures['vtk']}` (spheres and contact network; see README, Viewing)."]
+    return lines
 
+
+def _scene_section(manifest: dict | None, measured_trades: dict | None) -> list[str]:
+    """The report's what the scene trades, and the scene itself."""
+    lines = []
     if manifest and manifest.get("scene"):
         traded = trades(manifest["scene"], measured_trades)
         if traded:
             lines += ["", "## What this scene trades", ""] + [f"- {t}" for t in traded]
         lines += ["", "## Scene", "", "| key | value |", "|---|---|"]
         lines += [f"| {k} | {v} |" for k, v in _flatten(manifest["scene"])]
-    return "\n".join(lines) + "\n"
+    return lines
 
 
 def _picture(pictures: dict, key: str, caption: str) -> list[str]:
