@@ -33,9 +33,11 @@ MIN_BOX_DIAMETERS = 4  # a walled box narrower than this many largest diameters 
 # squeeze one sphere between them, so the cell would be a crystal of one grain, not a soil.
 MIN_PERIODIC_DIAMETERS = 2
 POROSITY_GUESS = 0.42
-# The domain's top starts one largest diameter above the insertion region and is shrink-wrapped
-# upwards (boundary "fm" in z): a sphere thrown up from the bed stays in play however high it goes,
-# and the neighbour bins cover the work instead of empty space.
+# The domain's top is one largest diameter above the insertion region, closed by a lid (a wall): a
+# sphere thrown up from the bed bounces back into play, the neighbour bins cover the work instead of
+# empty space, and a sphere fast enough to pass through the lid leaves the domain (a run blowing up
+# fails at once). A shrink-wrapped top (boundary "fm") was tried first: it kept thrown spheres too,
+# but a blowing-up run then grew its box without end instead of failing.
 HEADROOM_DIAMETERS = 1.0
 # Neighbour skin, in smallest radii. From the sweep in docs/bench.md (base protocol, N 1000): 0.1,
 # 0.25, 0.5 and 1 r_min gave 127, 90, 63 and 56 s, with no dangerous build at any of them; falling

@@ -117,10 +117,10 @@ def test_rendered_lammps_deck_runs_by_hand_to_the_same_specimen(tmp_path):
 
 @pytest.mark.solver
 def test_missing_lammps_is_explained(tmp_path, monkeypatch, capsys):
-    from sievepack import engines
     from sievepack.cli import main
+    from sievepack.engines import base
 
-    monkeypatch.setattr(engines, "VENV_BIN", tmp_path)
+    monkeypatch.setattr(base, "VENV_BIN", tmp_path)
     monkeypatch.setenv("PATH", str(tmp_path))
     code = main(["run", str(REPO / "scenes" / "small.toml"), "--set", "engine.name=lammps",
                  "--out", str(tmp_path / "m"), "--quiet"])

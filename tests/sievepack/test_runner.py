@@ -110,7 +110,7 @@ def test_missing_spheres_fail_the_run(small_run, tmp_path):
     summary = parse_log((out / "stdout.txt").read_text())
     # The same real log judged against a request of more spheres than LIGGGHTS ended with.
     with pytest.raises(SievepackError, match=r"lost atoms \(300 of 400 left\)"):
-        judge(summary, {"n": 400, "max_steps": 1, "stability_threshold": 0.01, "sc_definition": "mean", "dt": 1,
+        judge(summary, {"engine": "liggghts", "n": 400, "max_steps": 1, "stability_threshold": 0.01, "sc_definition": "mean", "dt": 1,
                         "time_scales": {"critical_s": 1}}, tmp_path, 1.0)
 
 
@@ -127,7 +127,7 @@ def test_solver_error_lines_are_reported(tmp_path):
     summary = parse_log(proc.stdout + proc.stderr)
     summary.returncode = proc.returncode
     with pytest.raises(SievepackError, match=r"LIGGGHTS stopped with ERROR"):
-        judge(summary, {"n": 1, "max_steps": 1, "stability_threshold": 0.01}, tmp_path, 0.1)
+        judge(summary, {"engine": "liggghts", "n": 1, "max_steps": 1, "stability_threshold": 0.01}, tmp_path, 0.1)
 
 
 def test_missing_solver_is_explained(tmp_path, monkeypatch, capsys):
