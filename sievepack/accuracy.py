@@ -296,7 +296,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.report:
             rows = collect(study)
         else:
-            todo = [(p, s) for p in study["points"] for s in study["seeds"]]
+            # seed by seed: a study cut short has every point once before any point has its spread
+            todo = [(p, s) for s in study["seeds"] for p in study["points"]]
             print(f"study-accuracy ({args.scale}): {len(todo)} runs, finished ones reused", file=sys.stderr)
             with ThreadPoolExecutor(max_workers=args.jobs) as pool, tqdm(total=len(todo), unit="run") as bar:
                 futures = [pool.submit(run_point, study, p, s) for p, s in todo]
