@@ -198,7 +198,8 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
              f"{core_s / 60:.0f} core-minutes" + (f", this invocation took {study_s / 60:.1f} min" if study_s else "")
              + ". A point not yet run says so; running the study again runs only what is missing.", "",
              "**How to read it.** Each specimen has a *reference* (time step half the default, S_c threshold "
-             "ten times stricter: the numerically converged specimen) and a *default* (the scene as a user runs "
+             "stricter, 0.001 on the mono bed, 0.003 on the graded one, whose bouncing fines keep S_c above 0.002: "
+             "the numerically converged specimen) and a *default* (the scene as a user runs "
              "it). Every other point changes one knob from the default. A cell is the mean over seeds "
              f"{', '.join(map(str, study['seeds']))}, +- the seed spread (half the range), and in brackets the error: "
              "the distance of the mean from the reference's mean. An error no larger than the spreads is noise. "
