@@ -203,8 +203,10 @@ def analyze_big(tmp: Path, n: int = 1_000_000) -> list[dict]:
     rows = []
     for extra in ([], ["--no-plots"]):
         out = tmp / f"big{''.join(extra)}"
-        cmd = [sys.executable, "-m", "sievepack.cli", "analyze", "--spheres", str(path), "--box", "0", str(side), "0",
-               str(side), "0", "--json", str(out / "metrics.json")] + extra
+        # walls a little outside the lattice, so that no jittered sphere is cut by them
+        lo, hi = "-0.1", str(side + 0.1)
+        cmd = [sys.executable, "-m", "sievepack.cli", "analyze", "--spheres", str(path), "--box", lo, hi, lo, hi, lo,
+               "--json", str(out / "metrics.json")] + extra
         out.mkdir()
         t0 = time.perf_counter()
         before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
@@ -341,16 +343,29 @@ def _projection_lines(grow: list[dict], cmp_base: dict) -> list[str]:
     return out
 
 
-def main() -> int:
+PARTS = REPO / "runs" / "bench-parts.json"  # each part's results as it finishes (runs/ is not committed)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Every part in turn; with --reuse, parts finished by an earlier, interrupted bench are kept."""
+    reuse = "--reuse" in (argv if argv is not None else sys.argv[1:])
     t0 = time.perf_counter()
-    with tempfile.TemporaryDirectory() as tmpname:
-        tmp = Path(tmpname)
-        post = analyze_big(tmp)
-        cmp_small = compare_plain(tmp, 1000, (1, 2, 3), ours_np=2, plain_np=1)
-        cmp_base = compare_plain(tmp, 5000, (1,), ours_np=2, plain_np=2)
-        skins = skin_sweep(tmp)
-        grow = growth(tmp)
-    text = document(cmp_small, cmp_base, skins, grow, post, time.perf_counter() - t0)
+    done = json.loads(PARTS.read_text()) if reuse and PARTS.exists() else {}
+    parts = {"post": lambda tmp: analyze_big(tmp),
+             "cmp_small": lambda tmp: compare_plain(tmp, 1000, (1, 2, 3), ours_np=2, plain_np=1),
+             "cmp_base": lambda tmp: compare_plain(tmp, 5000, (1,), ours_np=2, plain_np=2),
+             "skins": lambda tmp: skin_sweep(tmp),
+             "grow": lambda tmp: growth(tmp)}
+    for name, part in parts.items():
+        if name in done:
+            continue
+        with tempfile.TemporaryDirectory() as tmpname:
+            done[name] = part(Path(tmpname))
+        PARTS.parent.mkdir(exist_ok=True)
+        PARTS.write_text(json.dumps(done, indent=1))
+        print(f"bench: {name} done after {(time.perf_counter() - t0) / 60:.1f} min", file=sys.stderr)
+    text = document(done["cmp_small"], done["cmp_base"], done["skins"], done["grow"], done["post"],
+                    time.perf_counter() - t0)
     print(text)
     out = REPO / "docs" / "bench.md"
     out.write_text(text)
