@@ -83,7 +83,10 @@ def plain_deck(deck: str, plan: dict, total_steps: int) -> str:
                 "jump            SELF next_batch", f"run             {max(total_steps - loop_steps, 1)}",
                 "print           \"SIEVEPACK STABLE\"",
                 "dump            d_atoms all custom 1 atoms.dump id type x y z radius vx vy vz fx fy fz",
-                "dump_modify     d_atoms sort id", "run             0", "print           \"SIEVEPACK END\""]
+                # positions at full precision, as ours: rounded to 6 digits, pairs 1e-5 apart read as touching
+                "dump_modify     d_atoms sort id " + ("format float %.15g" if engine == "lammps" else
+                                                      "format \"%d %d" + " %.15g" * 4 + " %.9g" * 6 + "\""),
+                "run             0", "print           \"SIEVEPACK END\""]
     return "\n".join(head + body + batches) + "\n"
 
 
@@ -105,16 +108,19 @@ def _specimen(run_dir: Path) -> dict:
 
 
 def _measures(m: dict) -> dict:
+    """Bulk measures that mean the same for both decks: the plain deck writes no contact dump, so
+    coordination is counted from positions for both (`coordination_geometric`)."""
     order = m.get("order") or {}
-    return {"porosity_bulk": m.get("porosity_bulk"), "coordination_mean": m.get("coordination_mean"),
+    return {"porosity_bulk": m.get("porosity_bulk"),
+            "coordination_mean": (m.get("coordination_geometric") or {}).get("coordination_mean"),
             "solid_fraction_core": order.get("solid_fraction_core"), "solid_fraction": order.get("solid_fraction")}
 
 
-def compare_plain(tmp: Path, n: int, seeds, ours_np: int, plain_np: int) -> dict:
+def compare_plain(tmp: Path, n: int, seeds, ours_np: int, plain_np: int, engine: str = "liggghts") -> dict:
     """Ours (``ours_np`` ranks) and the plain deck (``plain_np``) on the base protocol at N = n, per seed."""
     rows = []
     for seed in seeds:
-        sets = [f"particles.count={n}", f"insertion.seed={seed}"]
+        sets = [f"particles.count={n}", f"insertion.seed={seed}", f"engine.name={engine}"]
         t0 = time.perf_counter()
         res = run_scene(None, sets, out=tmp / f"ours-{n}-s{seed}", np_ranks=ours_np, progress=False)
         ours_wall = time.perf_counter() - t0
@@ -123,11 +129,11 @@ def compare_plain(tmp: Path, n: int, seeds, ours_np: int, plain_np: int) -> dict
         render_scene(None, sets, plain_dir)
         plan = json.loads((plain_dir / "plan.json").read_text())
         (plain_dir / "in.deposit").write_text(plain_deck((plain_dir / "in.deposit").read_text(), plan, res["steps"]))
-        plain_wall, plain_phases = _solve(plain_dir, "liggghts", plain_np)
+        plain_wall, plain_phases = _solve(plain_dir, engine, plain_np)
         rows.append({"seed": seed, "ours_wall_s": ours_wall, "ours_solver_s": res["wall_s"], "steps": res["steps"],
                      "ours_phases": ours["phases"], "plain_wall_s": plain_wall, "plain_phases": plain_phases,
                      "ours": _measures(ours), "plain": _specimen(plain_dir), "stable": res["stable"]})
-    return {"n": n, "ours_np": ours_np, "plain_np": plain_np, "rows": rows}
+    return {"n": n, "engine": engine, "ours_np": ours_np, "plain_np": plain_np, "rows": rows}
 
 
 def skin_sweep(tmp: Path, n: int = 1000) -> list[dict]:
@@ -240,13 +246,16 @@ def _mean(xs):
 
 def _pm(xs, spec=".3f"):
     m, s = _mean(xs)
-    return "n/a" if m is None else f"{m:{spec}} +- {s:{spec}}"
+    if m is None:
+        return "n/a"
+    return f"{m:{spec}}" if len([x for x in xs if x is not None]) == 1 else f"{m:{spec}} +- {s:{spec}}"
 
 
-def document(cmp_small: dict, cmp_base: dict, skins: list[dict], grow: list[dict], post: list[dict], took: float) -> str:
+def document(cmp_small: dict, cmp_base: dict, cmp_lammps: dict, skins: list[dict], grow: list[dict], post: list[dict],
+             took: float) -> str:
     lines = [f"# sievepack benchmark ({time.strftime('%Y-%m-%d')}, {platform.node()}, {os.cpu_count()} cores)", "",
-             f"`make bench` (sievepack/bench.py) took {took / 60:.1f} min. Every number below is from that one run "
-             "on this machine; the machine is shared, so the ratios (measured minutes apart) hold better than the "
+             f"`make bench` (sievepack/bench.py) took {took / 60:.1f} min (its parts' sum). Every number below is from "
+             "one bench on this machine; the machine is shared, so the ratios (measured minutes apart) hold better than the "
              "absolute times. LIGGGHTS 3.8 (Debian) and LAMMPS (PyPI) as installed by `make setup`.", "",
              "## Ours against a plain hand-written deck", "",
              "The plain deck (written by the benchmark from our rendered deck, sievepack/bench.py): the same "
@@ -254,36 +263,36 @@ def document(cmp_small: dict, cmp_base: dict, skins: list[dict], grow: list[dict
              "one largest diameter above the insertion region, a skin of one mean radius (LAMMPS' SI default of 1 mm "
              "rebuilds the lists nearly every step at these impact speeds, most builds dangerous), no stability ratio, "
              "no stop, one dump at the end. Ours adds the S_c computes, the checks, the contact dump, the "
-             "shrink-wrapped top and the analysis of the specimen (included in its wall time).", ""]
+             "lid, the run statistics and the analysis of the specimen (included in its wall time).", ""]
     lines += ["| protocol | ours: ranks | wall (s) | plain: ranks | wall (s) | ours / plain | target |", "|---|---|---|---|---|---|---|"]
-    for c, target in ((cmp_small, "<= 0.65"), (cmp_base, "ours <= 60 s")):
+    for c, target in ((cmp_small, "<= 0.65"), (cmp_base, "ours <= 60 s"), (cmp_lammps, "ours <= 60 s")):
         ow, _ = _mean([r["ours_wall_s"] for r in c["rows"]])
         pw, _ = _mean([r["plain_wall_s"] for r in c["rows"]])
-        lines.append(f"| base, N {c['n']} ({len(c['rows'])} seed(s)) | {c['ours_np']} | {ow:.1f} | {c['plain_np']} | "
-                     f"{pw:.1f} | {ow / pw:.2f} | {target} |")
+        lines.append(f"| base, N {c['n']}, {c.get('engine', 'liggghts')} ({len(c['rows'])} seed(s)) | {c['ours_np']} | "
+                     f"{ow:.1f} | {c['plain_np']} | {pw:.1f} | {ow / pw:.2f} | {target} |")
     lines += ["", "### Per phase", "",
               "| deck | phase | loop (s) | steps | ms/step | neighbour builds | steps/build | dangerous | pair (s) | "
               "neighbour lists (s) |", "|---|---|---|---|---|---|---|---|---|---|"]
-    for c in (cmp_small, cmp_base):
-        r = c["rows"][0]
-        lines += _phase_table(f"ours N {c['n']}, {c['ours_np']} rank(s), seed {r['seed']}", r["ours_phases"])
-        lines += _phase_table(f"plain N {c['n']}, {c['plain_np']} rank(s), seed {r['seed']}", r["plain_phases"])
+    for c in (cmp_small, cmp_base, cmp_lammps):
+        r, eng = c["rows"][0], c.get("engine", "liggghts")
+        lines += _phase_table(f"ours {eng} N {c['n']}, {c['ours_np']} rank(s), seed {r['seed']}", r["ours_phases"])
+        lines += _phase_table(f"plain {eng} N {c['n']}, {c['plain_np']} rank(s), seed {r['seed']}", r["plain_phases"])
     lines += ["", "The plain deck has no stop: its landing row is our landing and settling together.", "",
               "### The same specimen", "",
               "Bulk measures of both specimens, by the same analysis (mean +- half the range over seeds). The deck "
-              "changes of this round (the shrink-wrapped top, the skin) move only the neighbour bins and lists, "
-              "which reorders force sums and so changes the realisation, not the physics: the two agree within "
-              "the seed spread when the columns overlap.", "",
-              "| protocol | deck | core porosity | coordination | solid-like fraction (core) | solid-like fraction |",
+              "changes of this round (the lid and the lower top, the skin) move only the neighbour bins and lists, "
+              "which reorders force sums and so changes the realisation, not the physics. One seed each here; the "
+              "seed spread of this protocol is in docs/accuracy.md (base, default).", "",
+              "| protocol | deck | core porosity | coordination (from positions) | solid-like fraction (core) | solid-like fraction |",
               "|---|---|---|---|---|---|"]
-    for c in (cmp_small, cmp_base):
+    for c in (cmp_base, cmp_lammps):  # the N 1000 bed is 2.5 diameters deep: no core box, an ordered floor layer
         for deck in ("ours", "plain"):
             rs = [r[deck] for r in c["rows"]]
-            lines.append(f"| base, N {c['n']} | {deck} | {_pm([r['porosity_bulk'] for r in rs])} | "
+            lines.append(f"| base, N {c['n']}, {c.get('engine', 'liggghts')} | {deck} | {_pm([r['porosity_bulk'] for r in rs])} | "
                          f"{_pm([r['coordination_mean'] for r in rs], '.2f')} | "
                          f"{_pm([r['solid_fraction_core'] for r in rs])} | {_pm([r['solid_fraction'] for r in rs])} |")
     lines += ["", "## Skin", "", "Our deck, base protocol at N 1000, 1 rank, the skin as a multiple of the smallest "
-              "radius (the default is `SKIN_RADII` in sievepack/deck.py). Bins are LAMMPS' default, half the "
+              "radius (the default is `SKIN_RADII` in sievepack/plan.py). Bins are LAMMPS' default, half the "
               "neighbour cutoff.", "",
               "| skin (r_min) | skin (m) | wall (s) | batches: ms/step | builds | settling: ms/step | builds | dangerous |",
               "|---|---|---|---|---|---|---|---|"]
@@ -354,18 +363,21 @@ def main(argv: list[str] | None = None) -> int:
     parts = {"post": lambda tmp: analyze_big(tmp),
              "cmp_small": lambda tmp: compare_plain(tmp, 1000, (1, 2, 3), ours_np=2, plain_np=1),
              "cmp_base": lambda tmp: compare_plain(tmp, 5000, (1,), ours_np=2, plain_np=2),
+             "cmp_base_lammps": lambda tmp: compare_plain(tmp, 5000, (1,), ours_np=2, plain_np=2, engine="lammps"),
              "skins": lambda tmp: skin_sweep(tmp),
              "grow": lambda tmp: growth(tmp)}
     for name, part in parts.items():
         if name in done:
             continue
+        t_part = time.perf_counter()
         with tempfile.TemporaryDirectory() as tmpname:
             done[name] = part(Path(tmpname))
+        done.setdefault("took_s", {})[name] = time.perf_counter() - t_part
         PARTS.parent.mkdir(exist_ok=True)
         PARTS.write_text(json.dumps(done, indent=1))
         print(f"bench: {name} done after {(time.perf_counter() - t0) / 60:.1f} min", file=sys.stderr)
-    text = document(done["cmp_small"], done["cmp_base"], done["skins"], done["grow"], done["post"],
-                    time.perf_counter() - t0)
+    text = document(done["cmp_small"], done["cmp_base"], done["cmp_base_lammps"], done["skins"], done["grow"],
+                    done["post"], sum(done.get("took_s", {}).values()))
     print(text)
     out = REPO / "docs" / "bench.md"
     out.write_text(text)

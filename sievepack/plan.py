@@ -39,9 +39,11 @@ POROSITY_GUESS = 0.42
 # fails at once). A shrink-wrapped top (boundary "fm") was tried first: it kept thrown spheres too,
 # but a blowing-up run then grew its box without end instead of failing.
 HEADROOM_DIAMETERS = 1.0
-# Neighbour skin, in smallest radii. From the sweep in docs/bench.md (base protocol, N 1000): 0.1,
-# 0.25, 0.5 and 1 r_min gave 127, 90, 63 and 56 s, with no dangerous build at any of them; falling
-# spheres dominate the rebuilds, and a wider skin costs little in the pair loop of a loose bed.
+# Neighbour skin, in smallest radii. From the sweep in docs/bench.md (base protocol, N 1000, 1 rank):
+# 0.25, 0.5, 1 and 2 r_min took 80, 73, 71 and 67 s, with no dangerous build at any. Falling spheres
+# set the rebuilds (one per 14 steps at 1 r_min), so a wider skin saves them; but it makes the
+# settling steps dearer (0.45, 0.47, 0.53, 0.54 ms), where a dense bed spends its time. 1 r_min was
+# kept: 2 r_min's 6 % is one run on a shared machine, and the old 0.5 r_min rebuilt twice as often.
 SKIN_RADII = 1.0
 
 
