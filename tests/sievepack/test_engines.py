@@ -161,3 +161,23 @@ def test_every_engine_is_one_module_with_a_template_on_the_shared_base():
         assert engine.__module__ == f"sievepack.engines.{name}"
         text = (TEMPLATE_DIR / engine.template).read_text()
         assert text.startswith('{% extends "common/base.lmp.j2" %}')
+
+
+@pytest.mark.solver
+@pytest.mark.parametrize("engine", ["liggghts", "lammps"])
+def test_a_sphere_thrown_up_bounces_off_the_lid_and_stays_in_play(tmp_path, engine):
+    # 10 m/s upwards would carry a sphere 5 m high, far out of the 0.37 m domain: the lid brings it back
+    import subprocess
+
+    from postproc.logparse import parse_log
+    from sievepack.engines import ENGINES
+
+    deck = render_scene(REPO / "scenes" / "small.toml", [f"engine.name={engine}", "particles.count=60",
+                                                         "insertion.batch_percent=50"], tmp_path / "d")
+    first = deck / "batches" / "batch_1.lmp"
+    first.write_text(first.read_text() + "group           thrown id 1\nvelocity        thrown set 0 0 10\n")
+    eng = ENGINES[engine]
+    proc = subprocess.run(eng.command(1), cwd=deck, env=eng.env(), capture_output=True, text=True, timeout=300)
+    summary = parse_log(proc.stdout)
+    assert proc.returncode == 0 and summary.ended, proc.stdout[-2000:]
+    assert summary.final_atoms == 60 and not summary.lost_atoms
