@@ -120,6 +120,9 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
     return out, arrays
 
 
+VORONOI_MIN_CORE_DMAX = 2.0  # the thinnest core box (in largest diameters) whose cells are a bulk measure
+
+
 def voronoi_section(frame: Frame, metrics: dict, periodic: bool) -> dict:
     """Local porosity from the radical Voronoi tessellation (postproc.voronoi), over the core box."""
     core = metrics.get("core_box_m")
@@ -127,6 +130,14 @@ def voronoi_section(frame: Frame, metrics: dict, periodic: bool) -> dict:
         return {"note": "no core box (bed too thin), so no cell is clear of the walls and the surface"}
     pos = np.column_stack([frame["x"], frame["y"], frame["z"]])
     r = frame["radius"]
+    d_max = 2 * float(np.max(r))
+    thinnest = min(hi - lo for lo, hi in core)
+    if thinnest < VORONOI_MIN_CORE_DMAX * d_max:
+        # Cells are chosen by their sphere's centre: in a slab thinner than two coarse grains most
+        # coarse grains crossing it have their centre outside, so the chosen cells are the fines'
+        # and their porosity is not the bed's (Table 2 x20 in a 0.7 d_max core: 0.45 against 0.33).
+        return {"note": f"the core box is {thinnest / d_max:.2g} d_max thick, under {VORONOI_MIN_CORE_DMAX:g}: cells "
+                        "chosen by centre would leave out the coarse grains that cross it"}
     (x0, x1), (y0, y1) = metrics["footprint_m"]
     z0 = metrics["floor_z_m"]
     box = ((x0, x1), (y0, y1), (min(z0, float(np.min(pos[:, 2] - r))), float(np.max(pos[:, 2] + r))))
