@@ -241,6 +241,17 @@ def _read_json(path: Path) -> dict:
     return out
 
 
+def _upgrade_plan(plan: dict) -> dict:
+    """A plan.json written before the typed plan (sievepack 0.1.0, 2026-12-15) in today's names: its runs stay
+    readable. Before it the threshold was `threshold`, and only LAMMPS decks summed the pair style's force."""
+    plan = dict(plan)
+    if "threshold" in plan and "stability_threshold" not in plan:
+        plan["stability_threshold"] = plan.pop("threshold")
+    if "sc_pair_force" not in plan and "engine" in plan:
+        plan["sc_pair_force"] = "pair_style" if plan["engine"] == "lammps" else "contact_law"
+    return plan
+
+
 def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None, trades: dict | None = None) -> dict:
     """Metrics of a finished run directory; writes metrics.json (merged with ``base``) and plots/.
 
@@ -254,6 +265,7 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None, tr
         plan = _read_json(run_dir / "plan.json")
     except FileNotFoundError:
         raise PostprocError(f"{run_dir}: no plan.json (not a sievepack run directory)") from None
+    plan = _upgrade_plan(plan)
     missing = [k for k in PLAN_KEYS if k not in plan]
     if missing:
         raise PostprocError(f"{run_dir / 'plan.json'}: lacks {', '.join(missing)}; the run directory is damaged or "

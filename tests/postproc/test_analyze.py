@@ -136,3 +136,12 @@ def test_voronoi_porosity_is_not_applicable_in_a_core_thinner_than_two_coarse_gr
     metrics = {"core_box_m": [[0.2, 0.8], [0.2, 0.8], [0.45, 0.6]], "footprint_m": [[0, 1], [0, 1]], "floor_z_m": 0.0}
     out = voronoi_section(frame, metrics, False)
     assert "porosity_cells" not in out and "1.5 d_max thick, under 2" in out["note"]
+
+
+def test_a_plan_from_before_the_typed_plan_reads_in_todays_names():
+    from postproc.analyze import _upgrade_plan
+
+    old = {"threshold": 0.01, "engine": "lammps", "k": 1}
+    assert _upgrade_plan(old) == {"stability_threshold": 0.01, "engine": "lammps", "k": 1, "sc_pair_force": "pair_style"}
+    assert _upgrade_plan({"engine": "liggghts"})["sc_pair_force"] == "contact_law"
+    assert old == {"threshold": 0.01, "engine": "lammps", "k": 1}  # the caller's dict is left alone
