@@ -184,6 +184,7 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
         w = csv.DictWriter(fh, fieldnames=list(summary[0].keys()))
         w.writeheader()
         w.writerows(summary)
+    plots = _pareto_plots(study, summary, docs)
     keys = study["metrics"] + study["shown"]
     done = sum(r["seeds_done"] for r in summary)
     planned = sum(r["seeds_planned"] for r in summary)
@@ -226,7 +227,9 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
                          + " | ".join(_cell(r, k) for k in keys) + f" | {'yes' if r['stable'] else 'NO'} |")
             if r["failed"]:
                 lines.append(f"| | failed: {r['failed'][:300]} |" + " |" * (len(keys) + 6))
-        lines += ["", f"![Pareto: error against wall time, {sp}](accuracy-{sp}.png)", ""]
+        png = docs / f"accuracy-{sp}.png"
+        lines += ["", f"![Pareto: error against wall time, {sp}]({png.name})" if png in plots else
+                  "No Pareto plot yet: it needs the reference and one more point.", ""]
     if study["presets"]:
         lines += ["## Presets", "", "`sievepack run --preset NAME` (sievepack/presets.toml). Measured as the study "
                   "point each names, on both specimens; error against the reference.", "",
@@ -242,20 +245,22 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
                                  f"{_fmt(r.get('grading_max_deviation_pp'), '.1f')} |")
         lines.append("")
     (docs / "accuracy.md").write_text("\n".join(lines) + "\n")
-    return [docs / "accuracy.md", docs / "accuracy.csv", docs / "accuracy-trades.json"] + \
-        _pareto_plots(study, summary, docs)
+    return [docs / "accuracy.md", docs / "accuracy.csv", docs / "accuracy-trades.json"] + plots
 
 
 def _pareto_plots(study: dict, summary: list[dict], docs: Path) -> list[Path]:
     import matplotlib  # deferred: only the report draws
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     paths = []
     for sp, spec in study["specimens"].items():
         rows = [r for r in summary if r["specimen"] == sp and r["wall_s"]]
-        keys = [k for k in study["metrics"] if any(r[k] is not None for r in rows)]
-        if not rows or not keys:
+        keys = [k for k in study["metrics"] if any(r[k + "_error"] is not None for r in rows)]
+        stale = docs / f"accuracy-{sp}.png"
+        if not keys:  # no reference yet, or nothing beside it: no errors to plot
+            stale.unlink(missing_ok=True)
             continue
         fig, axes = plt.subplots(1, len(keys), figsize=(3.6 * len(keys), 3.6), squeeze=False)
         ref = next((r for r in rows if r["point"] == "reference"), None)
@@ -269,6 +274,7 @@ def _pareto_plots(study: dict, summary: list[dict], docs: Path) -> list[Path]:
             if ref is not None and ref[k + "_spread"] is not None:
                 ax.axhspan(0, ref[k + "_spread"], color="0.85", label="reference seed spread")
             ax.set_xscale("log")
+            ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())  # the minor labels of a short span collide
             ax.set_xlabel("wall time per run (s)")
             ax.set_ylabel(f"{LABELS.get(k, k)} error")
             ax.grid(True, which="both", alpha=0.3)
@@ -285,7 +291,7 @@ def _pareto_plots(study: dict, summary: list[dict], docs: Path) -> list[Path]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m sievepack.accuracy", description=__doc__.splitlines()[0])
     ap.add_argument("--scale", default="full", help="full or quick (a few minutes, not a measurement)")
-    ap.add_argument("--jobs", type=int, default=1, help="runs at a time, one rank each")
+    ap.add_argument("--jobs", type=int, default=1, help="runs at a time, one rank each (with --report: how they were run)")
     ap.add_argument("--report", action="store_true", help="write the documents from the runs already done")
     ap.add_argument("--docs", default=None, help="where the documents go (default docs/, docs/accuracy-quick/)")
     args = ap.parse_args(argv)
