@@ -121,10 +121,12 @@ def _measured(effect: dict | None, source: str) -> str:
                                "fraction", 3), ("coordination_mean", "coordination", 2)):
         e = effect.get(key)
         if e:
-            spread = max(x for x in (e["spread_default"], e["spread_point"], 0.0) if x is not None)
-            parts.append(f"{label} {e['difference']:+.{digits}f} (seed spread {spread:.{digits}f})")
+            spreads = [x for x in (e["spread_default"], e["spread_point"]) if x is not None]
+            spread = f"seed spread {max(spreads):.{digits}f}" if spreads else "one seed, no spread yet"
+            parts.append(f"{label} {e['difference']:+.{digits}f} ({spread})")
     ratio = effect.get("time_ratio")
-    return (f"measured against `{effect['set']}` ({effect['seeds']} seeds, {source}): " + ", ".join(parts)
+    return (f"measured against `{effect['set']}` ({effect['seeds']} seed{'s' if effect['seeds'] != 1 else ''}, "
+            f"{source}): " + ", ".join(parts)
             + (f", for {ratio:.2f}x its wall time" if ratio else ""))
 
 
