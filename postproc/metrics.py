@@ -11,6 +11,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from postproc.geometry import slab_volume, sphere_box_volume, sphere_volume
+from postproc.pairs import pairs_within, radius_classes
 
 SURFACES = ("tops", "centres", "max")
 
@@ -39,21 +40,34 @@ def surface_height(x, y, z, r, footprint, z0=0.0, surface="tops", cell=None) -> 
     cy = y0 + (np.arange(ny) + 0.5) * (y1 - y0) / ny
     gx, gy = np.meshgrid(cx, cy, indexing="ij")
     cols = np.column_stack([gx.ravel(), gy.ravel()])
-    height = np.full(len(cols), z0)
-    tree = cKDTree(cols)
-    # Largest spheres first is not needed: np.maximum.at keeps the highest cover of each column.
-    hits = tree.query_ball_point(np.column_stack([x, y]), r)
-    counts = np.fromiter((len(h) for h in hits), int, len(hits))
-    if counts.sum():
-        col = np.concatenate([np.asarray(h, int) for h in hits if h])
-        sph = np.repeat(np.arange(len(x)), counts)
-        if surface == "tops":
-            rho2 = np.sum((cols[col] - np.column_stack([x[sph], y[sph]])) ** 2, axis=1)
-            top = z[sph] + np.sqrt(np.maximum(r[sph] ** 2 - rho2, 0.0))
-        else:
-            top = z[sph]
-        np.maximum.at(height, col, top)
+    # Only the upper layers can be the surface. Covering the columns with the spheres that reach
+    # within a few d_max of the top is exact when every column ends up above that cut, since no
+    # sphere left out reaches it; otherwise (a bare patch of floor) all spheres are used.
+    reach = z + r if surface == "tops" else z
+    cut = float(reach.max()) - SURFACE_LAYER_DMAX * 2.0 * float(r.max())
+    upper = reach >= cut
+    height = _column_heights(cols, x[upper], y[upper], z[upper], r[upper], z0, surface)
+    if height.min() < cut:
+        height = _column_heights(cols, x, y, z, r, z0, surface)
     return float(np.mean(height) - z0)
+
+
+SURFACE_LAYER_DMAX = 4.0  # depth below the highest sphere searched first for the surface
+
+
+def _column_heights(cols, x, y, z, r, z0, surface) -> np.ndarray:
+    """Highest cover of each column centre (``tops``: sphere surface, ``centres``: centre), z0 if none."""
+    height = np.full(len(cols), float(z0))
+    col_tree = cKDTree(cols)
+    for g in radius_classes(r):  # each class searched at its own largest radius, so fines gather few columns
+        m = cKDTree(np.column_stack([x[g], y[g]])).sparse_distance_matrix(col_tree, float(r[g].max()),
+                                                                           output_type="ndarray")
+        sph, col, rho = g[m["i"]], m["j"], m["v"]
+        covered = rho <= r[sph]
+        sph, col, rho = sph[covered], col[covered], rho[covered]
+        top = z[sph] + np.sqrt(np.maximum(r[sph] ** 2 - rho ** 2, 0.0)) if surface == "tops" else z[sph]
+        np.maximum.at(height, col, top)
+    return height
 
 
 def porosity_paper(x, y, z, r, footprint, z0=0.0, surface="tops") -> tuple[float, float]:
@@ -181,26 +195,8 @@ def geometric_contacts(pos, r, tolerance=0.0, periodic_lengths=None):
 
     ``periodic_lengths`` (Lx, Ly) wraps x and y for periodic sides. Returns an (M, 2) index array.
     """
-    pos = np.asarray(pos, float)
-    r = np.asarray(r, float)
-    boxsize = None
-    p = pos
-    if periodic_lengths is not None:
-        lx, ly = periodic_lengths
-        zspan = pos[:, 2].max() - pos[:, 2].min() + 4 * r.max() + 1.0
-        p = pos - np.array([0.0, 0.0, pos[:, 2].min() - 2 * r.max()])
-        p = np.column_stack([np.mod(p[:, 0], lx), np.mod(p[:, 1], ly), p[:, 2]])
-        boxsize = np.array([lx, ly, zspan])
-    tree = cKDTree(p, boxsize=boxsize)
-    pairs = tree.query_pairs(2.0 * r.max() * (1.0 + tolerance), output_type="ndarray")
-    if len(pairs) == 0:
-        return pairs.reshape(0, 2)
-    d = p[pairs[:, 0]] - p[pairs[:, 1]]
-    if boxsize is not None:
-        d[:, :2] -= np.round(d[:, :2] / boxsize[:2]) * boxsize[:2]
-    dist = np.linalg.norm(d, axis=1)
-    keep = dist <= (r[pairs[:, 0]] + r[pairs[:, 1]]) * (1.0 + tolerance)
-    return pairs[keep]
+    i, j, _ = pairs_within(pos, r, 1.0 + tolerance, periodic_lengths)
+    return np.column_stack([i, j])
 
 
 def coordination(n_atoms, pairs, wall_count=None) -> dict:

@@ -1,7 +1,7 @@
 """Local bond order: is a packing random or partly crystalline? (Steinhardt q6 through freud.)
 
 The test is the usual solid-liquid one (ten Wolde, Ruiz-Montero and Frenkel), computed with
-freud-analysis' ``SolidLiquid`` and ``Steinhardt``:
+freud-analysis' ``Steinhardt`` q6m vectors:
 
 * neighbours: spheres i, j are neighbours when their centre distance is below
   ``NEIGHBOUR_FACTOR`` (r_i + r_j), i.e. within 1.2 d for mono-sized spheres;
@@ -17,7 +17,8 @@ perfect FCC crystal, about 0.35-0.45 for random packings; dimensionless).
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
+
+from postproc.pairs import pairs_within
 
 NEIGHBOUR_FACTOR = 1.2
 Q_THRESHOLD = 0.7
@@ -34,31 +35,7 @@ DEFINITIONS = {
 }
 
 
-def _neighbour_pairs(pos: np.ndarray, r: np.ndarray, lengths) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(i, j, vector j - i) for every ordered neighbour pair, sorted by i; x, y periodic when ``lengths`` given."""
-    p = pos - pos.min(axis=0)
-    reach = NEIGHBOUR_FACTOR * (r + r.max())
-    if lengths is not None:
-        # z is made effectively open by a period far longer than any neighbour distance.
-        lz = float(np.ptp(p[:, 2])) + 4.0 * float(reach.max()) + 1.0
-        box = np.array([lengths[0], lengths[1], lz])
-        p = np.mod(p, box)
-        tree = cKDTree(p, boxsize=box)
-    else:
-        box = None
-        tree = cKDTree(p)
-    lists = tree.query_ball_point(p, reach, return_sorted=False)
-    counts = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
-    i = np.repeat(np.arange(len(p)), counts)
-    j = np.fromiter((k for x in lists for k in x), dtype=np.int64, count=int(counts.sum()))
-    vec = p[j] - p[i]
-    if box is not None:
-        vec -= np.round(vec / box) * box
-    dist = np.linalg.norm(vec, axis=1)
-    keep = (i != j) & (dist < NEIGHBOUR_FACTOR * (r[i] + r[j])) & (dist > 0)
-    i, j, vec = i[keep], j[keep], vec[keep]
-    order = np.lexsort((j, i))
-    return i[order], j[order], vec[order]
+BOND_CHUNK = 1_000_000  # pairs per block of the bond products, to bound memory at 10^6 spheres
 
 
 def bond_order(pos: np.ndarray, r: np.ndarray, lengths=None) -> dict:
@@ -66,6 +43,11 @@ def bond_order(pos: np.ndarray, r: np.ndarray, lengths=None) -> dict:
 
     ``lengths`` = (Lx, Ly) makes x and y periodic with those periods (a periodic-sided box).
     Returns {"solid": bool array, "q6": float array (nan without neighbours), "bonds": int array}.
+
+    freud computes each sphere's q6m vector (``Steinhardt.particle_harmonics``) and q6 on our
+    neighbour list; the bond test is the normalised product of those vectors, done here over the
+    unique pairs. freud's ``SolidLiquid`` gives the same counts (a test compares them) but also
+    clusters the solid-like spheres, which we do not use and which took most of its time.
     """
     import freud
 
@@ -74,7 +56,11 @@ def bond_order(pos: np.ndarray, r: np.ndarray, lengths=None) -> dict:
     n = len(r)
     if n == 0:
         return {"solid": np.zeros(0, bool), "q6": np.zeros(0), "bonds": np.zeros(0, int)}
-    i, j, vec = _neighbour_pairs(pos, r, lengths)
+    i, j, vec = pairs_within(pos, r, NEIGHBOUR_FACTOR, lengths)
+    # freud wants each bond both ways, sorted by the query sphere
+    qi, qj = np.concatenate([i, j]), np.concatenate([j, i])
+    order = np.argsort(qi, kind="stable")
+    nlist = freud.locality.NeighborList.from_arrays(n, n, qi[order], qj[order], np.concatenate([vec, -vec])[order])
     extent = np.ptp(pos, axis=0) + 4.0 * NEIGHBOUR_FACTOR * 2.0 * r.max() + 1.0
     if lengths is not None:
         extent[:2] = lengths
@@ -83,17 +69,28 @@ def bond_order(pos: np.ndarray, r: np.ndarray, lengths=None) -> dict:
     centred = pos - 0.5 * (pos.min(axis=0) + pos.max(axis=0))
     if lengths is not None:
         centred = box.wrap(centred)
-    nlist = freud.locality.NeighborList.from_arrays(n, n, i, j, vec)
-    system = (box, centred.astype(np.float32))
-    sl = freud.order.SolidLiquid(l=L, q_threshold=Q_THRESHOLD, solid_threshold=SOLID_BONDS, normalize_q=True)
-    sl.compute(system, neighbors=nlist)
     st = freud.order.Steinhardt(l=L)
-    st.compute(system, neighbors=nlist)
+    st.compute((box, centred.astype(np.float32)), neighbors=nlist)
     q6 = np.asarray(st.particle_order, float).copy()
-    has = np.bincount(i, minlength=n) > 0
+    has = np.bincount(qi, minlength=n) > 0
     q6[~has] = np.nan
-    bonds = np.asarray(sl.num_connections, int)
+    bonds = solid_bonds(np.asarray(st.particle_harmonics), i, j, n)
     return {"solid": bonds >= SOLID_BONDS, "q6": q6, "bonds": bonds}
+
+
+def solid_bonds(qlm: np.ndarray, i: np.ndarray, j: np.ndarray, n: int) -> np.ndarray:
+    """Solid-like bonds per sphere: pairs (i, j) with Re(q(i) . q(j)*) / (|q(i)| |q(j)|) > Q_THRESHOLD."""
+    qlm = np.asarray(qlm, np.complex128)
+    norm = np.sqrt(np.sum(np.abs(qlm) ** 2, axis=1))
+    # Re(a . b*) of complex vectors is the real dot product of their (Re, Im) parts
+    unit = np.concatenate([qlm.real, qlm.imag], axis=1) / np.where(norm > 0, norm, np.inf)[:, None]
+    unit = unit.astype(np.float32)  # freud's own q6m are single precision; this halves the gathers
+    bonds = np.zeros(n, int)
+    for s in range(0, len(i), BOND_CHUNK):
+        a, b = i[s:s + BOND_CHUNK], j[s:s + BOND_CHUNK]
+        solid = np.einsum("ij,ij->i", unit[a], unit[b]) > Q_THRESHOLD
+        bonds += np.bincount(a[solid], minlength=n) + np.bincount(b[solid], minlength=n)
+    return bonds
 
 
 def order_metrics(pos: np.ndarray, r: np.ndarray, core_box=None, lengths=None) -> dict:

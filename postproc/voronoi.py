@@ -11,10 +11,16 @@ spheres inside the core box (2 d_max clear of all of them) are reported.
 """
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+import tempfile
 import threading
+from pathlib import Path
 
 import numpy as np
 
+from postproc.errors import PostprocError
 from postproc.geometry import sphere_volume
 from postproc.lammps_lib import import_lammps
 
@@ -57,22 +63,93 @@ def _cell_volumes(lammps, pos, r, box, periodic_xy) -> np.ndarray:
         lmp.close()
 
 
+VORONOI_HALO_DMAX = 3.0  # spheres farther than this outside the core box cannot shape a core sphere's cell
+
+
 def local_porosity(pos, r, box, core, periodic_xy: bool = False) -> dict:
     """Per-sphere porosity 1 - V_s/V_cell of the spheres whose centre is inside ``core`` (a box like ``box``).
 
     Returns the mean, standard deviation and 5/50/95 percentiles over those spheres, and
     ``porosity_cells`` = 1 - sum V_s / sum V_cell, the porosity of the union of their cells.
+
+    Only the spheres within ``VORONOI_HALO_DMAX`` largest diameters of the core box are
+    tessellated. A point of a core sphere's cell lies within about one d_max of its centre in a
+    packed bed (no pore is wider than the grains around it), and a sphere j can claim such a
+    point only if its centre is within d_max + sqrt(d_max^2 + r_j^2) < 2.2 d_max: a halo of 3
+    d_max leaves the core cells as the whole bed's tessellation makes them (a test checks it).
     """
     pos, r = np.asarray(pos, float), np.asarray(r, float)
-    vol = cell_volumes(pos, r, box, periodic_xy)
-    (cx0, cx1), (cy0, cy1), (cz0, cz1) = core
-    inside = ((pos[:, 0] >= cx0) & (pos[:, 0] <= cx1) & (pos[:, 1] >= cy0) & (pos[:, 1] <= cy1)
-              & (pos[:, 2] >= cz0) & (pos[:, 2] <= cz1))
+    inside = _in_box(pos, core)
     if not np.any(inside):
         return {"n_spheres": 0}
+    halo = VORONOI_HALO_DMAX * 2.0 * float(r.max())
+    near = _in_box(pos, [(lo - halo, hi + halo) for lo, hi in core], skip_xy=periodic_xy)
+    vol = _core_volumes(pos[near], r[near], inside[near], box, periodic_xy, halo)
     vs = sphere_volume(r[inside])
-    phi = 1.0 - vs / vol[inside]
+    phi = 1.0 - vs / vol
     p5, p50, p95 = np.percentile(phi, [5, 50, 95])
     return {"n_spheres": int(inside.sum()), "porosity_mean": float(phi.mean()), "porosity_std": float(phi.std()),
             "porosity_p5": float(p5), "porosity_median": float(p50), "porosity_p95": float(p95),
-            "porosity_cells": float(1.0 - vs.sum() / vol[inside].sum())}
+            "porosity_cells": float(1.0 - vs.sum() / vol.sum())}
+
+
+PARALLEL_MIN_SPHERES = 200_000  # below this, starting a second process costs more than it saves
+MAX_WORKERS = 2
+
+
+def _core_volumes(pos, r, own, box, periodic_xy, halo) -> np.ndarray:
+    """Cell volumes of the spheres flagged ``own``; in horizontal slabs on separate processes when large.
+
+    Each slab holds an equal share of the owned spheres and is tessellated with the spheres within
+    ``halo`` above and below it, by the argument of :func:`local_porosity`; z is never periodic,
+    so slabs need no wrapping. Each process runs its own LAMMPS instance.
+    """
+    workers = min(MAX_WORKERS, len(os.sched_getaffinity(0)))
+    if workers < 2 or len(r) < PARALLEL_MIN_SPHERES:
+        return cell_volumes(pos, r, box, periodic_xy)[own]
+    z = pos[:, 2]
+    cuts = np.quantile(z[own], np.linspace(0.0, 1.0, workers + 1))
+    cuts[0], cuts[-1] = -np.inf, np.inf
+    jobs, owned = [], []
+    for lo, hi in zip(cuts[:-1], cuts[1:]):
+        take = (z >= lo - halo) & (z < hi + halo)
+        mine = own & (z >= lo) & (z < hi)
+        jobs.append((pos[take], r[take], box, periodic_xy))
+        owned.append((mine, mine[take]))
+    out = np.empty(len(r))
+    with tempfile.TemporaryDirectory(prefix="sievepack-voronoi-") as tmp:
+        procs = []
+        for k, (p, rr, bx, per) in enumerate(jobs):
+            job = Path(tmp) / f"slab{k}.npz"
+            np.savez(job, pos=p, r=rr, box=np.asarray(bx, float), periodic=per)
+            # a fresh interpreter, not multiprocessing: spawning would re-run a user's unguarded script
+            procs.append((subprocess.Popen([sys.executable, "-m", "postproc.voronoi", str(job)],
+                                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                           cwd=Path(__file__).resolve().parents[1]), job))
+        for (proc, job), (mine, mine_in_job) in zip(procs, owned):
+            _, err = proc.communicate()
+            if proc.returncode:
+                raise PostprocError(f"the Voronoi slab process failed: {err.strip().splitlines()[-1:]}")
+            out[mine] = np.load(job.with_suffix(".npy"))[mine_in_job]
+    return out[own]
+
+
+def _slab_main(job: str) -> None:
+    """``python -m postproc.voronoi SLAB.npz``: the cell volumes of a slab, written to SLAB.npy."""
+    d = np.load(job)
+    box = tuple(tuple(float(v) for v in row) for row in d["box"])
+    np.save(Path(job).with_suffix(".npy"), cell_volumes(d["pos"], d["r"], box, bool(d["periodic"])))
+
+
+def _in_box(pos, box, skip_xy: bool = False) -> np.ndarray:
+    """Centres inside ``box`` ((x0, x1), (y0, y1), (z0, z1)); x and y not tested when ``skip_xy`` (periodic)."""
+    inside = np.ones(len(pos), bool)
+    for axis, (lo, hi) in enumerate(box):
+        if skip_xy and axis < 2:
+            continue
+        inside &= (pos[:, axis] >= lo) & (pos[:, axis] <= hi)
+    return inside
+
+
+if __name__ == "__main__":
+    _slab_main(sys.argv[1])

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import hashlib
 import json
 import math
 import os
@@ -23,8 +24,11 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from sievepack.deck import render_deck
 from sievepack.errors import USER_ERRORS, SievepackError
-from sievepack.scene import REPO, preset_overrides, read_toml
+from sievepack.plan import deck_plan
+from sievepack.runner import same_physics
+from sievepack.scene import REPO, load_scene, preset_overrides, read_toml
 from sievepack.study import metric_value, run_or_reuse
 
 STUDY = REPO / "studies" / "accuracy.toml"
@@ -89,22 +93,85 @@ def _row(study: dict, point: dict, seed: int, m: dict) -> dict:
     return row
 
 
-def run_point(study: dict, point: dict, seed: int) -> dict:
+def _overrides(study: dict, point: dict, seed: int) -> list[str]:
+    return study["specimens"][point["specimen"]]["set"] + point["set"] + [f"insertion.seed={seed}"]
+
+
+# The study's runs outlive their directories (runs/ is not committed): each finished run leaves a
+# record in the docs folder, its row with the resolved scene and a digest of the deck's commands, so
+# a fresh clone reuses it, and reruns it only when the scene or the deck it would render has changed.
+def records_path(study: dict) -> Path:
+    return REPO / "docs" / ("accuracy-runs.json" if study["scale"] == "full" else "accuracy-quick/accuracy-runs.json")
+
+
+def read_records(study: dict) -> dict:
+    path = records_path(study)
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
+def record_key(point: dict, seed: int) -> str:
+    return f"{point['specimen']}/{point['name']}-s{seed}"
+
+
+def deck_digest(deck: str) -> str:
+    """SHA-256 of a deck's commands (comment and blank lines left out: they change no physics)."""
+    lines = [ln.rstrip() for ln in deck.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    return hashlib.sha256("\n".join(lines).encode()).hexdigest()
+
+
+def _still_valid(study: dict, point: dict, seed: int, rec: dict | None) -> bool:
+    """A record stands for the run the study would make now: same resolved scene, same deck commands."""
+    if not rec:
+        return False
+    scene = load_scene(study["specimens"][point["specimen"]]["scene"], _overrides(study, point, seed))
+    return same_physics(rec["scene"], scene) and rec.get("deck_sha256") == deck_digest(render_deck(deck_plan(scene)))
+
+
+def _new_record(out: Path, row: dict) -> dict | None:
+    """The record of the run in ``out`` (None when it left no resolved scene, as a refused scene does)."""
+    scene, deck = out / "scene.resolved.toml", out / "in.deposit"
+    if not scene.exists() or not deck.exists():
+        return None
+    return {"row": row, "scene": scene.read_text(), "deck_sha256": deck_digest(deck.read_text()),
+            "recorded": time.strftime("%Y-%m-%d")}
+
+
+def run_point(study: dict, point: dict, seed: int, records: dict) -> tuple[dict, dict | None]:
+    """The point's row and its record: from its run directory, else from a valid record, else run now."""
+    out = run_dir(study, point, seed)
+    rec = records.get(record_key(point, seed))
+    if _metrics_if_done(out) is None and _still_valid(study, point, seed, rec):
+        return rec["row"], rec
     spec = study["specimens"][point["specimen"]]
-    overrides = spec["set"] + point["set"] + [f"insertion.seed={seed}"]
-    m = run_or_reuse(spec["scene"], overrides, run_dir(study, point, seed), 1, reuse=_metrics_if_done)
-    return _row(study, point, seed, m)
+    m = run_or_reuse(spec["scene"], _overrides(study, point, seed), out, 1, reuse=_metrics_if_done)
+    row = _row(study, point, seed, m)
+    return row, _new_record(out, row)
 
 
-def collect(study: dict) -> list[dict]:
-    """Rows of the runs already finished, nothing run."""
-    rows = []
+def collect(study: dict, records: dict) -> tuple[list[dict], dict]:
+    """Rows (and records) of the runs already finished, from their directories or records; nothing run."""
+    rows, kept = [], {}
     for p in study["points"]:
         for s in study["seeds"]:
-            m = _metrics_if_done(run_dir(study, p, s))
+            out, rec = run_dir(study, p, s), records.get(record_key(p, s))
+            m = _metrics_if_done(out)
             if m is not None:
                 rows.append(_row(study, p, s, m))
-    return rows
+                rec = _new_record(out, rows[-1])
+            elif _still_valid(study, p, s, rec):
+                rows.append(rec["row"])
+            else:
+                continue
+            if rec:
+                kept[record_key(p, s)] = rec
+    return rows, kept
+
+
+def write_records(study: dict, records: dict) -> Path:
+    path = records_path(study)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(dict(sorted(records.items())), indent=1) + "\n")
+    return path
 
 
 def summarise(study: dict, rows: list[dict]) -> list[dict]:
@@ -300,24 +367,29 @@ def main(argv: list[str] | None = None) -> int:
         study = load(STUDY, args.scale)
         if args.jobs < 1:
             raise SievepackError(f"--jobs must be at least 1, got {args.jobs}")
+        records = read_records(study)
         if args.report:
-            rows = collect(study)
+            rows, records = collect(study, records)
         else:
             # seed by seed: a study cut short has every point once before any point has its spread
             todo = [(p, s) for s in study["seeds"] for p in study["points"]]
             print(f"study-accuracy ({args.scale}): {len(todo)} runs, finished ones reused", file=sys.stderr)
             with ThreadPoolExecutor(max_workers=args.jobs) as pool, tqdm(total=len(todo), unit="run") as bar:
-                futures = [pool.submit(run_point, study, p, s) for p, s in todo]
+                futures = [pool.submit(run_point, study, p, s, records) for p, s in todo]
                 rows = []
-                for f in futures:
-                    rows.append(f.result())
+                for (p, s), f in zip(todo, futures):
+                    row, rec = f.result()
+                    rows.append(row)
+                    if rec:
+                        records[record_key(p, s)] = rec
+                        write_records(study, records)  # as each run ends, so a study cut short keeps it
                     bar.update()
     except USER_ERRORS as exc:
         print(f"sievepack: error: {exc}", file=sys.stderr)
         return 2
     docs = Path(args.docs) if args.docs else REPO / "docs" / ("" if args.scale == "full" else "accuracy-quick")
     paths = write_report(study, summarise(study, rows), docs, None if args.report else time.perf_counter() - t0,
-                         args.jobs)
+                         args.jobs) + [write_records(study, records)]
     print("wrote " + ", ".join(str(p.relative_to(REPO)) if p.is_relative_to(REPO) else str(p) for p in paths))
     return 0
 

@@ -42,9 +42,12 @@ def made_from(run_dir: Path, scene) -> bool:
     insertion.impact_limit (NOT_PHYSICS).
     """
     done = run_dir / "scene.resolved.toml"
-    if not done.exists():
-        return False
-    old, new = tomllib.loads(done.read_text()), tomllib.loads(resolved_toml(scene))
+    return done.exists() and same_physics(done.read_text(), scene)
+
+
+def same_physics(resolved: str, scene) -> bool:
+    """Whether a run whose resolved scene is the TOML text ``resolved`` is a run of ``scene`` (see made_from)."""
+    old, new = tomllib.loads(resolved), tomllib.loads(resolved_toml(scene))
     for section, keys in new.items():
         for key, value in keys.items():
             if (section, key) in NOT_PHYSICS:

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from postproc.order import CORE_WARNING_FRACTION, order_metrics
+from postproc.order import CORE_WARNING_FRACTION, NEIGHBOUR_FACTOR, Q_THRESHOLD, SOLID_BONDS, bond_order, order_metrics
 
 
 def fcc(cells: int, a: float = 1.0) -> np.ndarray:
@@ -83,3 +83,31 @@ def test_a_real_deposit_is_a_random_packing(tmp_path):
     assert m["stable"] and order["n_core"] > 300
     assert order["solid_fraction_core"] < CORE_WARNING_FRACTION and "warning" not in order
     assert 0.35 < order["q6_mean_core"] < 0.5  # random packings; FCC would read 0.575
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.05, 0.1, 0.15, 0.3])
+@pytest.mark.parametrize("periodic", [False, True])
+def test_solid_bond_counts_are_freuds_solid_liquid_counts(noise, periodic):
+    # our bond test replaces freud's SolidLiquid for speed; it must count the same bonds
+    import freud
+
+    from postproc.pairs import pairs_within
+
+    a = np.sqrt(2.0)
+    cells = np.array([[x, y, z] for x in range(6) for y in range(6) for z in range(6)]) * a
+    basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]]) * a
+    rng = np.random.default_rng(7)
+    pos = (cells[:, None, :] + basis[None]).reshape(-1, 3) + rng.normal(0, noise, (len(cells) * 4, 3))
+    r = 0.5 * (1 + rng.uniform(-0.1, 0.1, len(pos)))
+    lengths = (6 * a, 6 * a) if periodic else None
+    ours = bond_order(pos, r, lengths)["bonds"]
+    i, j, vec = pairs_within(pos, r, NEIGHBOUR_FACTOR, lengths)
+    qi, qj = np.concatenate([i, j]), np.concatenate([j, i])
+    o = np.argsort(qi, kind="stable")
+    nlist = freud.locality.NeighborList.from_arrays(len(r), len(r), qi[o], qj[o], np.concatenate([vec, -vec])[o])
+    box = freud.box.Box(6 * a, 6 * a, 100.0)
+    box.periodic = (periodic, periodic, False)
+    centred = box.wrap(pos - [3 * a, 3 * a, 3 * a]) if periodic else pos - [3 * a, 3 * a, 3 * a]
+    sl = freud.order.SolidLiquid(l=6, q_threshold=Q_THRESHOLD, solid_threshold=SOLID_BONDS, normalize_q=True)
+    sl.compute((box, centred.astype(np.float32)), neighbors=nlist)
+    assert np.array_equal(ours, np.asarray(sl.num_connections))

@@ -64,3 +64,22 @@ def test_the_report_marks_points_not_yet_run_and_prints_no_machine_path(tmp_path
     text = (tmp_path / "accuracy.md").read_text()
     assert "not yet run" in text and "failed: scenes/x.toml: broken" in text
     assert str(accuracy.REPO) not in text
+
+
+def test_a_run_record_stands_for_a_run_only_while_its_scene_and_deck_are_unchanged(tmp_path):
+    # runs/ is not committed, so a fresh clone reuses a finished run through its record alone
+    from sievepack.deck import render_scene
+
+    study = accuracy.load(accuracy.STUDY, "quick")
+    point = next(p for p in study["points"] if p["specimen"] == "base" and p["name"] == "default")
+    out = render_scene(None, accuracy._overrides(study, point, 1), out=tmp_path / "run")
+    rec = accuracy._new_record(out, {"point": "default"})
+    assert accuracy._still_valid(study, point, 1, rec)
+    assert not accuracy._still_valid(study, point, 2, rec)  # another seed is another run
+    other = {**point, "set": point["set"] + ["time.dt_fraction=0.07"]}
+    assert not accuracy._still_valid(study, other, 1, rec)
+    assert not accuracy._still_valid(study, point, 1, {**rec, "deck_sha256": "0" * 64})  # the deck changed
+    # a comment in the deck changes no physics
+    deck = (out / "in.deposit").read_text()
+    assert accuracy.deck_digest(deck) == accuracy.deck_digest("# a new comment\n" + deck.replace("\n", "\n\n", 3))
+    assert accuracy.deck_digest(deck) != accuracy.deck_digest(deck.replace("run", "run ", 1) + "run 1\n")
