@@ -20,7 +20,7 @@ from postproc.vtk import write_specimen_vtk
 from postproc.errors import PostprocError
 from postproc.logparse import histogram_peak, parse_log
 from postproc.report import report_markdown
-from postproc.voronoi import local_porosity
+from postproc.voronoi import start_local_porosity
 
 
 def _periodic_delta(d, lengths):
@@ -39,7 +39,6 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
     pos = np.column_stack([x, y, z])
     d_mean, d_max = 2 * r.mean(), 2 * r.max()
     (x0, x1), (y0, y1) = footprint
-    lengths = (x1 - x0, y1 - y0) if periodic else None
     out: dict = {"n_particles": int(n), "d_mean_m": float(d_mean), "footprint_m": [[x0, x1], [y0, y1]],
                  "floor_z_m": z0, "solid_volume_m3": float(np.sum(M.sphere_volume(r)))}
 
@@ -73,9 +72,27 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
                                 f"it needs more than 4 d_max)")
         out["porosity_bulk"] = None
         out["porosity_bulk_note"] = f"no bulk value: {out['core_box_note']}"
+    voronoi = start_voronoi_section(pos, r, out, periodic)
+    arrays: dict = {}
+    try:
+        _contact_metrics(out, arrays, frame, footprint, z0, periodic, contacts, plan, rdf_dr, tolerance)
+    finally:
+        out["voronoi"] = voronoi()  # waited for even when a metric fails, so no process is left behind
+    return out, arrays
+
+
+def _contact_metrics(out, arrays, frame, footprint, z0, periodic, contacts, plan, rdf_dr, tolerance) -> None:
+    """The metrics after the core box: bond order, profile, contacts, fabric, RDF, S_c (into ``out``, ``arrays``)."""
+    x, y, z, r = frame["x"], frame["y"], frame["z"], frame["radius"]
+    n = len(r)
+    pos = np.column_stack([x, y, z])
+    d_mean = 2 * r.mean()
+    (x0, x1), (y0, y1) = footprint
+    lengths = (x1 - x0, y1 - y0) if periodic else None
+    core = out.get("core_box_m")
     out["order"] = order_metrics(pos, r, core, lengths)
     zc, prof = M.porosity_profile(z, r, footprint, z0, z0 + float(np.max(z + r)), d_mean / 2)
-    arrays = {"profile_z": zc, "profile_porosity": prof, "diameters": 2 * r}
+    arrays.update({"profile_z": zc, "profile_porosity": prof, "diameters": 2 * r})
     out["porosity_profile"] = {"z_m": zc.tolist(), "porosity": prof.tolist(), "dz_m": float(zc[1] - zc[0]) if len(zc) > 1 else d_mean / 2}
 
     wall_n, wall_delta = M.wall_contacts(x, y, z, r, footprint, z0, periodic, tolerance)
@@ -117,34 +134,44 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
         # the deck counts a wall contact at strictly positive overlap, so S_c is recomputed that way
         deck_n, _ = M.wall_contacts(x, y, z, r, footprint, z0, periodic)
         out["stability_ratio_recomputed"] = recompute_stability(frame, contacts, plan, deck_n, wall_delta)
-    return out, arrays
 
 
 VORONOI_MIN_CORE_DMAX = 2.0  # the thinnest core box (in largest diameters) whose cells are a bulk measure
 
 
-def voronoi_section(frame: Frame, metrics: dict, periodic: bool) -> dict:
-    """Local porosity from the radical Voronoi tessellation (postproc.voronoi), over the core box."""
+def start_voronoi_section(pos, r, metrics: dict, periodic: bool):
+    """Local porosity from the radical Voronoi tessellation (postproc.voronoi), over the core box.
+
+    Begun, not finished: returns a function that gives the section, so that a large bed's
+    tessellation runs beside the other metrics.
+    """
     core = metrics.get("core_box_m")
     if core is None:
-        return {"note": "no core box (bed too thin), so no cell is clear of the walls and the surface"}
-    pos = np.column_stack([frame["x"], frame["y"], frame["z"]])
-    r = frame["radius"]
+        return lambda: {"note": "no core box (bed too thin), so no cell is clear of the walls and the surface"}
     d_max = 2 * float(np.max(r))
     thinnest = min(hi - lo for lo, hi in core)
     if thinnest < VORONOI_MIN_CORE_DMAX * d_max:
         # Cells are chosen by their sphere's centre: in a slab thinner than two coarse grains most
         # coarse grains crossing it have their centre outside, so the chosen cells are the fines'
         # and their porosity is not the bed's (Table 2 x20 in a 0.7 d_max core: 0.45 against 0.33).
-        return {"note": f"the core box is {thinnest / d_max:.2g} d_max thick, under {VORONOI_MIN_CORE_DMAX:g}: cells "
-                        "chosen by centre would leave out the coarse grains that cross it"}
+        note = (f"the core box is {thinnest / d_max:.2g} d_max thick, under {VORONOI_MIN_CORE_DMAX:g}: cells "
+                "chosen by centre would leave out the coarse grains that cross it")
+        return lambda: {"note": note}
     (x0, x1), (y0, y1) = metrics["footprint_m"]
     z0 = metrics["floor_z_m"]
     box = ((x0, x1), (y0, y1), (min(z0, float(np.min(pos[:, 2] - r))), float(np.max(pos[:, 2] + r))))
     try:
-        return local_porosity(pos, r, box, core, periodic)
+        pending = start_local_porosity(pos, r, box, core, periodic)
     except PostprocError as exc:
-        return {"note": str(exc)}
+        note = str(exc)
+        return lambda: {"note": note}
+
+    def section() -> dict:
+        try:
+            return pending()
+        except PostprocError as exc:
+            return {"note": str(exc)}
+    return section
 
 
 def recompute_stability(frame: Frame, contacts: Frame, plan: dict, wall_n, wall_delta) -> float:
@@ -279,7 +306,6 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None, tr
     metrics, arrays = specimen_metrics(atoms, footprint, 0.0, plan["periodic"], contacts, plan)
     metrics["gsd"] = _gsd_section(2 * atoms["radius"], plan)
     metrics["grading_max_deviation_pp"] = grading_deviation(metrics["gsd"])
-    metrics["voronoi"] = voronoi_section(atoms, metrics, plan["periodic"])
     metrics["impact"] = impact_section(run_dir, plan)
     metrics["density_state"] = M.density_state(metrics, plan.get("e_min"), plan.get("e_max"))
     result = dict(base or {})
@@ -372,7 +398,6 @@ def analyze_spheres(path, box=None, json_out=None, plots=True, contacts_path=Non
         raise PostprocError(f"{contacts_path}: contacts name sphere ids, but {path} has no id column")
     metrics, arrays = specimen_metrics(frame, footprint, zmin, False, contacts, None, tolerance=tolerance)
     metrics["gsd"] = _gsd_section(2 * frame["radius"], None)
-    metrics["voronoi"] = voronoi_section(frame, metrics, False)
     metrics["density_state"] = M.density_state(metrics, None, None)
     metrics["source"] = str(path)
     out = Path(json_out) if json_out else path.with_suffix(".metrics.json")

@@ -293,17 +293,12 @@ def rdf(pos, r, footprint, z0, top, dr=0.001, r_max=None, max_refs=20000, rng=0,
         p = np.column_stack([np.mod(pos[:, 0] - x0, lx), np.mod(pos[:, 1] - y0, ly), pos[:, 2] - z0 + r_max])
         boxsize = np.array([lx, ly, top - z0 + 4 * r_max])
     tree = cKDTree(p, boxsize=boxsize)
-    counts = np.zeros(len(centres))
-    neigh = tree.query_ball_point(p[refs], r_max, return_sorted=False)
-    for i, idx in zip(refs, neigh):
-        if len(idx) < 2:
-            continue
-        dvec = p[idx] - p[i]
-        if boxsize is not None:
-            dvec[:, :2] -= np.round(dvec[:, :2] / boxsize[:2]) * boxsize[:2]
-        dist = np.linalg.norm(dvec, axis=1)
-        counts += np.histogram(dist[dist > 0], bins=edges)[0]
-    frac = shell_fraction(pos[refs], centres, footprint, z0, top, periodic).mean(axis=0)
+    # every (reference, neighbour) distance up to r_max in one compiled query; zero is the reference itself
+    dist = cKDTree(p[refs], boxsize=boxsize).sparse_distance_matrix(tree, r_max, output_type="ndarray")["v"]
+    counts = np.histogram(dist[dist > 0], bins=edges)[0].astype(float)
+    # the mean shell fraction, a block of references at a time (references x bins would be 160 MB)
+    frac = sum(shell_fraction(pos[refs[k:k + 2000]], centres, footprint, z0, top, periodic).sum(axis=0)
+               for k in range(0, len(refs), 2000)) / len(refs)
     shell = 4.0 * np.pi * centres ** 2 * dr * rho * frac * len(refs)
     g = counts / shell
     return {"r_m": centres.tolist(), "r_over_d": (centres / d_mean).tolist(), "g": g.tolist(), "dr_m": dr,

@@ -35,7 +35,7 @@ DEFINITIONS = {
 }
 
 
-BOND_CHUNK = 1_000_000  # pairs per block of the bond products, to bound memory at 10^6 spheres
+BOND_CHUNK = 250_000  # pairs per block of the bond products, to bound memory at 10^6 spheres
 
 
 def bond_order(pos: np.ndarray, r: np.ndarray, lengths=None) -> dict:
@@ -57,10 +57,13 @@ def bond_order(pos: np.ndarray, r: np.ndarray, lengths=None) -> dict:
     if n == 0:
         return {"solid": np.zeros(0, bool), "q6": np.zeros(0), "bonds": np.zeros(0, int)}
     i, j, vec = pairs_within(pos, r, NEIGHBOUR_FACTOR, lengths)
+    i, j, vec = i.astype(np.int32), j.astype(np.int32), vec.astype(np.float32)  # freud's own types: half the memory
     # freud wants each bond both ways, sorted by the query sphere
-    qi, qj = np.concatenate([i, j]), np.concatenate([j, i])
-    order = np.argsort(qi, kind="stable")
-    nlist = freud.locality.NeighborList.from_arrays(n, n, qi[order], qj[order], np.concatenate([vec, -vec])[order])
+    order = np.argsort(np.concatenate([i, j]), kind="stable")
+    nlist = freud.locality.NeighborList.from_arrays(n, n, np.concatenate([i, j])[order], np.concatenate([j, i])[order],
+                                                    np.concatenate([vec, -vec])[order])
+    has = np.bincount(np.concatenate([i, j]), minlength=n) > 0
+    del order, vec
     extent = np.ptp(pos, axis=0) + 4.0 * NEIGHBOUR_FACTOR * 2.0 * r.max() + 1.0
     if lengths is not None:
         extent[:2] = lengths
@@ -71,8 +74,8 @@ def bond_order(pos: np.ndarray, r: np.ndarray, lengths=None) -> dict:
         centred = box.wrap(centred)
     st = freud.order.Steinhardt(l=L)
     st.compute((box, centred.astype(np.float32)), neighbors=nlist)
+    del nlist
     q6 = np.asarray(st.particle_order, float).copy()
-    has = np.bincount(qi, minlength=n) > 0
     q6[~has] = np.nan
     bonds = solid_bonds(np.asarray(st.particle_harmonics), i, j, n)
     return {"solid": bonds >= SOLID_BONDS, "q6": q6, "bonds": bonds}
@@ -80,11 +83,11 @@ def bond_order(pos: np.ndarray, r: np.ndarray, lengths=None) -> dict:
 
 def solid_bonds(qlm: np.ndarray, i: np.ndarray, j: np.ndarray, n: int) -> np.ndarray:
     """Solid-like bonds per sphere: pairs (i, j) with Re(q(i) . q(j)*) / (|q(i)| |q(j)|) > Q_THRESHOLD."""
-    qlm = np.asarray(qlm, np.complex128)
-    norm = np.sqrt(np.sum(np.abs(qlm) ** 2, axis=1))
+    qlm = np.asarray(qlm)
+    unit = np.concatenate([qlm.real, qlm.imag], axis=1).astype(np.float32)  # freud's q6m are single precision
     # Re(a . b*) of complex vectors is the real dot product of their (Re, Im) parts
-    unit = np.concatenate([qlm.real, qlm.imag], axis=1) / np.where(norm > 0, norm, np.inf)[:, None]
-    unit = unit.astype(np.float32)  # freud's own q6m are single precision; this halves the gathers
+    norm = np.sqrt(np.einsum("ij,ij->i", unit, unit, dtype=np.float64))
+    unit /= np.where(norm > 0, norm, np.inf)[:, None].astype(np.float32)
     bonds = np.zeros(n, int)
     for s in range(0, len(i), BOND_CHUNK):
         a, b = i[s:s + BOND_CHUNK], j[s:s + BOND_CHUNK]

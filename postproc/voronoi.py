@@ -12,6 +12,7 @@ spheres inside the core box (2 d_max clear of all of them) are reported.
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -78,27 +79,40 @@ def local_porosity(pos, r, box, core, periodic_xy: bool = False) -> dict:
     point only if its centre is within d_max + sqrt(d_max^2 + r_j^2) < 2.2 d_max: a halo of 3
     d_max leaves the core cells as the whole bed's tessellation makes them (a test checks it).
     """
+    return start_local_porosity(pos, r, box, core, periodic_xy)()
+
+
+def start_local_porosity(pos, r, box, core, periodic_xy: bool = False):
+    """:func:`local_porosity`, begun: returns a function that gives its result.
+
+    A bed of more than PARALLEL_MIN_SPHERES is tessellated by separate processes that run while
+    the caller computes its other metrics; a smaller one is tessellated when the result is asked for.
+    """
     pos, r = np.asarray(pos, float), np.asarray(r, float)
     inside = _in_box(pos, core)
     if not np.any(inside):
-        return {"n_spheres": 0}
+        return lambda: {"n_spheres": 0}
     halo = VORONOI_HALO_DMAX * 2.0 * float(r.max())
     near = _in_box(pos, [(lo - halo, hi + halo) for lo, hi in core], skip_xy=periodic_xy)
-    vol = _core_volumes(pos[near], r[near], inside[near], box, periodic_xy, halo)
+    pending = _start_core_volumes(pos[near], r[near], inside[near], box, periodic_xy, halo)
     vs = sphere_volume(r[inside])
-    phi = 1.0 - vs / vol
-    p5, p50, p95 = np.percentile(phi, [5, 50, 95])
-    return {"n_spheres": int(inside.sum()), "porosity_mean": float(phi.mean()), "porosity_std": float(phi.std()),
-            "porosity_p5": float(p5), "porosity_median": float(p50), "porosity_p95": float(p95),
-            "porosity_cells": float(1.0 - vs.sum() / vol.sum())}
+
+    def result() -> dict:
+        vol = pending()
+        phi = 1.0 - vs / vol
+        p5, p50, p95 = np.percentile(phi, [5, 50, 95])
+        return {"n_spheres": int(inside.sum()), "porosity_mean": float(phi.mean()), "porosity_std": float(phi.std()),
+                "porosity_p5": float(p5), "porosity_median": float(p50), "porosity_p95": float(p95),
+                "porosity_cells": float(1.0 - vs.sum() / vol.sum())}
+    return result
 
 
-PARALLEL_MIN_SPHERES = 200_000  # below this, starting a second process costs more than it saves
+PARALLEL_MIN_SPHERES = 200_000  # below this, starting other processes costs more than it saves
 MAX_WORKERS = 2
 
 
-def _core_volumes(pos, r, own, box, periodic_xy, halo) -> np.ndarray:
-    """Cell volumes of the spheres flagged ``own``; in horizontal slabs on separate processes when large.
+def _start_core_volumes(pos, r, own, box, periodic_xy, halo):
+    """Cell volumes of the spheres flagged ``own`` (a function giving them); slabs on other processes when large.
 
     Each slab holds an equal share of the owned spheres and is tessellated with the spheres within
     ``halo`` above and below it, by the argument of :func:`local_porosity`; z is never periodic,
@@ -106,32 +120,34 @@ def _core_volumes(pos, r, own, box, periodic_xy, halo) -> np.ndarray:
     """
     workers = min(MAX_WORKERS, len(os.sched_getaffinity(0)))
     if workers < 2 or len(r) < PARALLEL_MIN_SPHERES:
-        return cell_volumes(pos, r, box, periodic_xy)[own]
+        return lambda: cell_volumes(pos, r, box, periodic_xy)[own]
     z = pos[:, 2]
     cuts = np.quantile(z[own], np.linspace(0.0, 1.0, workers + 1))
     cuts[0], cuts[-1] = -np.inf, np.inf
-    jobs, owned = [], []
-    for lo, hi in zip(cuts[:-1], cuts[1:]):
+    tmp = Path(tempfile.mkdtemp(prefix="sievepack-voronoi-"))
+    slabs = []
+    for k, (lo, hi) in enumerate(zip(cuts[:-1], cuts[1:])):
         take = (z >= lo - halo) & (z < hi + halo)
         mine = own & (z >= lo) & (z < hi)
-        jobs.append((pos[take], r[take], box, periodic_xy))
-        owned.append((mine, mine[take]))
-    out = np.empty(len(r))
-    with tempfile.TemporaryDirectory(prefix="sievepack-voronoi-") as tmp:
-        procs = []
-        for k, (p, rr, bx, per) in enumerate(jobs):
-            job = Path(tmp) / f"slab{k}.npz"
-            np.savez(job, pos=p, r=rr, box=np.asarray(bx, float), periodic=per)
-            # a fresh interpreter, not multiprocessing: spawning would re-run a user's unguarded script
-            procs.append((subprocess.Popen([sys.executable, "-m", "postproc.voronoi", str(job)],
-                                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                           cwd=Path(__file__).resolve().parents[1]), job))
-        for (proc, job), (mine, mine_in_job) in zip(procs, owned):
-            _, err = proc.communicate()
-            if proc.returncode:
-                raise PostprocError(f"the Voronoi slab process failed: {err.strip().splitlines()[-1:]}")
-            out[mine] = np.load(job.with_suffix(".npy"))[mine_in_job]
-    return out[own]
+        job = tmp / f"slab{k}.npz"
+        np.savez(job, pos=pos[take], r=r[take], box=np.asarray(box, float), periodic=periodic_xy)
+        # a fresh interpreter, not multiprocessing: spawning would re-run a user's unguarded script
+        proc = subprocess.Popen([sys.executable, "-m", "postproc.voronoi", str(job)], stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True, cwd=Path(__file__).resolve().parents[1])
+        slabs.append((proc, job, mine, mine[take]))
+
+    def result() -> np.ndarray:
+        out = np.empty(len(r))
+        try:
+            for proc, job, mine, mine_in_job in slabs:
+                _, err = proc.communicate()
+                if proc.returncode:
+                    raise PostprocError(f"the Voronoi slab process failed: {err.strip().splitlines()[-1:]}")
+                out[mine] = np.load(job.with_suffix(".npy"))[mine_in_job]
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+        return out[own]
+    return result
 
 
 def _slab_main(job: str) -> None:

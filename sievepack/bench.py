@@ -13,11 +13,11 @@ can be compared too.
 """
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import platform
 import re
-import resource
 import subprocess
 import sys
 import tempfile
@@ -39,6 +39,7 @@ from sievepack.scene import REPO
 PLAIN_SKIN_RADII = 1.0
 KEEP_BLOCKS = ("contact law", "gravity", "size-class groups", "walls", "local damping", "integration")
 SKIN_SWEEP = (0.25, 0.5, 1.0, 2.0)  # in smallest radii
+BIN_SWEEP = (0.5, 1.0, 2.0)  # bin size over the solvers' default, half the neighbour cutoff (d_max + skin)
 GROWTH_N = (1000, 5000, 20000, 50000)
 GROWTH_STEPS = 1000
 
@@ -151,6 +152,24 @@ def skin_sweep(tmp: Path, n: int = 1000) -> list[dict]:
     return out
 
 
+def bin_sweep(tmp: Path, n: int = 1000) -> list[dict]:
+    """Our deck at N = n on 1 rank with the neighbour bins at several multiples of the default size."""
+    out = []
+    for k in BIN_SWEEP:
+        d = tmp / f"bins-{k}"
+        render_scene(None, [f"particles.count={n}"], d)
+        plan = json.loads((d / "plan.json").read_text())
+        default = 0.5 * (2.0 * max(plan["sizes"]["radii"]) + plan["skin"])
+        deck = re.sub(r"(?m)^neigh_modify\s+delay 0\s*$", f"neigh_modify    delay 0 binsize {k * default:.6g}",
+                      (d / "in.deposit").read_text())
+        if "binsize" not in deck:
+            raise RuntimeError("bench: the deck's neigh_modify line has changed; update bin_sweep")
+        (d / "in.deposit").write_text(deck)
+        wall, phases = _solve(d, "liggghts", 1)
+        out.append({"bin_default": k, "bin_m": k * default, "wall_s": wall, "phases": phases})
+    return out
+
+
 def _truncated(deck: str) -> str:
     """Our deck up to and including its first batch run: the per-step cost of the deck as rendered."""
     lines, out = deck.splitlines(), []
@@ -197,6 +216,35 @@ def growth(tmp: Path) -> list[dict]:
     return out
 
 
+def _peak_tree_rss(proc: subprocess.Popen, every_s: float = 0.05) -> int:
+    """Largest sum of resident memory (bytes) over ``proc`` and its descendants, sampled until it ends.
+
+    The Voronoi slabs run in child processes beside the parent, so the parent's own peak alone
+    would understate what the command needs.
+    """
+    page = os.sysconf("SC_PAGE_SIZE")
+    peak = 0
+    while proc.poll() is None:
+        parents, rss = {}, {}
+        for d in Path("/proc").iterdir():
+            if not d.name.isdigit():
+                continue
+            try:
+                stat = (d / "stat").read_text()
+                fields = stat[stat.rindex(")") + 2:].split()
+                parents[int(d.name)], rss[int(d.name)] = int(fields[1]), int(fields[21]) * page
+            except (OSError, ValueError, IndexError):
+                continue  # a process that ended while being read
+        tree, grew = {proc.pid}, True
+        while grew:
+            new = {p for p, pp in parents.items() if pp in tree} - tree
+            tree |= new
+            grew = bool(new)
+        peak = max(peak, sum(rss.get(p, 0) for p in tree))
+        time.sleep(every_s)
+    return peak
+
+
 def analyze_big(tmp: Path, n: int = 1_000_000) -> list[dict]:
     """`sievepack analyze --spheres` of n spheres (a jittered lattice), the whole command, with and without plots."""
     side = int(round(n ** (1 / 3)))
@@ -215,13 +263,13 @@ def analyze_big(tmp: Path, n: int = 1_000_000) -> list[dict]:
                "--json", str(out / "metrics.json")] + extra
         out.mkdir()
         t0 = time.perf_counter()
-        before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO)
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)
+        peak = _peak_tree_rss(proc)
+        _, err = proc.communicate()
         wall = time.perf_counter() - t0
-        peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
         rows.append({"what": f"sievepack analyze --spheres, {len(x)} spheres{' ' + ' '.join(extra) if extra else ''}",
-                     "wall_s": wall, "peak_rss_gb": max(peak, before) / 1024 ** 2, "ok": proc.returncode == 0,
-                     "err": proc.stderr[-300:] if proc.returncode else ""})
+                     "wall_s": wall, "peak_rss_gb": peak / 1024 ** 3, "ok": proc.returncode == 0,
+                     "err": err[-300:] if proc.returncode else ""})
     return rows
 
 
@@ -251,12 +299,14 @@ def _pm(xs, spec=".3f"):
     return f"{m:{spec}}" if len([x for x in xs if x is not None]) == 1 else f"{m:{spec}} +- {s:{spec}}"
 
 
-def document(cmp_small: dict, cmp_base: dict, cmp_lammps: dict, skins: list[dict], grow: list[dict], post: list[dict],
-             took: float) -> str:
+def document(cmp_small: dict, cmp_base: dict, cmp_lammps: dict, skins: list[dict], bins: list[dict], grow: list[dict],
+             post: list[dict], took: float, dates: dict) -> str:
     lines = [f"# sievepack benchmark ({time.strftime('%Y-%m-%d')}, {platform.node()}, {os.cpu_count()} cores)", "",
              f"`make bench` (sievepack/bench.py) took {took / 60:.1f} min (its parts' sum). Every number below is from "
-             "one bench on this machine; the machine is shared, so the ratios (measured minutes apart) hold better than the "
-             "absolute times. LIGGGHTS 3.8 (Debian) and LAMMPS (PyPI) as installed by `make setup`.", "",
+             "this machine; the machine is shared, so the ratios (measured minutes apart) hold better than the "
+             "absolute times. LIGGGHTS 3.8 (Debian) and LAMMPS (PyPI) as installed by `make setup`. The parts' results "
+             "are kept in docs/bench-parts.json; `python -m sievepack.bench --part NAME` measures one part again. "
+             "Measured: " + ", ".join(f"{k} {v}" for k, v in sorted(dates.items())) + ".", "",
              "## Ours against a plain hand-written deck", "",
              "The plain deck (written by the benchmark from our rendered deck, sievepack/bench.py): the same "
              "contact law, gravity, walls, local damping and batches, for the same number of steps; a fixed domain "
@@ -301,6 +351,14 @@ def document(cmp_small: dict, cmp_base: dict, cmp_lammps: dict, skins: list[dict
         dang = sum(p.get("dangerous_builds", 0) for p in s["phases"].values())
         lines.append(f"| {s['skin_r_min']} | {s['skin_m']:.4g} | {s['wall_s']:.1f} | {1e3 * b['wall_s'] / b['steps']:.4f} | "
                      f"{b['neighbor_builds']} | {1e3 * st['wall_s'] / max(st['steps'], 1):.4f} | {st['neighbor_builds']} | {dang} |")
+    lines += ["", "## Neighbour bins", "", "Our deck, base protocol at N 1000, 1 rank, skin 1 r_min, the bin size "
+              "(`neigh_modify binsize`) as a multiple of the solvers' default, half the neighbour cutoff "
+              "(d_max + skin)/2.", "",
+              "| bins (x default) | bin (m) | wall (s) | batches: ms/step | settling: ms/step |", "|---|---|---|---|---|"]
+    for b in bins:
+        ba, st = b["phases"]["batches"], b["phases"]["settling"]
+        lines.append(f"| {b['bin_default']} | {b['bin_m']:.4g} | {b['wall_s']:.1f} | {1e3 * ba['wall_s'] / ba['steps']:.4f} | "
+                     f"{1e3 * st['wall_s'] / max(st['steps'], 1):.4f} |")
     lines += ["", "## Cost against N, ranks and damping", "",
               f"Our deck cut after its first batch: all N spheres released on the floor at the batch solid fraction "
               f"and run {GROWTH_STEPS} steps (they fall into a bed and touch). The footprint grows with N, so the bed "
@@ -352,20 +410,32 @@ def _projection_lines(grow: list[dict], cmp_base: dict) -> list[str]:
     return out
 
 
-PARTS = REPO / "runs" / "bench-parts.json"  # each part's results as it finishes (runs/ is not committed)
+PARTS = REPO / "docs" / "bench-parts.json"  # each part's results, kept with the document they make
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Every part in turn; with --reuse, parts finished by an earlier, interrupted bench are kept."""
-    reuse = "--reuse" in (argv if argv is not None else sys.argv[1:])
-    t0 = time.perf_counter()
-    done = json.loads(PARTS.read_text()) if reuse and PARTS.exists() else {}
+    """Every part in turn. ``--reuse`` keeps the parts in docs/bench-parts.json (an interrupted bench goes
+    on); ``--part NAME`` (repeatable) measures only those parts again and keeps the others."""
+    ap = argparse.ArgumentParser(prog="python -m sievepack.bench", description=__doc__.splitlines()[0])
     parts = {"post": lambda tmp: analyze_big(tmp),
              "cmp_small": lambda tmp: compare_plain(tmp, 1000, (1, 2, 3), ours_np=2, plain_np=1),
              "cmp_base": lambda tmp: compare_plain(tmp, 5000, (1,), ours_np=2, plain_np=2),
              "cmp_base_lammps": lambda tmp: compare_plain(tmp, 5000, (1,), ours_np=2, plain_np=2, engine="lammps"),
              "skins": lambda tmp: skin_sweep(tmp),
+             "bins": lambda tmp: bin_sweep(tmp),
              "grow": lambda tmp: growth(tmp)}
+    ap.add_argument("--reuse", action="store_true", help="keep the parts already measured")
+    ap.add_argument("--part", action="append", choices=sorted(parts), help="measure only this part again")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    done = json.loads(PARTS.read_text()) if (args.reuse or args.part) and PARTS.exists() else {}
+    for name in args.part or []:
+        done.pop(name, None)
+    if args.part and any(name not in done for name in parts if name not in args.part):
+        missing = sorted(name for name in parts if name not in done and name not in args.part)
+        print(f"sievepack: error: {PARTS.relative_to(REPO)} lacks the parts {', '.join(missing)}: run `make bench` "
+              "for the whole bench first", file=sys.stderr)
+        return 2
     for name, part in parts.items():
         if name in done:
             continue
@@ -373,11 +443,11 @@ def main(argv: list[str] | None = None) -> int:
         with tempfile.TemporaryDirectory() as tmpname:
             done[name] = part(Path(tmpname))
         done.setdefault("took_s", {})[name] = time.perf_counter() - t_part
-        PARTS.parent.mkdir(exist_ok=True)
+        done.setdefault("measured", {})[name] = time.strftime("%Y-%m-%d")
         PARTS.write_text(json.dumps(done, indent=1))
         print(f"bench: {name} done after {(time.perf_counter() - t0) / 60:.1f} min", file=sys.stderr)
-    text = document(done["cmp_small"], done["cmp_base"], done["cmp_base_lammps"], done["skins"], done["grow"],
-                    done["post"], sum(done.get("took_s", {}).values()))
+    text = document(done["cmp_small"], done["cmp_base"], done["cmp_base_lammps"], done["skins"], done["bins"],
+                    done["grow"], done["post"], sum(done.get("took_s", {}).values()), done.get("measured", {}))
     print(text)
     out = REPO / "docs" / "bench.md"
     out.write_text(text)

@@ -126,15 +126,13 @@ def test_resources_follow_the_specimens_own_scale(tmp_path):
 
 
 def test_voronoi_porosity_is_not_applicable_in_a_core_thinner_than_two_coarse_grains():
-    from postproc.analyze import voronoi_section
-    from postproc.dumps import Frame
+    from postproc.analyze import start_voronoi_section
 
     rng = np.random.default_rng(0)
     n = 50
     data = np.column_stack([rng.uniform(0, 1, n), rng.uniform(0, 1, n), rng.uniform(0.2, 0.8, n), np.full(n, 0.05)])
-    frame = Frame(0, np.array([[0, 1], [0, 1], [0, 1]]), ("ff", "ff", "ff"), ["x", "y", "z", "radius"], data)
     metrics = {"core_box_m": [[0.2, 0.8], [0.2, 0.8], [0.45, 0.6]], "footprint_m": [[0, 1], [0, 1]], "floor_z_m": 0.0}
-    out = voronoi_section(frame, metrics, False)
+    out = start_voronoi_section(data[:, :3], data[:, 3], metrics, False)()
     assert "porosity_cells" not in out and "1.5 d_max thick, under 2" in out["note"]
 
 
