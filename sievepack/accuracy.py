@@ -242,7 +242,8 @@ def trade_effects(summary: list[dict], specimen: str = "graded") -> dict:
     return out
 
 
-def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | None, jobs: int = 1) -> list[Path]:
+def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | None, jobs: int = 1,
+                 records: dict | None = None) -> list[Path]:
     docs.mkdir(parents=True, exist_ok=True)
     (docs / "accuracy-trades.json").write_text(json.dumps(
         {"source": "docs/accuracy.md (make study-accuracy)", "specimen": study["specimens"]["graded"]["title"],
@@ -265,6 +266,7 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
              f"points in studies/accuracy.toml). {done} of {planned} runs done; their solver time adds up to "
              f"{core_s / 60:.0f} core-minutes" + (f", this invocation took {study_s / 60:.1f} min" if study_s else "")
              + ". A point not yet run says so; running the study again runs only what is missing.", "",
+             _records_line(study, records or {}), "",
              "**How to read it.** Each specimen has a *reference* (time step half the default, S_c threshold "
              "stricter, 0.001 on the mono bed, 0.003 on the graded one, whose bouncing fines keep S_c above 0.002: "
              "the numerically converged specimen) and a *default* (the scene as a user runs "
@@ -313,6 +315,14 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
         lines.append("")
     (docs / "accuracy.md").write_text("\n".join(lines) + "\n")
     return [docs / "accuracy.md", docs / "accuracy.csv", docs / "accuracy-trades.json"] + plots
+
+
+def _records_line(study: dict, records: dict) -> str:
+    dates = sorted(r["recorded"] for r in records.values() if r.get("recorded"))
+    when = f"recorded {dates[0]}" + (f" to {dates[-1]}" if dates[-1] != dates[0] else "") if dates else "none recorded yet"
+    return (f"Runs: {len(records)} {when}, kept in {records_path(study).relative_to(REPO)} (each run's row, resolved scene and a "
+            "digest of its deck's commands). The run directories are not committed; a fresh clone reuses a record "
+            "only while the scene and the deck it would render now are the same, and runs the point again otherwise.")
 
 
 def _pareto_plots(study: dict, summary: list[dict], docs: Path) -> list[Path]:
@@ -389,7 +399,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     docs = Path(args.docs) if args.docs else REPO / "docs" / ("" if args.scale == "full" else "accuracy-quick")
     paths = write_report(study, summarise(study, rows), docs, None if args.report else time.perf_counter() - t0,
-                         args.jobs) + [write_records(study, records)]
+                         args.jobs, records) + [write_records(study, records)]
     print("wrote " + ", ".join(str(p.relative_to(REPO)) if p.is_relative_to(REPO) else str(p) for p in paths))
     return 0
 
