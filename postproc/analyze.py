@@ -75,13 +75,13 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
     voronoi = start_voronoi_section(pos, r, out, periodic)
     arrays: dict = {}
     try:
-        _contact_metrics(out, arrays, frame, footprint, z0, periodic, contacts, plan, rdf_dr, tolerance)
+        _structure_metrics(out, arrays, frame, footprint, z0, periodic, contacts, plan, rdf_dr, tolerance)
     finally:
         out["voronoi"] = voronoi()  # waited for even when a metric fails, so no process is left behind
     return out, arrays
 
 
-def _contact_metrics(out, arrays, frame, footprint, z0, periodic, contacts, plan, rdf_dr, tolerance) -> None:
+def _structure_metrics(out, arrays, frame, footprint, z0, periodic, contacts, plan, rdf_dr, tolerance) -> None:
     """The metrics after the core box: bond order, profile, contacts, fabric, RDF, S_c (into ``out``, ``arrays``)."""
     x, y, z, r = frame["x"], frame["y"], frame["z"], frame["radius"]
     n = len(r)
