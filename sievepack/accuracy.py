@@ -132,8 +132,9 @@ def _new_record(out: Path, row: dict) -> dict | None:
     scene, deck = out / "scene.resolved.toml", out / "in.deposit"
     if not scene.exists() or not deck.exists():
         return None
+    finished = (out / "metrics.json").stat().st_mtime if (out / "metrics.json").exists() else time.time()
     return {"row": row, "scene": scene.read_text(), "deck_sha256": deck_digest(deck.read_text()),
-            "recorded": time.strftime("%Y-%m-%d")}
+            "recorded": time.strftime("%Y-%m-%d", time.localtime(finished))}
 
 
 def run_point(study: dict, point: dict, seed: int, records: dict) -> tuple[dict, dict | None]:
