@@ -3,6 +3,7 @@ import pytest
 
 from sievepack import accuracy
 from sievepack.errors import SievepackError
+from sievepack.plan import deck_plan
 from sievepack.scene import load_scene, preset_overrides
 
 
@@ -35,7 +36,8 @@ def test_the_study_file_loads_and_every_point_is_a_valid_scene():
         assert {p["name"] for p in study["points"]} >= {"reference", "default"}
         for p in study["points"]:
             spec = study["specimens"][p["specimen"]]
-            load_scene(spec["scene"], spec["set"] + p["set"])  # raises on a key the schema does not know
+            # the plan raises on a key the schema does not know and on a scene the impact check refuses
+            deck_plan(load_scene(spec["scene"], spec["set"] + p["set"]))
     assert len(accuracy.load(accuracy.STUDY, "full")["seeds"]) >= 3
 
 
