@@ -31,6 +31,12 @@ def _periodic_delta(d, lengths):
     return d
 
 
+# A core box holding less than a cube of the largest diameter is one or two coarse grains and their
+# pores: its porosity swings by tenths with a grain in or out (Table 2 x20 walled 4.4 d_max wide:
+# a 0.44 x 0.44 x 0.7 d_max core read 0.27 where periodic cells read 0.33), so it is no bulk value.
+CORE_MIN_VOLUME_DMAX3 = 1.0
+
+
 def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: Frame | None = None,
                      plan: dict | None = None, rdf_dr=0.001, tolerance=M.CONTACT_TOLERANCE) -> tuple[dict, dict]:
     """All metrics of one specimen. Returns (metrics for metrics.json, arrays for the plots)."""
@@ -60,6 +66,10 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
                       out["h_ave_m"], margin)
     if periodic and core is not None:
         core = ((x0, x1), (y0, y1), core[2])
+    volume = float(np.prod([hi - lo for lo, hi in core])) / d_max ** 3 if core is not None else None
+    small_core = volume is not None and volume < CORE_MIN_VOLUME_DMAX3
+    if small_core:
+        core = None
     if core is not None:
         out["porosity_core"] = M.porosity_in_box(x, y, z, r, core)
         out["core_box_m"] = [list(b) for b in core]
@@ -67,9 +77,13 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
         out["porosity_bulk_source"] = "core box"
     else:
         out["porosity_core"] = None
-        out["core_box_note"] = (f"bed too thin for a measurement box {margin:.3g} m (2 d_max) clear of walls, "
-                                f"floor and surface (h_ave {out['h_ave_m']:.3g} m = {out['bed_depth_dmax']:.2g} d_max; "
-                                f"it needs more than 4 d_max)")
+        out["core_box_note"] = (
+            f"the box 2 d_max clear of walls, floor and surface holds {volume:.2g} d_max^3, under "
+            f"{CORE_MIN_VOLUME_DMAX3:g}: one or two grains and their pores, not the bed (walls need a footprint over "
+            "6 d_max wide for a core of 2 d_max, periodic sides none)" if small_core else
+            f"bed too thin for a measurement box {margin:.3g} m (2 d_max) clear of walls, "
+            f"floor and surface (h_ave {out['h_ave_m']:.3g} m = {out['bed_depth_dmax']:.2g} d_max; "
+            f"it needs more than 4 d_max)")
         out["porosity_bulk"] = None
         out["porosity_bulk_note"] = f"no bulk value: {out['core_box_note']}"
     voronoi = start_voronoi_section(pos, r, out, periodic)

@@ -143,3 +143,23 @@ def test_a_plan_from_before_the_typed_plan_reads_in_todays_names():
     assert _upgrade_plan(old) == {"stability_threshold": 0.01, "engine": "lammps", "k": 1, "sc_pair_force": "pair_style"}
     assert _upgrade_plan({"engine": "liggghts"})["sc_pair_force"] == "contact_law"
     assert old == {"threshold": 0.01, "engine": "lammps", "k": 1}  # the caller's dict is left alone
+
+
+def test_a_core_box_smaller_than_a_coarse_grain_gives_no_bulk_porosity():
+    # a walled box 4.4 d_max wide leaves a core 0.4 d_max across: one grain and its pores, no bulk value
+    from postproc.analyze import specimen_metrics
+    from postproc.dumps import Frame
+
+    rng = np.random.default_rng(1)
+    n = 4000
+    r = np.where(np.arange(n) < 40, 0.5, 0.1)
+    data = np.column_stack([rng.uniform(0.5, 3.9, n), rng.uniform(0.5, 3.9, n), rng.uniform(0.5, 8.0, n), r])
+    frame = Frame(0, np.array([[0, 4.4], [0, 4.4], [0, 9]]), ("ff", "ff", "ff"), ["x", "y", "z", "radius"], data)
+    m, _ = specimen_metrics(frame, ((0, 4.4), (0, 4.4)), 0.0)
+    assert m["porosity_bulk"] is None and m["porosity_core"] is None
+    assert "d_max^3, under 1" in m["core_box_note"] and "no bulk value" in m["porosity_bulk_note"]
+    wide, _ = specimen_metrics(Frame(0, np.array([[0, 8.8], [0, 8.8], [0, 9]]), ("ff", "ff", "ff"),
+                                     ["x", "y", "z", "radius"],
+                                     np.concatenate([data + [dx, dy, 0, 0] for dx in (0, 4.4) for dy in (0, 4.4)])),
+                               ((0, 8.8), (0, 8.8)), 0.0)
+    assert wide["porosity_bulk"] is not None  # 4.8 d_max across: a box the grading can fill
