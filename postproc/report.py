@@ -124,6 +124,8 @@ def _measured(effect: dict | None, source: str) -> str:
             spreads = [x for x in (e["spread_default"], e["spread_point"]) if x is not None]
             spread = f"seed spread {max(spreads):.{digits}f}" if spreads else "one seed, no spread yet"
             parts.append(f"{label} {e['difference']:+.{digits}f} ({spread})")
+        elif key == "porosity_bulk":
+            parts.append("core porosity not comparable (the point's specimen has no bulk value, docs/accuracy.md)")
     ratio = effect.get("time_ratio")
     return (f"measured against `{effect['set']}` ({effect['seeds']} seed{'s' if effect['seeds'] != 1 else ''}, "
             f"{source}): " + ", ".join(parts)
