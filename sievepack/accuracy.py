@@ -133,7 +133,9 @@ def _new_record(out: Path, row: dict) -> dict | None:
     if not scene.exists() or not deck.exists():
         return None
     finished = (out / "metrics.json").stat().st_mtime if (out / "metrics.json").exists() else time.time()
-    return {"row": row, "scene": scene.read_text(), "deck_sha256": deck_digest(deck.read_text()),
+    # comment lines left out: they name the machine's path of the scene file and carry no value
+    text = "".join(ln for ln in scene.read_text().splitlines(keepends=True) if not ln.lstrip().startswith("#"))
+    return {"row": row, "scene": text, "deck_sha256": deck_digest(deck.read_text()),
             "recorded": time.strftime("%Y-%m-%d", time.localtime(finished))}
 
 

@@ -76,6 +76,7 @@ def test_a_run_record_stands_for_a_run_only_while_its_scene_and_deck_are_unchang
     point = next(p for p in study["points"] if p["specimen"] == "base" and p["name"] == "default")
     out = render_scene(None, accuracy._overrides(study, point, 1), out=tmp_path / "run")
     rec = accuracy._new_record(out, {"point": "default"})
+    assert str(tmp_path) not in rec["scene"]  # no machine's path in a committed record
     assert accuracy._still_valid(study, point, 1, rec)
     assert not accuracy._still_valid(study, point, 2, rec)  # another seed is another run
     other = {**point, "set": point["set"] + ["time.dt_fraction=0.07"]}
