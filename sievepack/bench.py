@@ -137,18 +137,42 @@ def compare_plain(tmp: Path, n: int, seeds, ours_np: int, plain_np: int, engine:
     return {"n": n, "engine": engine, "ours_np": ours_np, "plain_np": plain_np, "rows": rows}
 
 
+def _edited_deck(d: Path, n: int, edit) -> dict:
+    """Render our deck at N = n into ``d`` and rewrite in.deposit with ``edit(deck, plan)``; returns the plan."""
+    render_scene(None, [f"particles.count={n}"], d)
+    plan = json.loads((d / "plan.json").read_text())
+    (d / "in.deposit").write_text(edit((d / "in.deposit").read_text(), plan))
+    return plan
+
+
+def _skin_edit(k: float):
+    """Deck edit: the skin at k smallest radii."""
+    return lambda deck, plan: re.sub(r"(?m)^neighbor\s+\S+ bin", f"neighbor        {k * min(plan['sizes']['radii']):.6g} bin",
+                                     deck)
+
+
+def _default_bin(plan: dict) -> float:
+    return 0.5 * (2.0 * max(plan["sizes"]["radii"]) + plan["skin"])
+
+
+def _bin_edit(k: float):
+    """Deck edit: the neighbour bins at k times the solvers' default size."""
+    def edit(deck: str, plan: dict) -> str:
+        out = re.sub(r"(?m)^neigh_modify\s+delay 0\s*$", f"neigh_modify    delay 0 binsize {k * _default_bin(plan):.6g}",
+                     deck)
+        if "binsize" not in out:
+            raise RuntimeError("bench: the deck's neigh_modify line has changed; update _bin_edit")
+        return out
+    return edit
+
+
 def skin_sweep(tmp: Path, n: int = 1000) -> list[dict]:
     """Our deck at N = n on 1 rank with the skin at several multiples of the smallest radius."""
     out = []
     for k in SKIN_SWEEP:
-        d = tmp / f"skin-{k}"
-        render_scene(None, [f"particles.count={n}"], d)
-        plan = json.loads((d / "plan.json").read_text())
-        r_min = min(plan["sizes"]["radii"])
-        deck = re.sub(r"(?m)^neighbor\s+\S+ bin", f"neighbor        {k * r_min:.6g} bin", (d / "in.deposit").read_text())
-        (d / "in.deposit").write_text(deck)
-        wall, phases = _solve(d, "liggghts", 1)
-        out.append({"skin_r_min": k, "skin_m": k * r_min, "wall_s": wall, "phases": phases})
+        plan = _edited_deck(tmp / f"skin-{k}", n, _skin_edit(k))
+        wall, phases = _solve(tmp / f"skin-{k}", "liggghts", 1)
+        out.append({"skin_r_min": k, "skin_m": k * min(plan["sizes"]["radii"]), "wall_s": wall, "phases": phases})
     return out
 
 
@@ -156,17 +180,9 @@ def bin_sweep(tmp: Path, n: int = 1000) -> list[dict]:
     """Our deck at N = n on 1 rank with the neighbour bins at several multiples of the default size."""
     out = []
     for k in BIN_SWEEP:
-        d = tmp / f"bins-{k}"
-        render_scene(None, [f"particles.count={n}"], d)
-        plan = json.loads((d / "plan.json").read_text())
-        default = 0.5 * (2.0 * max(plan["sizes"]["radii"]) + plan["skin"])
-        deck = re.sub(r"(?m)^neigh_modify\s+delay 0\s*$", f"neigh_modify    delay 0 binsize {k * default:.6g}",
-                      (d / "in.deposit").read_text())
-        if "binsize" not in deck:
-            raise RuntimeError("bench: the deck's neigh_modify line has changed; update bin_sweep")
-        (d / "in.deposit").write_text(deck)
-        wall, phases = _solve(d, "liggghts", 1)
-        out.append({"bin_default": k, "bin_m": k * default, "wall_s": wall, "phases": phases})
+        plan = _edited_deck(tmp / f"bins-{k}", n, _bin_edit(k))
+        wall, phases = _solve(tmp / f"bins-{k}", "liggghts", 1)
+        out.append({"bin_default": k, "bin_m": k * _default_bin(plan), "wall_s": wall, "phases": phases})
     return out
 
 
