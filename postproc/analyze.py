@@ -320,6 +320,8 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None, tr
     metrics, arrays = specimen_metrics(atoms, footprint, 0.0, plan["periodic"], contacts, plan)
     metrics["gsd"] = _gsd_section(2 * atoms["radius"], plan)
     metrics["grading_max_deviation_pp"] = grading_deviation(metrics["gsd"])
+    if metrics["grading_max_deviation_pp"] is None:
+        metrics["grading_max_deviation_pp_note"] = "no sieve table: the scene's sizes do not come from a grading curve"
     metrics["impact"] = impact_section(run_dir, plan)
     metrics["density_state"] = M.density_state(metrics, plan.get("e_min"), plan.get("e_max"))
     result = dict(base or {})

@@ -29,7 +29,7 @@ from sievepack.errors import USER_ERRORS, SievepackError
 from sievepack.plan import deck_plan
 from sievepack.runner import same_physics
 from sievepack.scene import REPO, load_scene, preset_overrides, read_toml
-from sievepack.study import metric_value, run_or_reuse
+from sievepack.study import metric_note, metric_value, run_or_reuse
 
 STUDY = REPO / "studies" / "accuracy.toml"
 LABELS = {"porosity_bulk": "core porosity", "voronoi.porosity_cells": "Voronoi porosity",
@@ -90,6 +90,8 @@ def _row(study: dict, point: dict, seed: int, m: dict) -> dict:
     for key in study["metrics"] + study["shown"]:
         v = metric_value(m, key)
         row[key] = float(v) if isinstance(v, (int, float)) and math.isfinite(v) else None
+    # a null metric keeps the reason metrics.json gives, so the report can say why it is n/a
+    row["notes"] = {k: n for k in study["metrics"] + study["shown"] if row[k] is None and (n := metric_note(m, k))}
     return row
 
 
@@ -197,6 +199,10 @@ def summarise(study: dict, rows: list[dict]) -> list[dict]:
                "failed": "; ".join(sorted({r["failed"] for r in pts if r.get("failed")}))}
         for k in ("wall_s", "steps", "n_particles"):
             row[k] = stats(pts, k)[0]
+        notes = {}
+        for r in pts:  # older records carry no notes: any seed's reason stands for the point's
+            for k, n in (r.get("notes") or {}).items():
+                notes.setdefault(k, n)
         ref_wall = stats(ref, "wall_s")[0]
         row["time_vs_reference"] = row["wall_s"] / ref_wall if row["wall_s"] and ref_wall else None
         for k in keys:
@@ -204,6 +210,8 @@ def summarise(study: dict, rows: list[dict]) -> list[dict]:
             ref_mean = stats(ref, k)[0]
             row[k], row[k + "_spread"] = mean, spread
             row[k + "_error"] = abs(mean - ref_mean) if mean is not None and ref_mean is not None else None
+        row["not_applicable"] = "; ".join(f"{k}: {notes.get(k, 'no reason recorded')}" for k in keys
+                                          if row[k] is None and row["seeds_done"])
         out.append(row)
     return out
 
@@ -299,6 +307,11 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
                          + " | ".join(_cell(r, k) for k in keys) + f" | {'yes' if r['stable'] else 'NO'} |")
             if r["failed"]:
                 lines.append(f"| | failed: {r['failed'][:300]} |" + " |" * (len(keys) + 6))
+        na = [(r["point"], part) for r in rows for part in r["not_applicable"].split("; ") if part]
+        if na:
+            lines += ["", "n/a: the metric does not apply to that point's specimen (metrics.json gives null and this reason):", ""]
+            lines += [f"- {point}, {LABELS.get(k, k)}: {why}" for point, (k, why) in
+                      ((p, part.split(": ", 1)) for p, part in na)]
         png = docs / f"accuracy-{sp}.png"
         lines += ["", f"![Pareto: error against wall time, {sp}]({png.name})" if png in plots else
                   "No Pareto plot yet: it needs the reference and one more point.", ""]

@@ -259,6 +259,19 @@ def metric_value(metrics: dict, key: str):
     return value
 
 
+def metric_note(metrics: dict, key: str) -> str | None:
+    """Why a metrics.json value is null: its `KEY_note`, else its section's `core_note` (a core
+    measure) or `note` ('voronoi.porosity_cells' -> voronoi.note); None when none is given."""
+    section, _, leaf = key.rpartition(".")
+    container = metric_value(metrics, section) if section else metrics
+    if not isinstance(container, dict):
+        return None
+    for k in (leaf + "_note", "core_note" if leaf.endswith("_core") else "", "note" if section else ""):
+        if k and container.get(k):
+            return str(container[k])
+    return None
+
+
 def _finish(study: dict, rows: list[dict], out: Path) -> dict:
     rows.sort(key=lambda r: (study["values"].index(r["value"]), r["seed"]))
     for r in rows:

@@ -43,6 +43,8 @@ def test_analyze_a_run_again_agrees_with_the_run(small_run, tmp_path):
     m = json.loads(copy.read_text())
     assert m["porosity_paper"] == pytest.approx(result["porosity_paper"])
     assert m["coordination_mean"] == pytest.approx(result["coordination_mean"])
+    # mono spheres: no table to miss, so no grading error, and metrics.json says why
+    assert m["grading_max_deviation_pp"] is None and "no sieve table" in m["grading_max_deviation_pp_note"]
     for plot in ("porosity_profile.png", "rdf.png", "fabric.png", "stability.png"):
         assert (out / "plots" / plot).stat().st_size > 1000
 

@@ -68,6 +68,27 @@ def test_the_report_marks_points_not_yet_run_and_prints_no_machine_path(tmp_path
     assert str(accuracy.REPO) not in text
 
 
+def test_a_metric_that_does_not_apply_is_reported_na_with_its_reason(tmp_path):
+    study = accuracy.load(accuracy.STUDY, "quick")
+    ref, default = (next(p for p in study["points"] if (p["specimen"], p["name"]) == ("base", n))
+                    for n in ("reference", "default"))
+    why = "no bulk value: the core box holds 0.14 d_max^3, under 1"
+    rows = [accuracy._row(study, ref, 1, {"stable": True, "wall_s": 3.0, "porosity_bulk": 0.4}),
+            accuracy._row(study, default, 1, {"stable": True, "wall_s": 2.0, "porosity_bulk": None,
+                                              "porosity_bulk_note": why,
+                                              "order": {"solid_fraction_core": None, "core_note": "no core box"}}),
+            # a record from before notes were kept: the other seed's reason stands for the point
+            {**accuracy._row(study, default, 2, {"stable": True, "wall_s": 2.0}), "notes": {}}]
+    summary = {r["point"]: r for r in accuracy.summarise(study, rows) if r["specimen"] == "base"}
+    assert f"porosity_bulk: {why}" in summary[default["name"]]["not_applicable"]
+    assert "order.solid_fraction_core: no core box" in summary[default["name"]]["not_applicable"]
+    assert "voronoi.porosity_cells: no reason recorded" in summary[default["name"]]["not_applicable"]
+    accuracy.write_report(study, list(summary.values()), tmp_path, None)
+    text = (tmp_path / "accuracy.md").read_text()
+    assert f"- {default['name']}, core porosity: {why}" in text
+    assert f"- {default['name']}, solid-like fraction: no core box" in text
+
+
 def test_a_run_record_stands_for_a_run_only_while_its_scene_and_deck_are_unchanged(tmp_path):
     # runs/ is not committed, so a fresh clone reuses a finished run through its record alone
     from sievepack.deck import render_scene
