@@ -155,6 +155,12 @@ def trades(scene: dict, measured: dict | None = None) -> list[str]:
         out.append("released on the bed (`insertion.release = above_bed`), not from the paper's fixed height: on "
                    "the base scene 25 % less wall time at the same steps, core porosity +0.023 and solid-like "
                    "fraction 5.3 % -> 0.2 % against the fixed 4 m release (one seed each, README, Impact check)")
+    if (scene.get("engine") or {}).get("name") == "liggghts" and mat.get("damping_model") == "local" \
+            and mat.get("damping"):
+        out.append("local damping on forces only: LIGGGHTS 3.8 has no fix that damps a sphere's moment, where the "
+                   "paper's YADE (and LAMMPS' `damping/cundall`) damps both, so grains roll more freely and a wide "
+                   "grading packs denser (README, Two engines); the full law on LAMMPS: "
+                   + _measured(effects.get("engine"), source))
     if box.get("sides") == "periodic":
         out.append("periodic sides, where the paper has frictionless walls: no wall layers, so the whole footprint "
                    "is bulk, and a walled box must be 4 d_max wide where a periodic cell may be 2, so the same depth "

@@ -229,8 +229,9 @@ def _cell(r: dict, k: str) -> str:
     return f"{_fmt(r[k], digits)}{spread}{err}"
 
 
-# The demo's trades, measured on the graded specimen: the point that undoes each, against the default.
-TRADE_POINTS = {"gsd.scale": "scale10", "stiffness": "E4.5e8", "sides": "walls"}
+# The demo's trades, measured on the graded specimen: the point that undoes each, against the default
+# (the engine's: LIGGGHTS damps no moments, LAMMPS damps them as the paper does).
+TRADE_POINTS = {"gsd.scale": "scale10", "stiffness": "E4.5e8", "sides": "walls", "engine": "lammps"}
 
 
 def trade_effects(summary: list[dict], specimen: str = "graded") -> dict:

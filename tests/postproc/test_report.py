@@ -114,6 +114,15 @@ def test_a_scene_that_departs_from_the_paper_says_what_it_trades():
         assert phrase in text
 
 
+def test_forces_only_damping_is_a_trade_of_liggghts_alone():
+    from postproc.report import trades
+
+    def scene(engine, model="local"):
+        return {"engine": {"name": engine}, "material": {"damping_model": model, "damping": 0.2}}
+    assert any("forces only" in t for t in trades(scene("liggghts")))
+    assert not trades(scene("lammps")) and not trades(scene("liggghts", "restitution"))
+
+
 def test_a_trade_quotes_what_the_accuracy_study_measured_of_it():
     from postproc.report import trades
 
