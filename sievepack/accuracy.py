@@ -231,7 +231,7 @@ def _cell(r: dict, k: str) -> str:
 
 # The demo's trades, measured on the graded specimen: the point that undoes each, against the default
 # (the engine's: LIGGGHTS damps no moments, LAMMPS damps them as the paper does).
-TRADE_POINTS = {"gsd.scale": "scale10", "stiffness": "E4.5e8", "sides": "walls", "engine": "lammps"}
+TRADE_POINTS = {"gsd.scale": "scale5", "stiffness": "E4.5e8", "sides": "walls", "engine": "lammps"}
 
 
 def trade_effects(summary: list[dict], specimen: str = "graded") -> dict:
@@ -308,11 +308,15 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
                          + " | ".join(_cell(r, k) for k in keys) + f" | {'yes' if r['stable'] else 'NO'} |")
             if r["failed"]:
                 lines.append(f"| | failed: {r['failed'][:300]} |" + " |" * (len(keys) + 6))
-        na = [(r["point"], part) for r in rows for part in r["not_applicable"].split("; ") if part]
+        na: dict[tuple[str, str], list[str]] = {}  # (metric, reason) -> the points it applies to
+        for r in rows:
+            for part in filter(None, r["not_applicable"].split("; ")):
+                na.setdefault(tuple(part.split(": ", 1)), []).append(r["point"])
         if na:
-            lines += ["", "n/a: the metric does not apply to that point's specimen (metrics.json gives null and this reason):", ""]
-            lines += [f"- {point}, {LABELS.get(k, k)}: {why}" for point, (k, why) in
-                      ((p, part.split(": ", 1)) for p, part in na)]
+            lines += ["", "n/a: the metric does not apply to these points' specimens (metrics.json gives null and "
+                      "this reason):", ""]
+            lines += [f"- {LABELS.get(k, k)}, {'every point' if len(pts) == len(rows) else ', '.join(pts)}: {why}"
+                      for (k, why), pts in na.items()]
         png = docs / f"accuracy-{sp}.png"
         lines += ["", f"![Pareto: error against wall time, {sp}]({png.name})" if png in plots else
                   "No Pareto plot yet: it needs the reference and one more point.", ""]

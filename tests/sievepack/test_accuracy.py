@@ -85,8 +85,8 @@ def test_a_metric_that_does_not_apply_is_reported_na_with_its_reason(tmp_path):
     assert "voronoi.porosity_cells: no reason recorded" in summary[default["name"]]["not_applicable"]
     accuracy.write_report(study, list(summary.values()), tmp_path, None)
     text = (tmp_path / "accuracy.md").read_text()
-    assert f"- {default['name']}, core porosity: {why}" in text
-    assert f"- {default['name']}, solid-like fraction: no core box" in text
+    assert f"- core porosity, {default['name']}: {why}" in text
+    assert f"- solid-like fraction, {default['name']}: no core box" in text
 
 
 def test_a_run_record_stands_for_a_run_only_while_its_scene_and_deck_are_unchanged(tmp_path):
