@@ -105,6 +105,8 @@ def _structure_metrics(out, arrays, frame, footprint, z0, periodic, contacts, pl
     lengths = (x1 - x0, y1 - y0) if periodic else None
     core = out.get("core_box_m")
     out["order"] = order_metrics(pos, r, core, lengths)
+    if core is None and out.get("core_box_note"):  # the reason there is no core box, not a guess at it
+        out["order"]["core_note"] = f"no core box: {out['core_box_note']}"
     zc, prof = M.porosity_profile(z, r, footprint, z0, z0 + float(np.max(z + r)), d_mean / 2)
     arrays.update({"profile_z": zc, "profile_porosity": prof, "diameters": 2 * r})
     out["porosity_profile"] = {"z_m": zc.tolist(), "porosity": prof.tolist(), "dz_m": float(zc[1] - zc[0]) if len(zc) > 1 else d_mean / 2}
@@ -161,7 +163,9 @@ def start_voronoi_section(pos, r, metrics: dict, periodic: bool):
     """
     core = metrics.get("core_box_m")
     if core is None:
-        return lambda: {"note": "no core box (bed too thin), so no cell is clear of the walls and the surface"}
+        note = f"no core box: {metrics['core_box_note']}" if metrics.get("core_box_note") else \
+            "no core box (bed too thin), so no cell is clear of the walls and the surface"
+        return lambda: {"note": note}
     d_max = 2 * float(np.max(r))
     thinnest = min(hi - lo for lo, hi in core)
     if thinnest < VORONOI_MIN_CORE_DMAX * d_max:

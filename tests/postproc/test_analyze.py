@@ -160,6 +160,8 @@ def test_a_core_box_smaller_than_a_coarse_grain_gives_no_bulk_porosity():
     m, _ = specimen_metrics(frame, ((0, 4.4), (0, 4.4)), 0.0)
     assert m["porosity_bulk"] is None and m["porosity_core"] is None
     assert "d_max^3, under 1" in m["core_box_note"] and "no bulk value" in m["porosity_bulk_note"]
+    # the core measures name the same reason, not a bed too thin
+    assert "d_max^3, under 1" in m["order"]["core_note"] and "d_max^3, under 1" in m["voronoi"]["note"]
     wide, _ = specimen_metrics(Frame(0, np.array([[0, 8.8], [0, 8.8], [0, 9]]), ("ff", "ff", "ff"),
                                      ["x", "y", "z", "radius"],
                                      np.concatenate([data + [dx, dy, 0, 0] for dx in (0, 4.4) for dy in (0, 4.4)])),
