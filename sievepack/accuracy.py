@@ -210,8 +210,8 @@ def summarise(study: dict, rows: list[dict]) -> list[dict]:
             ref_mean = stats(ref, k)[0]
             row[k], row[k + "_spread"] = mean, spread
             row[k + "_error"] = abs(mean - ref_mean) if mean is not None and ref_mean is not None else None
-        row["not_applicable"] = "; ".join(f"{k}: {notes.get(k, 'no reason recorded')}" for k in keys
-                                          if row[k] is None and row["seeds_done"])
+        row["not_applicable"] = {k: notes.get(k, "no reason recorded") for k in keys
+                                 if row[k] is None and row["seeds_done"]}
         out.append(row)
     return out
 
@@ -263,7 +263,7 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
     with open(docs / "accuracy.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(summary[0].keys()))
         w.writeheader()
-        w.writerows(summary)
+        w.writerows({**r, "not_applicable": json.dumps(r["not_applicable"])} for r in summary)
     plots = _pareto_plots(study, summary, docs)
     keys = study["metrics"] + study["shown"]
     done = sum(r["seeds_done"] for r in summary)
@@ -310,8 +310,8 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
                 lines.append(f"| | failed: {r['failed'][:300]} |" + " |" * (len(keys) + 6))
         na: dict[tuple[str, str], list[str]] = {}  # (metric, reason) -> the points it applies to
         for r in rows:
-            for part in filter(None, r["not_applicable"].split("; ")):
-                na.setdefault(tuple(part.split(": ", 1)), []).append(r["point"])
+            for k, why in r["not_applicable"].items():
+                na.setdefault((k, why), []).append(r["point"])
         if na:
             lines += ["", "n/a: the metric does not apply to these points' specimens (metrics.json gives null and "
                       "this reason):", ""]

@@ -72,7 +72,7 @@ def test_a_metric_that_does_not_apply_is_reported_na_with_its_reason(tmp_path):
     study = accuracy.load(accuracy.STUDY, "quick")
     ref, default = (next(p for p in study["points"] if (p["specimen"], p["name"]) == ("base", n))
                     for n in ("reference", "default"))
-    why = "no bulk value: the core box holds 0.14 d_max^3, under 1"
+    why = "no bulk value: the core box holds 0.14 d_max^3, under 1; walls need 6 d_max: a reason with ': ' and '; '"
     rows = [accuracy._row(study, ref, 1, {"stable": True, "wall_s": 3.0, "porosity_bulk": 0.4}),
             accuracy._row(study, default, 1, {"stable": True, "wall_s": 2.0, "porosity_bulk": None,
                                               "porosity_bulk_note": why,
@@ -80,9 +80,9 @@ def test_a_metric_that_does_not_apply_is_reported_na_with_its_reason(tmp_path):
             # a record from before notes were kept: the other seed's reason stands for the point
             {**accuracy._row(study, default, 2, {"stable": True, "wall_s": 2.0}), "notes": {}}]
     summary = {r["point"]: r for r in accuracy.summarise(study, rows) if r["specimen"] == "base"}
-    assert f"porosity_bulk: {why}" in summary[default["name"]]["not_applicable"]
-    assert "order.solid_fraction_core: no core box" in summary[default["name"]]["not_applicable"]
-    assert "voronoi.porosity_cells: no reason recorded" in summary[default["name"]]["not_applicable"]
+    na = summary[default["name"]]["not_applicable"]
+    assert na["porosity_bulk"] == why and na["order.solid_fraction_core"] == "no core box"
+    assert na["voronoi.porosity_cells"] == "no reason recorded"
     accuracy.write_report(study, list(summary.values()), tmp_path, None)
     text = (tmp_path / "accuracy.md").read_text()
     assert f"- core porosity, {default['name']}: {why}" in text
