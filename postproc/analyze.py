@@ -104,9 +104,7 @@ def _structure_metrics(out, arrays, frame, footprint, z0, periodic, contacts, pl
     (x0, x1), (y0, y1) = footprint
     lengths = (x1 - x0, y1 - y0) if periodic else None
     core = out.get("core_box_m")
-    out["order"] = order_metrics(pos, r, core, lengths)
-    if core is None and out.get("core_box_note"):  # the reason there is no core box, not a guess at it
-        out["order"]["core_note"] = f"no core box: {out['core_box_note']}"
+    out["order"] = order_metrics(pos, r, core, lengths, no_core_reason=out.get("core_box_note"))
     zc, prof = M.porosity_profile(z, r, footprint, z0, z0 + float(np.max(z + r)), d_mean / 2)
     arrays.update({"profile_z": zc, "profile_porosity": prof, "diameters": 2 * r})
     out["porosity_profile"] = {"z_m": zc.tolist(), "porosity": prof.tolist(), "dz_m": float(zc[1] - zc[0]) if len(zc) > 1 else d_mean / 2}

@@ -96,8 +96,9 @@ def solid_bonds(qlm: np.ndarray, i: np.ndarray, j: np.ndarray, n: int) -> np.nda
     return bonds
 
 
-def order_metrics(pos: np.ndarray, r: np.ndarray, core_box=None, lengths=None) -> dict:
-    """The ``order`` section of metrics.json (see DEFINITIONS); core values are None without a core box."""
+def order_metrics(pos: np.ndarray, r: np.ndarray, core_box=None, lengths=None, no_core_reason: str | None = None) -> dict:
+    """The ``order`` section of metrics.json (see DEFINITIONS); core values are None without a core box,
+    and ``no_core_reason`` (the caller's reason there is none) goes into ``core_note``."""
     b = bond_order(pos, r, lengths)
     out = {
         "solid_fraction": float(np.mean(b["solid"])) if len(r) else None,
@@ -106,7 +107,8 @@ def order_metrics(pos: np.ndarray, r: np.ndarray, core_box=None, lengths=None) -
     }
     if core_box is None:
         out.update({"solid_fraction_core": None, "q6_mean_core": None, "n_core": 0,
-                    "core_note": "no core box (bed too thin), so no sphere is clear of walls, floor and surface"})
+                    "core_note": f"no core box: {no_core_reason}" if no_core_reason else
+                    "no core box (bed too thin), so no sphere is clear of walls, floor and surface"})
         return out
     (x0, x1), (y0, y1), (z0, z1) = core_box
     inside = ((pos[:, 0] >= x0) & (pos[:, 0] <= x1) & (pos[:, 1] >= y0) & (pos[:, 1] <= y1)
