@@ -71,10 +71,16 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
     if small_core:
         core = None
     if core is not None:
-        out["porosity_core"] = M.porosity_in_box(x, y, z, r, core)
+        spheres = M.periodic_images(x, y, z, r, footprint) if periodic else (x, y, z, r)
+        out["porosity_core"] = M.porosity_in_box(*spheres, core)
         out["core_box_m"] = [list(b) for b in core]
         out["porosity_bulk"] = out["porosity_core"]
         out["porosity_bulk_source"] = "core box"
+        unc = M.porosity_uncertainty(*spheres, core, d_mean, d_max)
+        out["porosity_bulk_uncertainty"] = unc["half_width"]
+        out["porosity_bulk_blocks"] = unc["blocks"]
+        if unc["note"]:
+            out["porosity_bulk_uncertainty_note"] = unc["note"]
     else:
         out["porosity_core"] = None
         out["core_box_note"] = (
@@ -86,6 +92,8 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
             f"it needs more than 4 d_max)")
         out["porosity_bulk"] = None
         out["porosity_bulk_note"] = f"no bulk value: {out['core_box_note']}"
+        out["porosity_bulk_uncertainty"] = None
+        out["porosity_bulk_uncertainty_note"] = out["porosity_bulk_note"]
     voronoi = start_voronoi_section(pos, r, out, periodic)
     arrays: dict = {}
     try:

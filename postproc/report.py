@@ -127,7 +127,9 @@ def _measured(effect: dict | None, source: str) -> str:
         elif key == "porosity_bulk":
             parts.append("core porosity not comparable (the point's specimen has no bulk value, docs/accuracy.md)")
     ratio = effect.get("time_ratio")
-    return (f"measured against `{effect['set']}` ({effect['seeds']} seed{'s' if effect['seeds'] != 1 else ''}, "
+    against = f"`{effect['set']}`" if effect.get("set") else "the default scene"
+    engine = {"liggghts": "on LIGGGHTS, ", "lammps": "on LAMMPS, "}.get(effect.get("engine"), "")
+    return (f"measured against {against} ({effect['seeds']} seed{'s' if effect['seeds'] != 1 else ''}, {engine}"
             f"{source}): " + ", ".join(parts)
             + (f", for {ratio:.2f}x its wall time" if ratio else ""))
 

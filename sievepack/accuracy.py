@@ -56,11 +56,16 @@ def load(path: Path = STUDY, scale: str = "full") -> dict:
         if p["specimen"] not in specimens:
             raise SievepackError(f"{path}: points[{i}].specimen = {p['specimen']!r} is not a [specimens] table")
         overrides = list(quick.get("points", {}).get(p["name"], p.get("set", [])))
-        points.append({"specimen": p["specimen"], "name": p["name"], "knob": p["knob"], "set": overrides})
+        points.append({"specimen": p["specimen"], "name": p["name"], "knob": p["knob"], "set": overrides,
+                       "reference": p.get("reference", "reference"), "baseline": p.get("baseline", "default")})
     for sp in specimens:
         names = [p["name"] for p in points if p["specimen"] == sp]
         if "reference" not in names or "default" not in names:
             raise SievepackError(f"{path}: specimen {sp!r} needs a 'reference' and a 'default' point")
+        for p in (p for p in points if p["specimen"] == sp):
+            for key in ("reference", "baseline"):
+                if p[key] not in names:
+                    raise SievepackError(f"{path}: point {sp}/{p['name']}: {key} = {p[key]!r} is not a point of {sp!r}")
     presets = {k: v["point"] for k, v in raw.get("presets", {}).items()}
     for name, point in presets.items():  # a preset is measured by a point that sets exactly its overrides
         for p in (p for p in points if p["name"] == point):
@@ -179,6 +184,11 @@ def write_records(study: dict, records: dict) -> Path:
     return path
 
 
+def point_engine(study: dict, point: dict) -> str:
+    """The engine a point runs on: its specimen's scene with its overrides, resolved."""
+    return load_scene(study["specimens"][point["specimen"]]["scene"], _overrides(study, point, 1))["engine"]["name"]
+
+
 def summarise(study: dict, rows: list[dict]) -> list[dict]:
     """Per point: means over its seeds, the seed spread, and the error against its specimen's reference."""
     keys = study["metrics"] + study["shown"]
@@ -192,8 +202,9 @@ def summarise(study: dict, rows: list[dict]) -> list[dict]:
     out = []
     for p in study["points"]:
         pts = [r for r in rows if r["specimen"] == p["specimen"] and r["point"] == p["name"]]
-        ref = [r for r in rows if r["specimen"] == p["specimen"] and r["point"] == "reference"]
+        ref = [r for r in rows if r["specimen"] == p["specimen"] and r["point"] == p["reference"]]
         row = {"specimen": p["specimen"], "point": p["name"], "knob": p["knob"], "set": " ".join(p["set"]),
+               "engine": point_engine(study, p), "reference": p["reference"], "baseline": p["baseline"],
                "seeds_done": sum(1 for r in pts if not r.get("failed")), "seeds_planned": len(study["seeds"]),
                "stable": bool(pts) and all(r["stable"] for r in pts),
                "failed": "; ".join(sorted({r["failed"] for r in pts if r.get("failed")}))}
@@ -225,26 +236,30 @@ def _cell(r: dict, k: str) -> str:
         return "n/a"
     digits = ".1f" if k.endswith("_pp") else ".2f" if k == "coordination_mean" else ".3f"
     spread = f" +- {_fmt(r[k + '_spread'], digits)}" if r[k + "_spread"] is not None else ""
-    err = "" if r["point"] == "reference" else f" ({_fmt(r[k + '_error'], digits)})"
+    err = "" if r["point"] == r["reference"] else f" ({_fmt(r[k + '_error'], digits)})"
     return f"{_fmt(r[k], digits)}{spread}{err}"
 
 
-# The demo's trades, measured on the graded specimen: the point that undoes each, against the default
-# (the engine's: LIGGGHTS damps no moments, LAMMPS damps them as the paper does).
-TRADE_POINTS = {"gsd.scale": "scale5", "stiffness": "E4.5e8", "sides": "walls", "engine": "lammps"}
+# The demo's trades, measured on the graded specimen: the point that undoes each, against its baseline
+# (the point it changes one knob of). The engine's: a LIGGGHTS run damps no moments, and the default,
+# LAMMPS, damps them as the paper does.
+TRADE_POINTS = {"gsd.scale": "scale5", "stiffness": "E4.5e8", "sides": "walls", "engine": "default"}
+TRADE_MADE_BY = {"engine": "liggghts"}  # the point that makes the trade, where it is not the point's baseline
 
 
 def trade_effects(summary: list[dict], specimen: str = "graded") -> dict:
-    """For each trade the default makes, what undoing it changes: the default's mean minus the point's
-    (per bulk metric, with both seed spreads) and the default's wall time over the point's."""
+    """For each trade a scene can make, what undoing it changes: the mean of the point that makes it
+    (the undoing point's baseline) minus the undoing point's (per bulk metric, with both seed spreads),
+    and the one's wall time over the other's."""
     rows = {r["point"]: r for r in summary if r["specimen"] == specimen}
-    default = rows.get("default")
     out = {}
     for trade, point in TRADE_POINTS.items():
         r = rows.get(point)
+        default = rows.get(TRADE_MADE_BY.get(trade) or (r or {}).get("baseline", "default"))
         if not default or not r or not r["seeds_done"] or not default["seeds_done"]:
             continue
-        effect = {"point": point, "set": r["set"], "seeds": min(r["seeds_done"], default["seeds_done"]),
+        effect = {"point": point, "against": default["point"], "set": r["set"], "engine": r["engine"],
+                  "seeds": min(r["seeds_done"], default["seeds_done"]),
                   "time_ratio": default["wall_s"] / r["wall_s"] if r["wall_s"] else None}
         for k in ("porosity_bulk", "order.solid_fraction_core", "coordination_mean"):
             if default[k] is not None and r[k] is not None:
@@ -271,7 +286,7 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
     core_s = sum((r["wall_s"] or 0) * r["seeds_done"] for r in summary)
     lines = ["# What accuracy costs in time", "",
              f"Measured {time.strftime('%Y-%m-%d')} on {platform.node()} ({os.cpu_count()} cores, {platform.machine()}; "
-             "LIGGGHTS 3.8 from Debian unless a point says otherwise), each run on 1 rank, "
+             "each point's engine in its table: LAMMPS from PyPI, the default, or LIGGGHTS 3.8 from Debian), each run on 1 rank, "
              f"{'one' if jobs == 1 else jobs} at a time, so wall times are per run and comparable within this "
              "document only.", "",
              f"`make study-accuracy{' SCALE=quick' if study['scale'] == 'quick' else ''}` (sievepack/accuracy.py, "
@@ -282,7 +297,9 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
              "**How to read it.** Each specimen has a *reference* (time step half the default, S_c threshold "
              "stricter, 0.001 on the mono bed, 0.003 on the graded one, whose bouncing fines keep S_c above 0.002: "
              "the numerically converged specimen) and a *default* (the scene as a user runs "
-             "it). Every other point changes one knob from the default. A cell is the mean over seeds "
+             "it), on the default engine, LAMMPS, and the same pair on LIGGGHTS (`reference-liggghts`, `liggghts`). "
+             "Every other point changes one knob from its baseline and is measured against its engine's reference: "
+             "the knobs were measured on LIGGGHTS, the default engine until 2026-12. A cell is the mean over seeds "
              f"{', '.join(map(str, study['seeds']))}, +- the seed spread (half the range), and in brackets the error: "
              "the distance of the mean from the reference's mean. An error no larger than the spreads is noise. "
              "Errors are taken on bulk measures: core porosity (`porosity_bulk`, the core box 2 d_max clear of "
@@ -295,19 +312,19 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
     for sp, spec in study["specimens"].items():
         rows = [r for r in summary if r["specimen"] == sp]
         lines += [f"## {sp}: {spec['title']}", "",
-                  "| point | knob | overrides | runs | wall (s) | x reference | steps | "
+                  "| point | engine | knob | overrides | runs | wall (s) | x reference | steps | "
                   + " | ".join(LABELS.get(k, k) for k in keys) + " | stable |",
-                  "|---|---|---|---|---|---|---|" + "---|" * len(keys) + "---|"]
+                  "|---|---|---|---|---|---|---|---|" + "---|" * len(keys) + "---|"]
         for r in rows:
             if not r["seeds_done"] and not r["failed"]:
-                lines.append(f"| {r['point']} | {r['knob']} | `{r['set'] or '-'}` | 0/{r['seeds_planned']} | "
+                lines.append(f"| {r['point']} | {r['engine']} | {r['knob']} | `{r['set'] or '-'}` | 0/{r['seeds_planned']} | "
                              "not yet run |" + " |" * (len(keys) + 3))
                 continue
-            lines.append(f"| {r['point']} | {r['knob']} | `{r['set'] or '-'}` | {r['seeds_done']}/{r['seeds_planned']} | "
+            lines.append(f"| {r['point']} | {r['engine']} | {r['knob']} | `{r['set'] or '-'}` | {r['seeds_done']}/{r['seeds_planned']} | "
                          f"{_fmt(r['wall_s'], '.0f')} | {_fmt(r['time_vs_reference'], '.2f')} | {_fmt(r['steps'], '.0f')} | "
                          + " | ".join(_cell(r, k) for k in keys) + f" | {'yes' if r['stable'] else 'NO'} |")
             if r["failed"]:
-                lines.append(f"| | failed: {r['failed'][:300]} |" + " |" * (len(keys) + 6))
+                lines.append(f"| | | failed: {r['failed'][:300]} |" + " |" * (len(keys) + 6))
         na: dict[tuple[str, str], list[str]] = {}  # (metric, reason) -> the points it applies to
         for r in rows:
             for k, why in r["not_applicable"].items():

@@ -117,24 +117,27 @@ def _measures(m: dict) -> dict:
             "solid_fraction_core": order.get("solid_fraction_core"), "solid_fraction": order.get("solid_fraction")}
 
 
-def compare_plain(tmp: Path, n: int, seeds, ours_np: int, plain_np: int, engine: str = "liggghts") -> dict:
-    """Ours (``ours_np`` ranks) and the plain deck (``plain_np``) on the base protocol at N = n, per seed."""
+def compare_plain(tmp: Path, n: int, seeds, ours_np: int, plain_np: int, engine: str = "liggghts",
+                  scene: str | None = None, protocol: str = "base") -> dict:
+    """Ours (``ours_np`` ranks) and the plain deck (``plain_np``) at N = n, per seed: the base protocol,
+    or ``scene`` (relative to the repository)."""
     rows = []
+    path = REPO / scene if scene else None
     for seed in seeds:
         sets = [f"particles.count={n}", f"insertion.seed={seed}", f"engine.name={engine}"]
         t0 = time.perf_counter()
-        res = run_scene(None, sets, out=tmp / f"ours-{n}-s{seed}", np_ranks=ours_np, progress=False)
+        res = run_scene(path, sets, out=tmp / f"ours-{n}-s{seed}", np_ranks=ours_np, progress=False)
         ours_wall = time.perf_counter() - t0
         ours = json.loads((tmp / f"ours-{n}-s{seed}" / "metrics.json").read_text())
         plain_dir = tmp / f"plain-{n}-s{seed}"
-        render_scene(None, sets, plain_dir)
+        render_scene(path, sets, plain_dir)
         plan = json.loads((plain_dir / "plan.json").read_text())
         (plain_dir / "in.deposit").write_text(plain_deck((plain_dir / "in.deposit").read_text(), plan, res["steps"]))
         plain_wall, plain_phases = _solve(plain_dir, engine, plain_np)
         rows.append({"seed": seed, "ours_wall_s": ours_wall, "ours_solver_s": res["wall_s"], "steps": res["steps"],
                      "ours_phases": ours["phases"], "plain_wall_s": plain_wall, "plain_phases": plain_phases,
                      "ours": _measures(ours), "plain": _specimen(plain_dir), "stable": res["stable"]})
-    return {"n": n, "engine": engine, "ours_np": ours_np, "plain_np": plain_np, "rows": rows}
+    return {"n": n, "engine": engine, "ours_np": ours_np, "plain_np": plain_np, "rows": rows, "protocol": protocol}
 
 
 def _edited_deck(d: Path, n: int, edit) -> dict:
@@ -183,6 +186,59 @@ def bin_sweep(tmp: Path, n: int = 1000) -> list[dict]:
         plan = _edited_deck(tmp / f"bins-{k}", n, _bin_edit(k))
         wall, phases = _solve(tmp / f"bins-{k}", "liggghts", 1)
         out.append({"bin_default": k, "bin_m": k * _default_bin(plan), "wall_s": wall, "phases": phases})
+    return out
+
+
+# The neighbour lists on three gradings (mono, Table 2, the wide sand), LAMMPS on 2 ranks, periodic
+# cells released on the bed: the deck as rendered against `neighbor bin` and against `multi` with one
+# collection per size class, each run through its first NEIGHBOUR_BATCHES batches.
+NEIGHBOUR_GRADINGS = {
+    "mono": (None, ["box.sides=periodic", "box.width=0.25", "box.depth=0.25", "particles.count=5000",
+                    "insertion.release=above_bed", "insertion.gap=0", "insertion.batch_percent=20"]),
+    "Table 2 x20": ("scenes/table2-rve.toml", []),
+    "wide sand x20": ("scenes/table2-rve.toml", ["gsd.table=../data/well-graded-wide.csv", "material.youngs_modulus=5e8"]),
+}
+NEIGHBOUR_BATCHES = 2
+
+
+def _first_batches(deck: str, n: int) -> str:
+    """Our deck through its first ``n`` batches, then quit."""
+    out = re.sub(r"(?m)^variable\s+batch loop \d+$", f"variable        batch loop {n}", deck)
+    out = re.sub(r"(?m)^(jump\s+SELF next_batch)$", r"\1\nquit", out, count=1)
+    if out.count("quit") != 1:
+        raise RuntimeError("bench: the deck's batch loop has changed; update _first_batches")
+    return out
+
+
+def _neighbour_variants(deck: str) -> dict[str, str]:
+    """The rendered deck, and the same with one bin grid, and with one collection per size class."""
+    per_class = re.sub(r"(?m)^neigh_modify\s+collection/interval .*\n", "", deck)
+    single = re.sub(r"(?m)^comm_modify\s+mode multi\n", "", per_class)
+    single = re.sub(r"(?m)^(neighbor\s+\S+) multi$", r"\1 bin", single)
+    out = {"as rendered": deck, "bin": single}
+    if per_class != deck:
+        out["multi, a collection per class"] = per_class
+    return out
+
+
+def neighbour_lists(tmp: Path, np_ranks: int = 2) -> list[dict]:
+    """Wall time and the solver's sections per grading and neighbour method (module comment above)."""
+    out = []
+    for grading, (scene, sets) in NEIGHBOUR_GRADINGS.items():
+        d = tmp / re.sub(r"\W+", "-", grading)
+        render_scene(REPO / scene if scene else None, ["engine.name=lammps"] + sets, d)
+        plan = json.loads((d / "plan.json").read_text())
+        deck = _first_batches((d / "in.deposit").read_text(), NEIGHBOUR_BATCHES)
+        for variant, text in _neighbour_variants(deck).items():
+            (d / "in.deposit").write_text(text)
+            wall, phases = _solve(d, "lammps", np_ranks)
+            b = phases["batches"]
+            spheres = plan["batch"] * sum(range(1, NEIGHBOUR_BATCHES + 1))  # spheres present, summed over the batches
+            out.append({"grading": grading, "variant": variant, "np": np_ranks, "wall_s": wall,
+                        "radius_ratio": max(plan["sizes"]["radii"]) / min(plan["sizes"]["radii"]),
+                        "collections": len(plan["neighbor_collections"]) or 1, "n": plan["batch"] * NEIGHBOUR_BATCHES,
+                        "us_per_sphere_step": 1e6 * b["wall_s"] * np_ranks / (spheres * plan["interval_steps"]),
+                        "phases": b})
     return out
 
 
@@ -315,8 +371,8 @@ def _pm(xs, spec=".3f"):
     return f"{m:{spec}}" if len([x for x in xs if x is not None]) == 1 else f"{m:{spec}} +- {s:{spec}}"
 
 
-def document(cmp_small: dict, cmp_base: dict, cmp_lammps: dict, skins: list[dict], bins: list[dict], grow: list[dict],
-             post: list[dict], took: float, dates: dict) -> str:
+def document(cmp_small: dict, cmp_base: dict, cmp_lammps: dict, cmp_graded: dict, neighbour: list[dict],
+             skins: list[dict], bins: list[dict], grow: list[dict], post: list[dict], took: float, dates: dict) -> str:
     lines = [f"# sievepack benchmark ({time.strftime('%Y-%m-%d')}, {platform.node()}, {os.cpu_count()} cores)", "",
              f"`make bench` (sievepack/bench.py) took {took / 60:.1f} min (its parts' sum). Every number below is from "
              "this machine; the machine is shared, so the ratios (measured minutes apart) hold better than the "
@@ -331,18 +387,19 @@ def document(cmp_small: dict, cmp_base: dict, cmp_lammps: dict, skins: list[dict
              "no stop, one dump at the end. Ours adds the S_c computes, the checks, the contact dump, the "
              "lid, the run statistics and the analysis of the specimen (included in its wall time).", ""]
     lines += ["| protocol | ours: ranks | wall (s) | plain: ranks | wall (s) | ours / plain | target |", "|---|---|---|---|---|---|---|"]
-    for c, target in ((cmp_small, "<= 0.65"), (cmp_base, "ours <= 60 s"), (cmp_lammps, "ours <= 60 s")):
+    compared = (cmp_small, cmp_base, cmp_lammps, cmp_graded)
+    for c, target in zip(compared, ("<= 0.65", "ours <= 60 s", "ours <= 60 s, ours / plain <= 1.0", "ours / plain <= 1.0")):
         ow, _ = _mean([r["ours_wall_s"] for r in c["rows"]])
         pw, _ = _mean([r["plain_wall_s"] for r in c["rows"]])
-        lines.append(f"| base, N {c['n']}, {c.get('engine', 'liggghts')} ({len(c['rows'])} seed(s)) | {c['ours_np']} | "
-                     f"{ow:.1f} | {c['plain_np']} | {pw:.1f} | {ow / pw:.2f} | {target} |")
+        lines.append(f"| {c.get('protocol', 'base')}, N {c['n']}, {c.get('engine', 'liggghts')} ({len(c['rows'])} seed(s)) | "
+                     f"{c['ours_np']} | {ow:.1f} | {c['plain_np']} | {pw:.1f} | {ow / pw:.2f} | {target} |")
     lines += ["", "### Per phase", "",
               "| deck | phase | loop (s) | steps | ms/step | neighbour builds | steps/build | dangerous | pair (s) | "
               "neighbour lists (s) |", "|---|---|---|---|---|---|---|---|---|---|"]
-    for c in (cmp_small, cmp_base, cmp_lammps):
-        r, eng = c["rows"][0], c.get("engine", "liggghts")
-        lines += _phase_table(f"ours {eng} N {c['n']}, {c['ours_np']} rank(s), seed {r['seed']}", r["ours_phases"])
-        lines += _phase_table(f"plain {eng} N {c['n']}, {c['plain_np']} rank(s), seed {r['seed']}", r["plain_phases"])
+    for c in compared:
+        r, eng, what = c["rows"][0], c.get("engine", "liggghts"), c.get("protocol", "base")
+        lines += _phase_table(f"ours {eng} {what} N {c['n']}, {c['ours_np']} rank(s), seed {r['seed']}", r["ours_phases"])
+        lines += _phase_table(f"plain {eng} {what} N {c['n']}, {c['plain_np']} rank(s), seed {r['seed']}", r["plain_phases"])
     lines += ["", "The plain deck has no stop: its landing row is our landing and settling together.", "",
               "### The same specimen", "",
               "Bulk measures of both specimens, by the same analysis (mean +- half the range over seeds). The deck "
@@ -351,12 +408,27 @@ def document(cmp_small: dict, cmp_base: dict, cmp_lammps: dict, skins: list[dict
               "seed spread of this protocol is in docs/accuracy.md (base, default).", "",
               "| protocol | deck | core porosity | coordination (from positions) | solid-like fraction (core) | solid-like fraction |",
               "|---|---|---|---|---|---|"]
-    for c in (cmp_base, cmp_lammps):  # the N 1000 bed is 2.5 diameters deep: no core box, an ordered floor layer
+    for c in (cmp_base, cmp_lammps, cmp_graded):  # the N 1000 bed is 2.5 diameters deep: no core box
         for deck in ("ours", "plain"):
             rs = [r[deck] for r in c["rows"]]
-            lines.append(f"| base, N {c['n']}, {c.get('engine', 'liggghts')} | {deck} | {_pm([r['porosity_bulk'] for r in rs])} | "
+            lines.append(f"| {c.get('protocol', 'base')}, N {c['n']}, {c.get('engine', 'liggghts')} | {deck} | {_pm([r['porosity_bulk'] for r in rs])} | "
                          f"{_pm([r['coordination_mean'] for r in rs], '.2f')} | "
                          f"{_pm([r['solid_fraction_core'] for r in rs])} | {_pm([r['solid_fraction'] for r in rs])} |")
+    lines += ["", "## Neighbour lists by grading", "",
+              f"LAMMPS on {neighbour[0]['np'] if neighbour else 2} ranks, periodic cells released on the bed, the first "
+              f"{NEIGHBOUR_BATCHES} batches of our deck (sievepack/bench.py, NEIGHBOUR_GRADINGS): as rendered (`neighbor "
+              "multi` with collections of radius about 2.5x apart where the radii span more than that, else `bin`; "
+              "sievepack/plan.py, `neighbor_collections`), with one bin grid (`bin`), and with `multi` at one "
+              "collection per size class. Cost in core-microseconds per sphere-step of the batch phase.", "",
+              "| grading | r_max / r_min | deck | collections | wall (s) | us per sphere-step | pair (s) | neighbour "
+              "lists (s) | comm (s) | fixes (s) | vs as rendered |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    rendered = {g["grading"]: g["wall_s"] for g in neighbour if g["variant"] == "as rendered"}
+    for g in neighbour:
+        ph = g["phases"]
+        lines.append(f"| {g['grading']} | {g['radius_ratio']:.1f} | {g['variant']} | "
+                     f"{g['collections'] if g['variant'] == 'as rendered' else '-'} | {g['wall_s']:.1f} | "
+                     f"{g['us_per_sphere_step']:.2f} | {ph['pair_s']:.1f} | {ph['neigh_s']:.1f} | {ph['comm_s']:.1f} | "
+                     f"{ph['modify_s']:.1f} | {g['wall_s'] / rendered[g['grading']]:.2f} |")
     lines += ["", "## Skin", "", "Our deck, base protocol at N 1000, 1 rank, the skin as a multiple of the smallest "
               "radius (the default is `SKIN_RADII` in sievepack/plan.py). Bins are LAMMPS' default, half the "
               "neighbour cutoff.", "",
@@ -437,6 +509,9 @@ def main(argv: list[str] | None = None) -> int:
              "cmp_small": lambda tmp: compare_plain(tmp, 1000, (1, 2, 3), ours_np=2, plain_np=1),
              "cmp_base": lambda tmp: compare_plain(tmp, 5000, (1,), ours_np=2, plain_np=2),
              "cmp_base_lammps": lambda tmp: compare_plain(tmp, 5000, (1,), ours_np=2, plain_np=2, engine="lammps"),
+             "cmp_graded_lammps": lambda tmp: compare_plain(tmp, 2800, (1,), ours_np=2, plain_np=2, engine="lammps",
+                                                            scene="scenes/table2-rve.toml", protocol="Table 2 x20 cell"),
+             "neighbour": lambda tmp: neighbour_lists(tmp),
              "skins": lambda tmp: skin_sweep(tmp),
              "bins": lambda tmp: bin_sweep(tmp),
              "grow": lambda tmp: growth(tmp)}
@@ -462,8 +537,9 @@ def main(argv: list[str] | None = None) -> int:
         done.setdefault("measured", {})[name] = time.strftime("%Y-%m-%d")
         PARTS.write_text(json.dumps(done, indent=1))
         print(f"bench: {name} done after {(time.perf_counter() - t0) / 60:.1f} min", file=sys.stderr)
-    text = document(done["cmp_small"], done["cmp_base"], done["cmp_base_lammps"], done["skins"], done["bins"],
-                    done["grow"], done["post"], sum(done.get("took_s", {}).values()), done.get("measured", {}))
+    text = document(done["cmp_small"], done["cmp_base"], done["cmp_base_lammps"], done["cmp_graded_lammps"],
+                    done["neighbour"], done["skins"], done["bins"], done["grow"], done["post"],
+                    sum(done.get("took_s", {}).values()), done.get("measured", {}))
     print(text)
     out = REPO / "docs" / "bench.md"
     out.write_text(text)

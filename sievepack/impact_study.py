@@ -33,11 +33,13 @@ def _slug(name: str) -> str:
 
 def load_cases(path: Path = STUDY) -> tuple[dict, list[dict]]:
     raw = read_toml(path, "study")
+    common = list(raw["study"].get("set", []))  # every case's overrides, before its own
     cases = []
     for c in raw.get("case", []):
         scene = (path.parent / c["scene"]).resolve()
         cases.append({"name": c["name"], "scene": scene,
-                      "set": list(c.get("set", [])) + ["output.peak_overlap=true", f"scene.name=impact-{_slug(c['name'])}"]})
+                      "set": common + list(c.get("set", [])) + ["output.peak_overlap=true",
+                                                               f"scene.name=impact-{_slug(c['name'])}"]})
     return raw["study"], cases
 
 

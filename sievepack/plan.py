@@ -45,6 +45,14 @@ HEADROOM_DIAMETERS = 1.0
 # settling steps dearer (0.45, 0.47, 0.53, 0.54 ms), where a dense bed spends its time. 1 r_min was
 # kept: 2 r_min's 6 % is one run on a shared machine, and the old 0.5 r_min rebuilt twice as often.
 SKIN_RADII = 1.0
+# Neighbour lists by size (LAMMPS' `neighbor multi` with `comm_modify mode multi`, Shire, Hanley and
+# Stratford's method) once the largest radius is more than this many smallest ones, with one
+# collection of radii per such factor: a single bin grid is sized by the coarsest pair's cutoff, so
+# on a graded bed each bin holds many fines, each checked against every sphere of 27 such bins. On
+# the demo's Table 2 x20 cell (3 batches, 2 ranks, docs/bench.md): bin 83.7 s; multi with one
+# collection per class (14) 57.4 s; collections of radius ratio 4 (2), 2.5 (3) and 2 (4): 51.7, 49.6
+# and 52.3 s. On mono spheres the two are one method.
+COLLECTION_RADIUS_RATIO = 2.5
 
 
 def display_path(path) -> str:
@@ -259,6 +267,18 @@ def _wall_terms(periodic: bool, width: float, depth: float) -> tuple[str, str]:
     return "+".join(over), "+".join(count)
 
 
+def neighbor_collections(engine, bed: Bed) -> list[float]:
+    """Upper bounds of the radius collections for `neighbor multi` (empty: one bin grid, `neighbor bin`).
+
+    Geometric in radius, about COLLECTION_RADIUS_RATIO apart, the last the largest radius; only where
+    the engine has size-aware lists and the grading spans more than one such factor."""
+    ratio = bed.r_max / bed.r_min
+    n = math.ceil(math.log(ratio) / math.log(COLLECTION_RADIUS_RATIO) - 1e-9) if ratio > 1 else 1
+    if not engine.multi_neighbor or n < 2:
+        return []
+    return [bed.r_min * ratio ** (i / n) for i in range(1, n + 1)]
+
+
 def serialise(scene: Scene, sizes: SizeClasses, bed: Bed, contact: Contact, step: TimeStep, ins: Insertion,
               stop: Stop, engine) -> dict:
     """The plan as one JSON-able dict, numbers unformatted (the templates' filters format them)."""
@@ -278,7 +298,7 @@ def serialise(scene: Scene, sizes: SizeClasses, bed: Bed, contact: Contact, step
         "box": {"width": bed.width, "depth": bed.depth, "height": ins.release["height"]},
         "k": k, "ntypes": k + 1, "n": bed.n, "batch": ins.batch, "n_batches": ins.n_batches,
         "interval_steps": ins.interval_steps, "fall_steps": ins.fall_steps,
-        "skin": max(SKIN_RADII * bed.r_min, 1e-6), "dt": step.dt, "time_scales": step.scales, "safe_dt": step.safe,
+        "skin": max(SKIN_RADII * bed.r_min, 1e-6), "neighbor_collections": neighbor_collections(engine, bed), "dt": step.dt, "time_scales": step.scales, "safe_dt": step.safe,
         "dt_check_fraction": SAFE_DT_FRACTION, "rotate": contact.rotate, "bed_height_estimate": bed.height_estimate,
         "contact": {
             "model": contact.model, "restitution": t.restitution, "kn": t.kn.tolist(), "kt": t.kt.tolist(),

@@ -72,7 +72,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
         "name": ("base", "str", _name, "run name; the run directory is runs/NAME"),
     },
     "engine": {
-        "name": ("liggghts", "choice:" + "|".join(ENGINES), None,
+        "name": ("lammps", "choice:" + "|".join(ENGINES), None,
                  "solver: " + " or ".join(f"{e.name} ({e.title})" for e in ENGINES.values()) + "; one module each in sievepack/engines/"),
     },
     "box": {

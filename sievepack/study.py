@@ -206,8 +206,14 @@ def emit_slurm(path, scale: str = "full", np_ranks: int = 1) -> Path:
     (out / "points.txt").write_text("\n".join(lines) + "\n")
     limit = int(3 * longest / np_ranks + 600)  # three times the estimate, plus ten minutes
     solvers = ", ".join(f"{e.title} as `{e.executable_name}`" for e in ENGINES.values())
+    paths: dict[str, list[str]] = {}
+    for e in ENGINES.values():
+        for var, d in e.solver_paths().items():
+            if d not in paths.setdefault(var, []):
+                paths[var].append(d)
     script = render("slurm/array.sh.j2", name=study["name"], scale=scale, n=len(lines), np=np_ranks,
-                    time=f"{limit // 3600:02d}:{limit % 3600 // 60:02d}:00", source=study["source"], solvers=solvers)
+                    time=f"{limit // 3600:02d}:{limit % 3600 // 60:02d}:00", source=study["source"], solvers=solvers,
+                    paths={var: ":".join(ds) for var, ds in paths.items()})
     target = out / "study.sbatch"
     keep_aside(target)
     target.write_text(script)

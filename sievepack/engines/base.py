@@ -31,12 +31,19 @@ class Engine:
     sc_pair_force: str = "contact_law"
     # each batch file also adds its spheres to a group per size class (the deck's walls are per class)
     class_groups: bool = False
+    # has size-aware neighbour lists (`neighbor multi` with `comm_modify mode multi`), used on graded beds
+    multi_neighbor: bool = False
 
     def executable(self) -> str:
         raise NotImplementedError
 
     def env(self) -> dict:
         return dict(os.environ)
+
+    def solver_paths(self) -> dict[str, str]:
+        """Directories a batch script puts first on PATH and LD_LIBRARY_PATH so that the solver
+        sievepack installed is the one a job runs (none: the cluster's own, from its PATH)."""
+        return {}
 
     def mpirun(self) -> list[str]:
         return ["mpirun"]

@@ -20,6 +20,7 @@ class Lammps(Engine):
     template = "lammps/deposit.lmp.j2"
     sc_pair_force = "pair_style"
     class_groups = True  # a LAMMPS wall has one stiffness, and the linear law's kn = E r differs per class
+    multi_neighbor = True  # LAMMPS since 2021: Shire, Hanley and Stratford's polydisperse neighbour lists
 
     def executable(self) -> str:
         exe = base.VENV_BIN / "lmp"
@@ -35,6 +36,11 @@ class Lammps(Engine):
         if (base.VENV_LIB / "libmpi.so.12").exists():
             env["LD_LIBRARY_PATH"] = os.pathsep.join(p for p in (str(base.VENV_LIB), env.get("LD_LIBRARY_PATH")) if p)
         return env
+
+    def solver_paths(self) -> dict[str, str]:
+        if not (base.VENV_BIN / "lmp").exists():
+            return {}
+        return {"PATH": str(base.VENV_BIN), "LD_LIBRARY_PATH": str(base.VENV_LIB)}
 
     def mpirun(self) -> list[str]:
         mpirun = base.VENV_BIN / "mpirun"  # the wheel's lmp is linked to the MPICH it brings

@@ -159,3 +159,51 @@ def test_density_state_beside_every_porosity():
     assert st["relative_density"] == pytest.approx(0.75)  # (0.9 - 0.6) / (0.9 - 0.5)
     assert M.density_state(m, None, None)["relative_density"] is None
     assert "no core box" in M.density_state({"porosity_bulk": None}, 0.5, 0.9)["relative_density_note"]
+
+
+def _cubic_lattice(n_xy, n_z, spacing=1.0, r=0.5, jitter=0.0, rng=None, offset=(0.0, 0.0)):
+    g = np.arange(n_xy) * spacing
+    gz = (np.arange(n_z) + 0.5) * spacing
+    X, Y, Z = np.meshgrid(g, g, gz, indexing="ij")
+    pos = np.column_stack([X.ravel() + offset[0], Y.ravel() + offset[1], Z.ravel()])
+    if jitter:
+        pos = pos + rng.uniform(-jitter, jitter, pos.shape)
+    L = n_xy * spacing
+    pos[:, :2] %= L  # wrapped, as a dump holds them
+    return pos, np.full(len(pos), r), L
+
+
+def test_a_periodic_box_counts_the_images_of_spheres_crossing_its_sides():
+    # simple cubic, the cell's sides cut through a column of spheres: 1 - pi/6 only with the images
+    pos, r, L = _cubic_lattice(6, 10)
+    box = ((0, L), (0, L), (2, 8))
+    wrapped = M.porosity_in_box(pos[:, 0], pos[:, 1], pos[:, 2], r, box)
+    imaged = M.porosity_in_box(*M.periodic_images(pos[:, 0], pos[:, 1], pos[:, 2], r, ((0, L), (0, L))), box)
+    assert imaged == pytest.approx(1 - math.pi / 6, abs=1e-6)
+    assert wrapped > imaged + 0.05
+
+
+def test_the_porosity_interval_is_zero_on_a_lattice_its_blocks_tile_and_covers_random_packings():
+    pos, r, L = _cubic_lattice(8, 8)
+    spheres = M.periodic_images(pos[:, 0], pos[:, 1], pos[:, 2], r, ((0, L), (0, L)))
+    u = M.porosity_uncertainty(*spheres, ((0, L), (0, L), (0, 8)), d_mean=1.0, d_max=1.0)
+    assert u["blocks"] == 2 * 2 * 2 and u["half_width"] == pytest.approx(0, abs=1e-9)  # 4 x 4 x 4 cells each
+    # Jittered lattices with a random offset: stationary, mean porosity exactly the lattice's, so the
+    # 95 % interval must contain it in about 95 % of specimens (at least 85 of 100 here, binomial 4 sigma)
+    rng = np.random.default_rng(7)
+    hits, widths = 0, []
+    for _ in range(100):
+        pos, r, L = _cubic_lattice(9, 9, spacing=1.0, r=0.4, jitter=0.1, rng=rng, offset=rng.uniform(0, 1, 2))
+        spheres = M.periodic_images(pos[:, 0], pos[:, 1], pos[:, 2], r, ((0, L), (0, L)))
+        box = ((0, L), (0, L), (0.5, 8.5))
+        est = M.porosity_in_box(*spheres, box)
+        u = M.porosity_uncertainty(*spheres, box, d_mean=0.8, d_max=0.8)
+        widths.append(u["half_width"])
+        hits += abs(est - (1 - 4 / 3 * math.pi * 0.4 ** 3)) <= u["half_width"]
+    assert hits >= 85 and min(widths) > 0
+
+
+def test_a_box_too_small_for_blocks_has_no_interval_and_says_why():
+    pos, r, L = _cubic_lattice(2, 2)
+    u = M.porosity_uncertainty(pos[:, 0], pos[:, 1], pos[:, 2], r, ((0, 2), (0, 2), (0, 2)), d_mean=1.0, d_max=1.0)
+    assert u["half_width"] is None and "under the 4" in u["note"]

@@ -12,9 +12,12 @@ def _row(point, seed, porosity, wall=10.0, failed=""):
             "wall_s": wall, "steps": 100, "n_particles": 5000, "porosity_bulk": porosity}
 
 
-def _study(points=("reference", "default", "dt0.2")):
+def _study(points=("reference", "default", "dt0.2"), references=None):
+    refs = references or {}
     return {"metrics": ["porosity_bulk"], "shown": [], "seeds": [1, 2],
-            "points": [{"specimen": "base", "name": p, "knob": p, "set": []} for p in points]}
+            "specimens": {"base": {"scene": None, "set": []}},
+            "points": [{"specimen": "base", "name": p, "knob": p, "set": [], "reference": refs.get(p, "reference"),
+                        "baseline": "default"} for p in points]}
 
 
 def test_errors_are_against_the_specimens_reference_and_failures_do_not_count():
@@ -28,6 +31,16 @@ def test_errors_are_against_the_specimens_reference_and_failures_do_not_count():
     assert s["default"]["porosity_bulk_error"] == pytest.approx(0.05)
     assert s["default"]["time_vs_reference"] == pytest.approx(0.5)
     assert s["dt0.2"]["seeds_done"] == 0 and s["dt0.2"]["porosity_bulk"] is None and "blew up" in s["dt0.2"]["failed"]
+
+
+def test_a_point_is_measured_against_the_reference_it_names():
+    # a LIGGGHTS knob against the LIGGGHTS reference, so the engine's difference is not counted as the knob's
+    rows = [_row("reference", 1, 0.40), _row("reference-liggghts", 1, 0.37), _row("E0.3", 1, 0.36)]
+    s = {r["point"]: r for r in accuracy.summarise(
+        _study(("reference", "default", "reference-liggghts", "E0.3"),
+               {"reference-liggghts": "reference-liggghts", "E0.3": "reference-liggghts"}), rows)}
+    assert s["E0.3"]["porosity_bulk_error"] == pytest.approx(0.01)
+    assert s["reference-liggghts"]["porosity_bulk_error"] == pytest.approx(0)
 
 
 def test_the_study_file_loads_and_every_point_is_a_valid_scene():
@@ -107,3 +120,21 @@ def test_a_run_record_stands_for_a_run_only_while_its_scene_and_deck_are_unchang
     deck = (out / "in.deposit").read_text()
     assert accuracy.deck_digest(deck) == accuracy.deck_digest("# a new comment\n" + deck.replace("\n", "\n\n", 3))
     assert accuracy.deck_digest(deck) != accuracy.deck_digest(deck.replace("run", "run ", 1) + "run 1\n")
+
+
+def test_a_trade_is_the_point_that_makes_it_against_the_point_that_undoes_it():
+    def row(point, porosity, wall, baseline="default", engine="lammps"):
+        return {"specimen": "graded", "point": point, "baseline": baseline, "engine": engine, "set": point,
+                "seeds_done": 2, "wall_s": wall, "porosity_bulk": porosity, "porosity_bulk_spread": 0.001,
+                "order.solid_fraction_core": None, "coordination_mean": None}
+
+    summary = [row("default", 0.343, 400.0), row("liggghts", 0.331, 560.0, engine="liggghts"),
+               row("E4.5e8", 0.334, 900.0, baseline="liggghts", engine="liggghts")]
+    t = accuracy.trade_effects(summary)
+    # a LIGGGHTS run trades the moments' damping: its porosity minus the full law's
+    assert t["engine"]["against"] == "liggghts" and t["engine"]["porosity_bulk"]["difference"] == pytest.approx(-0.012)
+    # a knob measured on LIGGGHTS is undone against LIGGGHTS, and says so
+    assert t["stiffness"]["against"] == "liggghts" and t["stiffness"]["engine"] == "liggghts"
+    assert t["stiffness"]["porosity_bulk"]["difference"] == pytest.approx(-0.003)
+    assert t["stiffness"]["time_ratio"] == pytest.approx(560 / 900)
+    assert "gsd.scale" not in t  # not run: no effect claimed

@@ -19,8 +19,11 @@ SCENES = {
     "small-frictionless": (REPO / "scenes" / "small.toml", ["material.friction_deg=0"]),
     "table2-demo": (REPO / "scenes" / "table2-demo.toml", []),
     "base": (None, []),
-    "small-lammps": (REPO / "scenes" / "small.toml", ["engine.name=lammps"]),
-    "table2-demo-lammps": (REPO / "scenes" / "table2-demo.toml", ["engine.name=lammps"]),
+    # LIGGGHTS stays first-class: its decks are reviewed as the default engine's are
+    "small-liggghts": (REPO / "scenes" / "small.toml", ["engine.name=liggghts"]),
+    "small-periodic-liggghts": (REPO / "scenes" / "small.toml", ["box.sides=periodic", "engine.name=liggghts"]),
+    "table2-demo-liggghts": (REPO / "scenes" / "table2-demo.toml", ["engine.name=liggghts"]),
+    "base-liggghts": (None, ["engine.name=liggghts"]),
 }
 
 
@@ -45,10 +48,12 @@ def commands(text):
 
 
 def test_periodic_deck_has_no_side_walls():
-    walled, periodic = deck_of("small"), deck_of("small-periodic")
-    assert sum("xplane" in c or "yplane" in c for c in commands(walled)) == 4
-    assert not any("xplane" in c or "yplane" in c for c in commands(periodic))
-    assert any(c.startswith("boundary") and "p p" in c for c in commands(periodic))
+    for suffix in ("", "-liggghts"):
+        walled, periodic = deck_of("small" + suffix), deck_of("small-periodic" + suffix)
+        for axis in ("xplane", "yplane"):
+            assert any(axis in c for c in commands(walled))
+        assert not any("xplane" in c or "yplane" in c for c in commands(periodic))
+        assert any(c.startswith("boundary") and "p p" in c for c in commands(periodic))
 
 
 def test_rotation_only_with_friction():
@@ -63,10 +68,11 @@ def test_no_unrequested_physics_or_per_step_output():
         assert not any(re.match(r"dump\s", c) and "${final_step}" not in c for c in cmds)
 
 
-def test_graded_soil_gets_one_type_per_class_and_a_wall_type(tmp_path):
+def test_graded_soil_gets_one_type_per_class_and_in_liggghts_a_wall_type(tmp_path):
     plan = deck_plan(load_scene(*SCENES["table2-demo"]))
     text = render_deck(plan)
-    assert f"create_box      {plan['k'] + 1} domain" in text
+    assert f"create_box      {plan['k']} domain" in text  # LAMMPS' walls are fixes per class, no type of their own
+    assert f"create_box      {plan['k'] + 1} domain" in deck_of("table2-demo-liggghts")
     assert not any("insert/" in c or "particledistribution" in c for c in commands(text))  # no insertion by chance
     out = render_scene(*SCENES["table2-demo"], tmp_path / "d")
     created = [ln.split()[1] for f in sorted((out / "batches").glob("batch_*.lmp"))
@@ -84,8 +90,7 @@ def test_every_class_is_in_every_batch_in_proportion():
 
 
 def test_local_damping_is_native_in_lammps_and_an_extra_force_in_liggghts():
-    lig = commands(deck_of("small"))
-    lmp = commands(render_deck(deck_plan(load_scene(SCENES["small"][0], ["engine.name=lammps"]))))
+    lig, lmp = commands(deck_of("small-liggghts")), commands(deck_of("small"))
     assert any(re.match(r"fix\s+local_damping all addforce v_dfx v_dfy v_dfz$", c) for c in lig)
     assert any(re.match(r"fix\s+local_damping all damping/cundall 0.2 0.2$", c) for c in lmp)
     # the damping fix must come after gravity and the walls, so it sees the whole force
@@ -93,6 +98,16 @@ def test_local_damping_is_native_in_lammps_and_an_extra_force_in_liggghts():
     assert names.index("local_damping") > max(names.index("gravity"), *(i for i, n in enumerate(names) if n.startswith("w_")))
     dashpots = [c for c in lmp if c.startswith("pair_coeff")]
     assert all(c.split()[5] == "0" for c in dashpots)  # no contact dashpot besides local damping (gamma_n = 0)
+
+
+def test_graded_beds_get_size_aware_neighbour_lists_on_lammps_alone():
+    def neighbour(name):
+        cmds = commands(deck_of(name))
+        return next(c.split()[2] for c in cmds if c.startswith("neighbor")), any("mode multi" in c for c in cmds)
+
+    assert neighbour("table2-demo") == ("multi", True)  # radius ratio 11.7: bins sized for the coarsest pair hold many fines
+    assert neighbour("small") == ("bin", False)  # mono: one collection, the same method
+    assert neighbour("table2-demo-liggghts") == ("bin", False)  # LIGGGHTS 3.8 predates the polydisperse lists
 
 
 def test_unsafe_time_step_refused_with_the_safe_value():

@@ -10,11 +10,14 @@ import pytest
 from conftest import REPO, SMALL_SCENE
 from postproc.dumps import last_frame
 from sievepack.cli import main
+from sievepack.engines import ENGINES
 from sievepack.errors import SievepackError
+from sievepack.scene import SCHEMA
 from postproc.logparse import parse_log
 from sievepack.runner import judge, run_scene
 
 pytestmark = pytest.mark.solver
+DEFAULT_ENGINE = SCHEMA["engine"]["name"][0]
 
 
 def test_small_scene_reaches_stability(small_run):
@@ -22,7 +25,7 @@ def test_small_scene_reaches_stability(small_run):
     assert result["stable"] and result["stability_ratio"] <= 0.01
     assert result["n_particles"] == 300 == result["n_requested"]
     for name in ("in.deposit", "atoms.dump", "contacts.dump", "specimen.data", "specimen.restart",
-                 "manifest.json", "metrics.json", "log.liggghts", "scene.resolved.toml"):
+                 "manifest.json", "metrics.json", ENGINES[DEFAULT_ENGINE].log, "scene.resolved.toml"):
         assert (out / name).exists(), name
     metrics = json.loads((out / "metrics.json").read_text())
     for key in ("n_particles", "steps", "wall_s", "stable", "stability_ratio", "dt", "porosity_paper"):
@@ -55,7 +58,9 @@ def test_the_deck_run_by_hand_gives_the_same_specimen(small_run, tmp_path):
     hand.mkdir()
     shutil.copy(out / "in.deposit", hand / "in.deposit")
     shutil.copytree(out / "batches", hand / "batches")  # the deck creates each batch from these files
-    subprocess.run(["liggghts", "-in", "in.deposit"], cwd=hand, check=True, capture_output=True, timeout=300)
+    engine = ENGINES[DEFAULT_ENGINE]
+    subprocess.run([engine.executable(), "-in", "in.deposit"], cwd=hand, env=engine.env(), check=True,
+                   capture_output=True, timeout=300)
     a, b = last_frame(out / "atoms.dump"), last_frame(hand / "atoms.dump")
     assert len(a) == len(b) == result["n_particles"]
     from postproc.metrics import porosity_paper
@@ -108,9 +113,9 @@ def test_a_batch_with_no_room_is_refused_before_anything_is_written(tmp_path, ca
 def test_missing_spheres_fail_the_run(small_run, tmp_path):
     out, _ = small_run
     summary = parse_log((out / "stdout.txt").read_text())
-    # The same real log judged against a request of more spheres than LIGGGHTS ended with.
+    # The same real log judged against a request of more spheres than the solver ended with.
     with pytest.raises(SievepackError, match=r"lost atoms \(300 of 400 left\)"):
-        judge(summary, {"engine": "liggghts", "n": 400, "max_steps": 1, "stability_threshold": 0.01, "sc_definition": "mean", "dt": 1,
+        judge(summary, {"engine": DEFAULT_ENGINE, "n": 400, "max_steps": 1, "stability_threshold": 0.01, "sc_definition": "mean", "dt": 1,
                         "time_scales": {"critical_s": 1}}, tmp_path, 1.0)
 
 
@@ -132,7 +137,7 @@ def test_solver_error_lines_are_reported(tmp_path):
 
 def test_missing_solver_is_explained(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("PATH", str(tmp_path))
-    code = main(["run", str(SMALL_SCENE), "--out", str(tmp_path / "m"), "--quiet"])
+    code = main(["run", str(SMALL_SCENE), "--set", "engine.name=liggghts", "--out", str(tmp_path / "m"), "--quiet"])
     assert code == 2
     assert "'liggghts' is not on PATH" in capsys.readouterr().err
 
