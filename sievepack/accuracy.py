@@ -403,12 +403,25 @@ def _pareto_plots(study: dict, summary: list[dict], docs: Path) -> list[Path]:
     return paths
 
 
+def selected(study: dict, names: list[str] | None) -> list[dict]:
+    """The points named SPECIMEN/NAME (all of them for none), in the study's order; an unknown name is bad input."""
+    if not names:
+        return study["points"]
+    known = {f"{p['specimen']}/{p['name']}": p for p in study["points"]}
+    for n in names:
+        if n not in known:
+            raise SievepackError(f"--point {n}: no such point of studies/accuracy.toml (SPECIMEN/NAME, e.g. graded/default)")
+    return [p for k, p in known.items() if k in names]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m sievepack.accuracy", description=__doc__.splitlines()[0])
     ap.add_argument("--scale", default="full", help="full or quick (a few minutes, not a measurement)")
     ap.add_argument("--jobs", type=int, default=1, help="runs at a time, one rank each (with --report: how they were run)")
     ap.add_argument("--report", action="store_true", help="write the documents from the runs already done")
     ap.add_argument("--docs", default=None, help="where the documents go (default docs/, docs/accuracy-quick/)")
+    ap.add_argument("--point", action="append", metavar="SPECIMEN/NAME",
+                    help="run only this point (repeatable); the report still shows every point")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     try:
@@ -420,18 +433,22 @@ def main(argv: list[str] | None = None) -> int:
             rows, records = collect(study, records)
         else:
             # seed by seed: a study cut short has every point once before any point has its spread
-            todo = [(p, s) for s in study["seeds"] for p in study["points"]]
+            todo = [(p, s) for s in study["seeds"] for p in selected(study, args.point)]
             print(f"study-accuracy ({args.scale}): {len(todo)} runs, finished ones reused", file=sys.stderr)
             with ThreadPoolExecutor(max_workers=args.jobs) as pool, tqdm(total=len(todo), unit="run") as bar:
                 futures = [pool.submit(run_point, study, p, s, records) for p, s in todo]
-                rows = []
+                fresh = []
                 for (p, s), f in zip(todo, futures):
                     row, rec = f.result()
-                    rows.append(row)
+                    fresh.append(row)
                     if rec:
                         records[record_key(p, s)] = rec
                         write_records(study, records)  # as each run ends, so a study cut short keeps it
                     bar.update()
+            # every point's rows, run now or before; a run that failed now has no record, only its row
+            rows, records = collect(study, records)
+            have = {(r["specimen"], r["point"], r["seed"]) for r in rows}
+            rows += [r for r in fresh if (r["specimen"], r["point"], r["seed"]) not in have]
     except USER_ERRORS as exc:
         print(f"sievepack: error: {exc}", file=sys.stderr)
         return 2
