@@ -385,10 +385,13 @@ def analyze_spheres(path, box=None, json_out=None, plots=True, contacts_path=Non
     path = Path(path)
     dump = _is_dump(path)
     frame = check_spheres(last_frame(path) if dump else read_spheres_csv(path), path)
+    # a dump's own box says whether its sides are periodic; a --box given is a walled container
+    periodic = box is None and dump and tuple(frame.boundary[:2]) == ("pp", "pp")
     if box is None:
         if not dump:
             raise PostprocError(f"{path}: a sphere CSV needs --box XMIN XMAX YMIN YMAX ZMIN")
         box = (*frame.box[0], *frame.box[1], frame.box[2][0])
+    box = tuple(float(v) for v in box)
     xmin, xmax, ymin, ymax, zmin = box
     if not all(math.isfinite(v) for v in box):
         raise PostprocError(f"--box {list(box)}: every bound must be a finite number")
@@ -405,8 +408,9 @@ def analyze_spheres(path, box=None, json_out=None, plots=True, contacts_path=Non
     r = frame["radius"]
     # A sphere touching a wall overlaps it by a tiny fraction of its radius; one cut deeper means the
     # box is not the container (its volume would be counted outside and the porosity come out wrong).
-    cut = np.maximum.reduce([xmin - (frame["x"] - r), (frame["x"] + r) - xmax, ymin - (frame["y"] - r),
-                             (frame["y"] + r) - ymax, zmin - (frame["z"] - r)]) / r
+    sides = [] if periodic else [xmin - (frame["x"] - r), (frame["x"] + r) - xmax, ymin - (frame["y"] - r),
+                                 (frame["y"] + r) - ymax]
+    cut = np.maximum.reduce(sides + [zmin - (frame["z"] - r)]) / r
     if np.any(cut > WALL_CUT_LIMIT):
         k = int(np.argmax(cut))
         where = f"atom id {int(frame['id'][k])}" if dump and frame.has("id") else f"line {k + 2}"
@@ -422,7 +426,7 @@ def analyze_spheres(path, box=None, json_out=None, plots=True, contacts_path=Non
     contacts = read_contacts(contacts_path, frame) if contacts_path else None
     if contacts is not None and not frame.has("id"):
         raise PostprocError(f"{contacts_path}: contacts name sphere ids, but {path} has no id column")
-    metrics, arrays = specimen_metrics(frame, footprint, zmin, False, contacts, None, tolerance=tolerance)
+    metrics, arrays = specimen_metrics(frame, footprint, zmin, periodic, contacts, None, tolerance=tolerance)
     metrics["gsd"] = _gsd_section(2 * frame["radius"], None)
     metrics["density_state"] = M.density_state(metrics, None, None)
     metrics["source"] = str(path)

@@ -244,6 +244,12 @@ def read_toml(path: Path, what: str) -> dict:
         return tomllib.loads(path.read_text())
     except FileNotFoundError:
         raise SievepackError(f"{path}: no such {what} file") from None
+    except IsADirectoryError:
+        raise SievepackError(f"{path}: a directory, not a {what} file (a {what} is a TOML file)") from None
+    except UnicodeDecodeError:
+        raise SievepackError(f"{path}: not a text file (a {what} is a TOML file)") from None
+    except OSError as exc:
+        raise SievepackError(f"{path}: cannot read the {what} file ({exc.strerror or exc})") from None
     except tomllib.TOMLDecodeError as exc:
         raise SievepackError(f"{path}: not valid TOML ({exc})") from None
 

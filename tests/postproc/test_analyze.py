@@ -28,6 +28,24 @@ def test_analyze_spheres_csv_of_a_simple_cubic_block(tmp_path, capsys):
     assert "exists already" in capsys.readouterr().err
 
 
+def test_a_periodic_dump_is_analysed_as_a_periodic_cell(tmp_path):
+    # simple cubic whose cell sides cut through a column of spheres: only a cell that counts the images
+    # of those spheres reads 1 - pi/6, and only one that knows its sides are periodic accepts them
+    n, nz, d = 10, 12, 0.01
+    g, gz = np.arange(n) * d, (np.arange(nz) + 0.5) * d
+    x, y, z = (a.ravel() for a in np.meshgrid(g, g, gz, indexing="ij"))
+    rows = "\n".join(f"{i + 1} 1 {a:.17g} {b:.17g} {c:.17g} {d / 2:.17g}" for i, (a, b, c) in enumerate(zip(x, y, z)))
+    dump = tmp_path / "atoms.dump"
+    dump.write_text(f"ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n{len(x)}\nITEM: BOX BOUNDS pp pp ff\n0 {n * d}\n"
+                    f"0 {n * d}\n0 {2 * nz * d}\nITEM: ATOMS id type x y z radius\n{rows}\n")
+    out = tmp_path / "m.json"
+    assert main(["analyze", "--spheres", str(dump), "--json", str(out), "--no-plots"]) == 0
+    m = json.loads(out.read_text())
+    # 0.01: the core box ends part-way through a layer (the wrapped spheres alone read 0.55)
+    assert m["porosity_bulk"] == pytest.approx(1 - math.pi / 6, abs=0.01)
+    assert m["porosity_bulk_uncertainty"] is not None and m["porosity_bulk_blocks"] >= 4
+
+
 def test_sphere_outside_the_box_is_named(tmp_path, capsys):
     csv = tmp_path / "o.csv"
     csv.write_text("x,y,z,r\n0.5,0.5,0.5,0.1\n2.0,0.5,0.5,0.1\n")

@@ -20,6 +20,15 @@ def test_gsd_sample_bounds(args, message, capsys):
     assert code == 2 and message in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.parametrize("argv", [["render", "{d}", "-o", "{d}/out"], ["run", "{d}", "--out", "{d}/out"],
+                                  ["study", "{d}"], ["study", "{d}", "--emit", "slurm"], ["gsd", "convert", "{d}"],
+                                  ["analyze", "--spheres", "{d}", "--box", "0", "1", "0", "1", "0"]])
+def test_a_directory_where_a_file_belongs_is_one_line(argv, tmp_path, capsys):
+    code, err = run_cli([a.format(d=tmp_path) for a in argv], capsys)
+    assert code == 2 and str(tmp_path) in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()
+
+
 def test_gsd_plot_refuses_what_it_cannot_or_must_not_write(tmp_path, capsys):
     code, err = run_cli(["gsd", "plot", TABLE2, "-o", tmp_path / "x.txt"], capsys)
     assert code == 2 and "name a file ending in .png" in err

@@ -53,7 +53,8 @@ def test_slurm_array_script_runs_the_rendered_decks_and_collect_reports_them(tmp
     import re
     import subprocess
 
-    # The height study runs on LIGGGHTS (the batch and count studies run on LAMMPS).
+    # The height study runs on the default engine, LAMMPS from sievepack's venv: the script must find it
+    # without the user's PATH (the batch and count studies name LAMMPS too).
     monkeypatch.setattr(S, "study_dir", lambda st: tmp_path / st["name"])
     script = S.emit_slurm(REPO / "studies" / "height.toml", scale="quick", np_ranks=1)
     text = script.read_text()
@@ -64,13 +65,15 @@ def test_slurm_array_script_runs_the_rendered_decks_and_collect_reports_them(tmp
     assert re.fullmatch(r"\d\d:\d\d:00", directives["time"]) and directives["ntasks"] == "1"
     for line in points:
         point, solver, log = line.split()
-        assert (script.parent / point / "in.deposit").exists() and solver == "liggghts" and log == "log.liggghts"
+        assert (script.parent / point / "in.deposit").exists() and solver == "lmp" and log == "log.lammps"
+    assert re.search(r'^export PATH="[^"]*\.venv/bin', text, re.M) and "export LD_LIBRARY_PATH=" in text
     # Play the cluster: the same script per array task, with an srun that just runs its command.
     shim = tmp_path / "bin"
     shim.mkdir()
     (shim / "srun").write_text('#!/bin/sh\nexec "$@"\n')
     (shim / "srun").chmod(0o755)
-    env = dict(os.environ, PATH=f"{shim}:{os.environ['PATH']}", SLURM_SUBMIT_DIR=str(script.parent))
+    env = dict(os.environ, PATH=f"{shim}:/usr/bin:/bin", SLURM_SUBMIT_DIR=str(script.parent))  # no venv on PATH
+    env.pop("LD_LIBRARY_PATH", None)
     for task in (1, 2, 3):  # the fourth task "has not run yet"
         subprocess.run(["bash", str(script)], env=dict(env, SLURM_ARRAY_TASK_ID=str(task)), check=True,
                        cwd=tmp_path)
