@@ -296,7 +296,13 @@ def _porosity_section(metrics: dict, pictures: dict) -> list[str]:
     lines += ["", "## Porosity", "", "| quantity | key | value | units | definition |", "|---|---|---|---|---|",
               _na_row("**bulk porosity (headline)**", "porosity_bulk", metrics.get("porosity_bulk"),
                       metrics.get("porosity_bulk_note"),
-                      "1 - solid fraction of the core box below (exact sphere-box volumes); README, Porosity"),
+                      "1 - solid fraction of the core box below (exact sphere-box volumes, periodic images "
+                      "counted); README, Porosity"),
+              _na_row("bulk porosity, 95 % half-width", "porosity_bulk_uncertainty",
+                      metrics.get("porosity_bulk_uncertainty"), metrics.get("porosity_bulk_uncertainty_note"),
+                      f"t(0.975, m-1) s / sqrt(m) over the core box's m = {metrics.get('porosity_bulk_blocks', '-')} "
+                      "equal sub-blocks (sides at least max(1 d_max, 3 d_mean)); sampling error only, not a bias "
+                      "the whole box shares"),
               _na_row("Eq. 15, surface at sphere tops", "porosity_paper", metrics.get("porosity_paper"),
                       metrics.get("porosity_paper_note"),
                       "1 - V_s / (h_ave A), h_ave the mean height of the bed's top surface over a grid of columns"),

@@ -34,7 +34,8 @@ from sievepack.study import metric_note, metric_value, run_or_reuse
 STUDY = REPO / "studies" / "accuracy.toml"
 LABELS = {"porosity_bulk": "core porosity", "voronoi.porosity_cells": "Voronoi porosity",
           "order.solid_fraction_core": "solid-like fraction", "coordination_mean": "coordination",
-          "grading_max_deviation_pp": "grading error (pp)", "porosity_paper": "porosity (Eq. 15)"}
+          "grading_max_deviation_pp": "grading error (pp)", "porosity_paper": "porosity (Eq. 15)",
+          "porosity_bulk_uncertainty": "core porosity 95 % half-width (one run)"}
 
 
 def load(path: Path = STUDY, scale: str = "full") -> dict:

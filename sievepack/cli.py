@@ -86,8 +86,8 @@ def _cmd_run(args) -> int:
     result = run_scene(args.scene, preset_overrides(args.preset) + args.set, out=args.out, np_ranks=args.np, force=args.force,
                        launcher=args.launcher, progress=not args.quiet)
     print(json.dumps({k: result[k] for k in ("run_dir", "n_particles", "steps", "wall_s", "stable",
-                                              "stability_ratio", "porosity_bulk", "porosity_paper", "coordination_mean")
-                      if k in result}, indent=2))
+                                              "stability_ratio", "porosity_bulk", "porosity_bulk_uncertainty", "porosity_paper",
+                                              "coordination_mean") if k in result}, indent=2))
     if not result["stable"]:
         print(f"sievepack: error: {result['run_dir']}: {result['problem']} (specimen and metrics.json kept)",
               file=sys.stderr)
@@ -108,7 +108,7 @@ def _cmd_analyze(args) -> int:
         if args.contacts or args.box:
             raise_error("--box and --contacts go with --spheres; a run directory has its own")
         metrics = analyze_run(args.run_dir, json_out=args.json, plots=not args.no_plots, trades=measured_trades())
-    print(json.dumps({k: metrics[k] for k in ("n_particles", "porosity_bulk", "porosity_paper", "porosity_core",
+    print(json.dumps({k: metrics[k] for k in ("n_particles", "porosity_bulk", "porosity_bulk_uncertainty", "porosity_paper", "porosity_core",
                                                "coordination_mean", "stability_ratio", "report", "vtk") if k in metrics}, indent=2))
     return 0
 

@@ -25,7 +25,9 @@ RANKS = max(1, min(2, os.cpu_count() or 1))  # the demo is sized for a 2-core ma
 def headline(metrics: dict) -> str:
     """The demo's one-line result: the bulk porosity with its definition, or why there is none."""
     bulk = metrics.get("porosity_bulk")
-    por = (f"bulk porosity {bulk:.3f} (core box 2 d_max clear of floor, walls and surface)" if bulk is not None
+    unc = metrics.get("porosity_bulk_uncertainty")
+    pm = f" +- {unc:.3f} (95 %)" if unc is not None else ""
+    por = (f"bulk porosity {bulk:.3f}{pm} (core box 2 d_max clear of floor, walls and surface)" if bulk is not None
            else f"bulk porosity n/a ({metrics.get('porosity_bulk_note', 'no core box')})")
     return (f"specimen: {metrics['n_particles']} spheres, {por}, mean coordination "
             f"{metrics['coordination_mean']:.2f} (sphere pairs), S_c {metrics['stability_ratio']:.3g}, "
