@@ -48,17 +48,18 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
     out: dict = {"n_particles": int(n), "d_mean_m": float(d_mean), "footprint_m": [[x0, x1], [y0, y1]],
                  "floor_z_m": z0, "solid_volume_m3": float(np.sum(M.sphere_volume(r)))}
 
+    # the fine-grid surface (tops) is the bed's height: it sets the core box and the depth; Eq. 15 as the
+    # paper reads is the columns' (porosity_paper), the other surfaces kept under their own names
     por = {}
+    h_tops = M.surface_height(x, y, z, r, footprint, z0, "tops")
     for surface in M.SURFACES:
         p, h = M.porosity_paper(x, y, z, r, footprint, z0, surface)
-        por[surface] = {"porosity": p, "h_ave_m": h}
-        note = M.eq15_not_applicable(p, por["tops"]["h_ave_m"], d_max)
-        if note:
-            por[surface] = {"porosity": None, "h_ave_m": h, "note": note}
-    out["porosity_paper"] = por["tops"]["porosity"]
-    if por["tops"].get("note"):
-        out["porosity_paper_note"] = por["tops"]["note"]
-    out["h_ave_m"] = por["tops"]["h_ave_m"]
+        note = M.eq15_not_applicable(p, h_tops, d_max)
+        por[surface] = {"porosity": None, "h_ave_m": h, "note": note} if note else {"porosity": p, "h_ave_m": h}
+    out["porosity_paper"] = por["columns"]["porosity"]
+    if por["columns"].get("note"):
+        out["porosity_paper_note"] = por["columns"]["note"]
+    out["h_ave_m"] = h_tops
     out["bed_depth_dmax"] = float(out["h_ave_m"] / d_max)
     out["porosity_by_surface"] = por
     margin = 2.0 * d_max

@@ -145,6 +145,14 @@ def check_spheres(frame: Frame, source) -> Frame:
         if np.any(counts > 1):
             raise DumpError(f"{source}: atom id {int(ids[counts > 1][0])} is listed {int(counts.max())} times; "
                             f"a specimen lists each sphere once")
+    if frame.has("x", "y", "z") and len(frame) > 1:
+        # two spheres at one centre have no contact normal: a sphere listed twice under two names
+        _, first, counts = np.unique(np.column_stack([frame["x"], frame["y"], frame["z"]]), axis=0,
+                                     return_index=True, return_counts=True)
+        if np.any(counts > 1):
+            k = int(first[counts > 1][0])
+            who = f"atom id {int(frame['id'][k])}" if frame.has("id") else f"row {k + 1}"
+            raise DumpError(f"{source}: {who}: another sphere has the same centre; a specimen lists each sphere once")
     return frame
 
 

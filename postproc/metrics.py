@@ -13,19 +13,27 @@ from scipy.spatial import cKDTree
 from postproc.geometry import slab_volume, sphere_box_volume, sphere_volume
 from postproc.pairs import pairs_within, radius_classes
 
-SURFACES = ("tops", "centres", "max")
+SURFACES = ("columns", "tops", "centres", "max")
+# Eq. 15 as the paper's numbers read (its h_ave is not defined there): the mean over columns about this
+# many mean diameters wide of each column's highest sphere top. On specimens made by the paper's own
+# code (YADE, base protocol, N 5000, 10 x 3 columns of 3.3 d on the 1.0 x 0.3 m box) this gives
+# 0.423 and 0.419 against the printed 0.425.
+EQ15_COLUMN_D = 3.3
 
 
 def surface_height(x, y, z, r, footprint, z0=0.0, surface="tops", cell=None) -> float:
     """h_ave of Eq. 15: the mean height of the bed's upper surface above the floor z0, metres.
 
-    The footprint is sampled on a grid of square columns of side ``cell`` (default: half
-    the mean diameter). Above each column centre the surface is the highest point of any
-    sphere covering it, z_i + sqrt(r_i^2 - rho^2) with rho the horizontal distance
-    (``tops``, default), or the highest centre of a sphere covering it (``centres``); a
-    column no sphere covers counts as the floor. h_ave is the mean over all columns.
+    ``columns`` (the paper's reading, porosity_paper): the footprint cut into
+    round(L / cell) columns along each side, ``cell`` EQ15_COLUMN_D mean diameters by
+    default; each column's height is the highest sphere top, z_i + r_i, of the spheres whose
+    centres it holds (the floor if none), and h_ave their mean. ``tops``: the footprint
+    sampled on a fine grid of square columns of side ``cell`` (default: the mean radius);
+    above each column centre the surface is the highest point of any sphere covering it,
+    z_i + sqrt(r_i^2 - rho^2) with rho the horizontal distance, and ``centres`` the highest
+    centre of a sphere covering it; a column no sphere covers counts as the floor.
     ``max`` takes the single highest sphere top. The bed is rough, so the choice matters:
-    at N = 1000 in the paper's box it moves porosity by several hundredths.
+    on the base scene ``columns`` reads 0.04 looser than ``tops``.
     """
     if surface not in SURFACES:
         raise ValueError(f"surface must be one of {SURFACES}, got {surface!r}")
@@ -33,6 +41,14 @@ def surface_height(x, y, z, r, footprint, z0=0.0, surface="tops", cell=None) -> 
     if surface == "max":
         return float(np.max(z + r) - z0)
     (x0, x1), (y0, y1) = footprint
+    if surface == "columns":
+        cell = float(cell if cell is not None else EQ15_COLUMN_D * 2.0 * r.mean())
+        nx, ny = (max(1, int(round((hi - lo) / cell))) for lo, hi in footprint)
+        ix = np.clip(((x - x0) / (x1 - x0) * nx).astype(int), 0, nx - 1)
+        iy = np.clip(((y - y0) / (y1 - y0) * ny).astype(int), 0, ny - 1)
+        height = np.full(nx * ny, float(z0))
+        np.maximum.at(height, ix * ny + iy, z + r)
+        return float(np.mean(height) - z0)
     cell = float(cell if cell is not None else r.mean())
     nx = max(1, int(round((x1 - x0) / cell)))
     ny = max(1, int(round((y1 - y0) / cell)))
@@ -70,7 +86,7 @@ def _column_heights(cols, x, y, z, r, z0, surface) -> np.ndarray:
     return height
 
 
-def porosity_paper(x, y, z, r, footprint, z0=0.0, surface="tops") -> tuple[float, float]:
+def porosity_paper(x, y, z, r, footprint, z0=0.0, surface="columns") -> tuple[float, float]:
     """Eq. 15: porosity 1 - V_s / (h_ave A), with A the footprint area; returns (porosity, h_ave)."""
     (x0, x1), (y0, y1) = footprint
     h = surface_height(x, y, z, r, footprint, z0, surface)

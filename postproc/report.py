@@ -303,9 +303,15 @@ def _porosity_section(metrics: dict, pictures: dict) -> list[str]:
                       f"t(0.975, m-1) s / sqrt(m) over the core box's m = {metrics.get('porosity_bulk_blocks', '-')} "
                       "equal sub-blocks (sides at least max(1 d_max, 3 d_mean)); sampling error only, not a bias "
                       "the whole box shares"),
-              _na_row("Eq. 15, surface at sphere tops", "porosity_paper", metrics.get("porosity_paper"),
+              _na_row("Eq. 15, as the paper reads it", "porosity_paper", metrics.get("porosity_paper"),
                       metrics.get("porosity_paper_note"),
-                      "1 - V_s / (h_ave A), h_ave the mean height of the bed's top surface over a grid of columns"),
+                      "1 - V_s / (h_ave A), h_ave the mean over columns about 3.3 d_mean wide of each column's "
+                      "highest sphere top (postproc/metrics.py, EQ15_COLUMN_D)"),
+              _na_row("Eq. 15, fine grid of sphere tops", "porosity_by_surface.tops.porosity",
+                      _get(metrics, "porosity_by_surface.tops.porosity"),
+                      _get(metrics, "porosity_by_surface.tops.note"),
+                      "as above, h_ave the mean over a grid of columns a mean radius wide of the sphere surface "
+                      "above each column's centre (the bed's height h_ave_m)"),
               _na_row("Eq. 15, surface at sphere centres", "porosity_by_surface.centres.porosity",
                       _get(metrics, "porosity_by_surface.centres.porosity"),
                       _get(metrics, "porosity_by_surface.centres.note"),
@@ -322,7 +328,8 @@ def _porosity_section(metrics: dict, pictures: dict) -> list[str]:
                       "1 - sum V_sphere / sum V_cell over the core-box spheres (volume-weighted)"),
               _row("local porosity, spread", "voronoi.porosity_std", _get(metrics, "voronoi.porosity_std"),
                    "standard deviation of the per-sphere values"),
-              _row("h_ave (tops)", "h_ave_m", metrics.get("h_ave_m"), "bed height used by Eq. 15", "m"),
+              _row("h_ave (tops)", "h_ave_m", metrics.get("h_ave_m"),
+                   "the bed's height: mean surface height over the fine grid; sets the core box", "m"),
               _row("mean diameter", "d_mean_m", metrics.get("d_mean_m"), "number mean", "m")]
     lines += _picture(pictures, "porosity_profile", "porosity of horizontal slices d_mean/2 thick")
     state = metrics.get("density_state") or {}

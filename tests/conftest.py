@@ -44,3 +44,15 @@ def small_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("runs") / "small"
     result = run_scene(SMALL_SCENE, [], out=out, progress=False)
     return out, result
+
+
+@pytest.fixture(scope="session")
+def small_run_liggghts(tmp_path_factory):
+    """The same scene on LIGGGHTS, which is not the default engine but stays first-class."""
+    if not shutil.which("liggghts"):
+        pytest.skip("liggghts is not installed")
+    from sievepack.runner import run_scene
+
+    out = tmp_path_factory.mktemp("runs") / "small-liggghts"
+    result = run_scene(SMALL_SCENE, ["engine.name=liggghts"], out=out, progress=False)
+    return out, result

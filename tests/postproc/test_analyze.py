@@ -185,3 +185,12 @@ def test_a_core_box_smaller_than_a_coarse_grain_gives_no_bulk_porosity():
                                      np.concatenate([data + [dx, dy, 0, 0] for dx in (0, 4.4) for dy in (0, 4.4)])),
                                ((0, 8.8), (0, 8.8)), 0.0)
     assert wide["porosity_bulk"] is not None  # 4.8 d_max across: a box the grading can fill
+
+
+def test_two_spheres_at_one_centre_are_named(tmp_path, capsys):
+    # found by the CLI fuzz test: their contact has no normal, so the fabric tensor had none either
+    csv = tmp_path / "s.csv"
+    csv.write_text("x,y,z,r\n0.5,0.5,0.5,0.01\n0.2,0.2,0.2,0.01\n0.5,0.5,0.5,0.02\n")
+    assert main(["analyze", "--spheres", str(csv), "--box", "0", "1", "0", "1", "0", "--no-plots"]) == 2
+    err = capsys.readouterr().err
+    assert "row 1: another sphere has the same centre" in err and len(err.strip().splitlines()) == 1

@@ -1,4 +1,4 @@
-"""Parsers on real LIGGGHTS dumps written in this test run, on damaged copies of them, and on sphere CSVs."""
+"""Parsers on real LAMMPS and LIGGGHTS dumps written in this test run, on damaged copies of them, and on sphere CSVs."""
 import gzip
 import shutil
 
@@ -15,11 +15,12 @@ def write(tmp_path, name, text):
 
 
 @pytest.mark.solver
-def test_real_atom_and_contact_dumps(small_run):
-    out, _ = small_run
+@pytest.mark.parametrize("run", ["small_run", "small_run_liggghts"])
+def test_real_atom_and_contact_dumps(run, request):
+    out, _ = request.getfixturevalue(run)
     atoms = read_dump(out / "atoms.dump")[-1]
     assert len(atoms) == 300 and atoms.has("id", "x", "y", "z", "radius", "fx")
-    contacts = read_contacts(out / "contacts.dump")
+    contacts = read_contacts(out / "contacts.dump", atoms)  # LAMMPS' pair dump takes positions from the atoms
     assert np.all(contacts["delta"] > 0)
     data = read_data(out / "specimen.data")
     assert len(data) == 300

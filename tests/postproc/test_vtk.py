@@ -13,7 +13,7 @@ def test_run_writes_a_vtk_file_with_spheres_contacts_and_fields(small_run):
     out, result = small_run
     mesh = meshio.read(out / "paraview.vtk")
     atoms = last_frame(out / "atoms.dump")
-    contacts = read_contacts(out / "contacts.dump")
+    contacts = read_contacts(out / "contacts.dump", atoms)
     n = result["n_particles"]
     assert len(mesh.points) == n
     assert set(mesh.point_data) == {"radius", "type", "contacts", "velocity"}

@@ -48,7 +48,7 @@ def test_dump_resolves_micrometre_overlaps(small_run):
 def test_largest_overlap_small(small_run):
     out, _ = small_run
     from postproc.dumps import read_contacts
-    c = read_contacts(out / "contacts.dump")
+    c = read_contacts(out / "contacts.dump", last_frame(out / "atoms.dump"))
     assert c["delta"].max() < 0.05 * 0.01  # 5 % of the radius
 
 
