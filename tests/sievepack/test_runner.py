@@ -3,6 +3,7 @@ import json
 import re
 import shutil
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -146,7 +147,8 @@ def test_a_run_too_small_for_its_grading_warns_before_it_starts(tmp_path, monkey
     # No solver on PATH: the warning must come from the plan alone, before anything runs.
     monkeypatch.setenv("PATH", str(tmp_path))
     scene = REPO / "scenes" / "table2-demo.toml"
-    code = main(["run", str(scene), "--set", "particles.count=300", "--out", str(tmp_path / "w"), "--quiet"])
+    code = main(["run", str(scene), "--set", "particles.count=300", "--set", "engine.name=liggghts",
+                 "--out", str(tmp_path / "w"), "--quiet"])
     err = capsys.readouterr().err
     assert code == 2
     warning = next(line for line in err.splitlines() if "warning" in line)
@@ -159,11 +161,15 @@ def test_two_mpi_ranks(tmp_path):
     result = run_scene(SMALL_SCENE, [], out=tmp_path / "np2", np_ranks=2, progress=False)
     assert result["stable"] and result["n_particles"] == 300
     manifest = json.loads((tmp_path / "np2" / "manifest.json").read_text())
-    assert manifest["command"][0] == "mpirun" and "2" in manifest["command"]
+    assert Path(manifest["command"][0]).name == "mpirun" and "2" in manifest["command"]
+    # the solver itself says it ran on two processes, not two one-process copies of the deck
+    assert re.search(r"Loop time of \S+ on 2 procs", (tmp_path / "np2" / ENGINES[DEFAULT_ENGINE].log).read_text())
 
 
 def test_material_hooke_model_and_vtk_output(tmp_path):
-    result = run_scene(SMALL_SCENE, ["contact.model=hooke", "output.vtk=true"], out=tmp_path / "h", progress=False)
+    # LIGGGHTS' own: its material-based Hooke law and its VTK dump
+    result = run_scene(SMALL_SCENE, ["engine.name=liggghts", "contact.model=hooke", "output.vtk=true"],
+                       out=tmp_path / "h", progress=False)
     assert result["stable"] and result["n_particles"] == 300
     # Branch-weighted normal forces: the deck uses the pair virial, analyze the contact dump.
     assert result["stability_ratio_recomputed"] == pytest.approx(result["stability_ratio"], rel=1e-4)
