@@ -1,6 +1,6 @@
 """Specimen metrics (pure functions; SI units; positions and radii in metres).
 
-Every function documents the definition it computes; README "Metrics" repeats them.
+Every function documents the definition it computes; docs/metrics.md, "Metrics" repeats them.
 A specimen sits on the floor z = z0 of a box with footprint [x0, x1] x [y0, y1].
 """
 from __future__ import annotations

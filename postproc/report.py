@@ -156,12 +156,12 @@ def trades(scene: dict, measured: dict | None = None) -> list[str]:
     if ins.get("release") == "above_bed":
         out.append("released on the bed (`insertion.release = above_bed`), not from the paper's fixed height: on "
                    "the base scene 25 % less wall time at the same steps, core porosity +0.023 and solid-like "
-                   "fraction 5.3 % -> 0.2 % against the fixed 4 m release (one seed each, README, Impact check)")
+                   "fraction 5.3 % -> 0.2 % against the fixed 4 m release (one seed each, docs/physics.md, Impact check)")
     if (scene.get("engine") or {}).get("name") == "liggghts" and mat.get("damping_model") == "local" \
             and mat.get("damping"):
         out.append("local damping on forces only: LIGGGHTS 3.8 has no fix that damps a sphere's moment, where the "
                    "paper's YADE (and LAMMPS' `damping/cundall`) damps both, so grains roll more freely and a wide "
-                   "grading packs denser (README, Two engines); the full law on LAMMPS: "
+                   "grading packs denser (docs/physics.md, Two engines); the full law on LAMMPS: "
                    + _measured(effects.get("engine"), source))
     if box.get("sides") == "periodic":
         out.append("periodic sides, where the paper has frictionless walls: no wall layers, so the whole footprint "
@@ -268,7 +268,7 @@ def _impact_section(metrics: dict) -> list[str]:
                        "free fall from the top of the insertion region to the bed", "m/s"),
                   _row("predicted peak overlap", "impact.predicted_peak", imp.get("predicted_peak"),
                        f"worst head-on impact, largest class on the smallest resting on the {imp.get('support', '-')}, "
-                       "over the small radius (README, Impact check)"),
+                       "over the small radius (docs/physics.md, Impact check)"),
                   _row("limit", "impact.limit", imp.get("limit"), "insertion.impact_limit: above it the scene is refused"),
                   _na_row("measured peak wall overlap", "impact.measured_peak_wall", imp.get("measured_peak_wall"),
                           imp.get("measured_peak_wall_note"),
@@ -282,7 +282,7 @@ def _stability_section(metrics: dict, pictures: dict) -> list[str]:
     lines += ["", "## Stability", "", "| quantity | key | value | units | definition |", "|---|---|---|---|---|",
               _row("S_c at the final step", "stability_ratio", metrics.get("stability_ratio"),
                    "unbalanced-force ratio, definition "
-                   f"'{metrics.get('stability_definition', '-')}' (README, Stability)"),
+                   f"'{metrics.get('stability_definition', '-')}' (docs/physics.md, Stability)"),
               _row("S_c recomputed from the dumps", "stability_ratio_recomputed",
                    metrics.get("stability_ratio_recomputed"), "the same ratio from atoms.dump and contacts.dump"),
               _row("threshold", "stability_threshold", metrics.get("stability_threshold"), "stop when S_c is below")]
@@ -297,7 +297,7 @@ def _porosity_section(metrics: dict, pictures: dict) -> list[str]:
               _na_row("**bulk porosity (headline)**", "porosity_bulk", metrics.get("porosity_bulk"),
                       metrics.get("porosity_bulk_note"),
                       "1 - solid fraction of the core box below (exact sphere-box volumes, periodic images "
-                      "counted); README, Porosity"),
+                      "counted); docs/metrics.md, Porosity"),
               _na_row("bulk porosity, 95 % half-width", "porosity_bulk_uncertainty",
                       metrics.get("porosity_bulk_uncertainty"), metrics.get("porosity_bulk_uncertainty_note"),
                       f"t(0.975, m-1) s / sqrt(m) over the core box's m = {metrics.get('porosity_bulk_blocks', '-')} "
@@ -405,7 +405,7 @@ def _order_section(metrics: dict) -> list[str]:
             shown = f"| {label} | `order.{key}` | n/a | - | not applicable: {order.get('core_note', 'no core box')} |"
         lines.append(shown)
     lines += ["", "A random packing reads a few percent solid-like at most (the paper's own code: about 1 % in the "
-                  "core); an FCC or HCP crystal 100 %. Definitions: README, \"Order\"."]
+                  "core); an FCC or HCP crystal 100 %. Definitions: docs/metrics.md, \"Order\"."]
     return lines
 
 
@@ -438,7 +438,7 @@ def _grading_section(metrics: dict, pictures: dict) -> list[str]:
                        "max over the table's sieves of abs(achieved - target) percent passing by mass", "pp"),
                   _row("what the class counts allow", "gsd.bound_at_sieves_pp", gsd.get("bound_at_sieves_pp"),
                        "the K classes' error at the sieves plus the whole-sphere error of the plan's counts "
-                       "(README, Exact grading)", "pp")]
+                       "(docs/sieve-tables.md, Exact grading)", "pp")]
     cls = gsd.get("classification") or {}
     if cls:
         lines += ["", "| soil class (grading alone) | target | specimen |", "|---|---|---|"]
@@ -463,7 +463,7 @@ def _pictures_section(pictures: dict) -> list[str]:
     lines += _picture(pictures, "section", "vertical section at mid-depth, each cut sphere at its cut radius")
     lines += _picture(pictures, "plan", "plan view of the top slab")
     if "vtk" in pictures:
-        lines += ["", f"ParaView: open `{pictures['vtk']}` (spheres and contact network; see README, Viewing)."]
+        lines += ["", f"ParaView: open `{pictures['vtk']}` (spheres and contact network; see docs/command-line.md, Viewing)."]
     return lines
 
 

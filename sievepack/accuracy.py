@@ -308,7 +308,7 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
              "(`voronoi.porosity_cells`), the solid-like fraction of core spheres (`order.solid_fraction_core`, "
              "q6 bond order), coordination (`coordination_mean`) and the worst error in percent passing at the "
              "table's sieves (`grading_max_deviation_pp`, graded specimen). Eq. 15 porosity is shown for the paper, "
-             "not used as an accuracy measure (it depends on how the surface is defined). README, Metrics, has "
+             "not used as an accuracy measure (it depends on how the surface is defined). docs/metrics.md, Metrics, has "
              "every definition.", ""]
     for sp, spec in study["specimens"].items():
         rows = [r for r in summary if r["specimen"] == sp]

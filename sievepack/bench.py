@@ -488,7 +488,7 @@ def _projection_lines(grow: list[dict], cmp_base: dict) -> list[str]:
            f"Measured: {one['us_per_particle_step']:.3f} us per sphere-step on 1 rank at N {one['n']} (LIGGGHTS), "
            f"parallel efficiency {100 * eff:.0f} % on 2 ranks, {steps} steps for the base protocol. Assumed: the "
            "cost stays O(N) (the table above), a graded specimen needs about the same steps as the demo "
-           "(2.4 x 10^5, README, The demo), and the efficiency at 2 ranks holds per doubling up to ~10^4 spheres "
+           "(2.4 x 10^5, docs/benchmarks.md, The demo), and the efficiency at 2 ranks holds per doubling up to ~10^4 spheres "
            "per rank, a common figure for granular LAMMPS that this machine cannot check. Run with "
            "`sievepack study FILE --emit slurm --np RANKS`.", "",
            "| spheres | ranks | spheres per rank | projected wall time |", "|---|---|---|---|"]

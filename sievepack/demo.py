@@ -26,8 +26,8 @@ def headline(metrics: dict) -> str:
     """The demo's one-line result: the bulk porosity with its definition, or why there is none."""
     bulk = metrics.get("porosity_bulk")
     unc = metrics.get("porosity_bulk_uncertainty")
-    pm = f" +- {unc:.3f} (95 %)" if unc is not None else ""
-    por = (f"bulk porosity {bulk:.3f}{pm} (core box 2 d_max clear of floor, walls and surface)" if bulk is not None
+    pm = f" +- {unc:.3f} (95 %;" if unc is not None else " ("
+    por = (f"bulk porosity {bulk:.3f}{pm} core box 2 d_max clear of floor, walls and surface)" if bulk is not None
            else f"bulk porosity n/a ({metrics.get('porosity_bulk_note', 'no core box')})")
     return (f"specimen: {metrics['n_particles']} spheres, {por}, mean coordination "
             f"{metrics['coordination_mean']:.2f} (sphere pairs), S_c {metrics['stability_ratio']:.3g}, "
@@ -53,7 +53,7 @@ def main() -> int:
         else:
             plan = deck_plan(load_scene(SCENE))
             print(f"depositing {plan['n']} spheres: about {plan_cost(plan) / THROUGHPUT_GUESS / 60:.0f} min of solver "
-                  f"time at {THROUGHPUT_GUESS:.0e} particle-steps/s (README, The demo)")
+                  f"time at {THROUGHPUT_GUESS:.0e} particle-steps/s (docs/benchmarks.md, The demo)")
             metrics = run_scene(SCENE, [], out=run_dir, force=run_dir.exists(), np_ranks=RANKS)
         print(headline(metrics))
         print(f"results: {run_dir} (metrics.json, plots/, paraview.vtk, specimen.data for your next simulation)")

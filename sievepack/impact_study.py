@@ -90,7 +90,7 @@ def write_docs(study: dict, rows: list[dict], docs: Path) -> Path:
              "Rebuilt by `make study-impact JOBS=2` from studies/impact.toml "
              f"({study.get('engine_note', '')}); numbers also in impact.csv.", "",
              "- predicted: the check's head-on estimate, the smallest sphere's overlap with its support "
-             "over its radius when a sphere of the largest class lands squarely on it (README, Impact check).",
+             "over its radius when a sphere of the largest class lands squarely on it (docs/physics.md, Impact check).",
              "- measured: the largest sphere-wall overlap over that sphere's radius in any step of the run "
              "(output.peak_overlap); sphere-sphere overlaps are not in it.",
              "- class size ratio: largest over smallest class radius (Table 2's 14 classes span 11.7 of its 16).", "",

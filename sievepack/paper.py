@@ -160,7 +160,7 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
                 for metric in study["metrics"]:
                     comparison.append((study["name"], metric, r["value"], r[metric + "_paper"], r[metric + "_mean"],
                                        r[metric + "_std"], r[metric + "_diff"],
-                                       study["definitions"].get(metric, "README, Metrics"), r["stable"]))
+                                       study["definitions"].get(metric, "docs/metrics.md, Metrics"), r["stable"]))
         if study["overlay"] and book["done"]:
             if study["overlay"] == "rdf":
                 png = rdf_overlay_plot(out / f"{study['name']}-rdf.png", _rdf_curves(study))
@@ -203,7 +203,7 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
         shown_ref = "n/a" if ref is None else f"{ref:.4g}"
         head.append(f"| {st} | `{metric}` | {value} | {shown_ref} | {_ours(mean, std, runs_done)} | "
                     f"{_fmt(diff, '+.3f') or 'n/a'} | {definition} |")
-    head += ["", COMMON_NOTES.read_text().strip(), "", "Definitions of every column: README, Metrics. Every point and seed: "
+    head += ["", COMMON_NOTES.read_text().strip(), "", "Definitions of every column: docs/metrics.md, Metrics. Every point and seed: "
              "[points.csv](points.csv).", ""]
     notes = out / "notes.md"  # hand-written notes on this build (how it was run), kept across rebuilds
     if notes.exists():

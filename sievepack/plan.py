@@ -6,7 +6,7 @@ expect), :func:`contact_plan` (the linear law's tables, what S_c and the time st
 :func:`stop_plan`. :func:`deck_plan` runs them in order and serialises them into the plan: the
 dict that is both the deck template's context and plan.json, which the runner, the studies and
 postproc read. A check that fails raises SievepackError naming the scene key at fault.
-Names: README, "One name per quantity".
+Names: docs/metrics.md, "One name per quantity".
 """
 from __future__ import annotations
 

@@ -31,6 +31,7 @@ def _within(lo, hi):
     """A range a physical value must lie in: a value outside is a unit slip or a typo, not a scene."""
     def check(v):
         return None if lo <= v <= hi else f"must be within {lo:g}..{hi:g}"
+    check.rule = f"{lo:g}..{hi:g}"
     return check
 
 
@@ -65,6 +66,12 @@ def _fraction_dt(v):
 def _name(v):
     return None if _NAME_RE.fullmatch(v) else "must be 1-64 letters, digits, '_', '-' or '.', starting with a letter or digit"
 
+
+# the rule each check enforces, as docs/scene-keys.md prints it
+for _check, _rule in ((_pos, "> 0"), (_nonneg, ">= 0"), (_pct, "(0, 100]"), (_poisson, "[0, 0.5]"),
+                      (_friction, "[0, 90) deg"), (_unit_interval, "[0, 1)"), (_fraction_dt, "(0, 1]"),
+                      (_name, "1-64 of A-Z a-z 0-9 _ - .")):
+    _check.rule = _rule
 
 # section -> key -> (default, kind, check, description); kind is float|int|bool|str|path|rows|list|choice:a|b.
 SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, str]]] = {
@@ -109,7 +116,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
         "damping_model": ("local", "choice:local|restitution", None,
                           "local (default): YADE's local damping itself, every force component scaled by "
                           "(1 - alpha sign(f v)), no contact dashpots; LAMMPS also damps the torques (fix "
-                          "damping/cundall), LIGGGHTS only the forces (README, Damping). restitution: contact "
+                          "damping/cundall), LIGGGHTS only the forces (docs/physics.md, Damping). restitution: contact "
                           "dashpots with e = sqrt((1-alpha)/(1+alpha)) instead, cheaper but partly crystalline "
                           "on mono-sized spheres"),
         "stiffness_scale": (1.0, "float", _within(1e-6, 1e6), "multiply E (and so every stiffness) by this factor"),
@@ -130,13 +137,13 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
         "release": ("fixed", "choice:fixed|above_bed", None,
                     "fixed (the paper's): every batch from the region at drop_height; above_bed: each batch from "
                     "insertion.gap above the bed's top at that moment, so falls stay short (a departure from the "
-                    "paper, for wide gradings; README, Insertion)"),
+                    "paper, for wide gradings; docs/physics.md, Insertion)"),
         "gap": (None, "float", _within(0.0, 1e4),
                 "with release = above_bed: height of the batch region's bottom above the bed's top, m "
                 "(default: one largest diameter)"),
         "impact_limit": (0.6, "float", _within(1e-3, 10.0),
                          "refuse a scene whose worst head-on coarse-on-fine impact overlaps the fine sphere by more "
-                         "than this fraction of its radius (README, Impact check)"),
+                         "than this fraction of its radius (docs/physics.md, Impact check)"),
     },
     "time": {
         "dt": (None, "float", _pos, "time step, s (default: dt_fraction x the critical step)"),

@@ -5,7 +5,7 @@ An engine is its executable and how it is launched under MPI, its log file, its 
 what it cannot do (raised as SievepackError naming the scene key), the layout of its contact dump,
 and how its deck measures the normal force of a sphere pair for S_c (postproc reads that from the
 plan, never from the engine's name). Adding an engine is a module here and its template
-(README, Adding an engine).
+(docs/engines.md, Adding an engine).
 """
 from __future__ import annotations
 
