@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from sievepack.errors import USER_ERRORS, SievepackError
 from sievepack.scene import SCHEMA, preset_overrides
@@ -83,6 +84,17 @@ def _cmd_render(args) -> int:
 def _cmd_run(args) -> int:
     from sievepack.runner import run_scene
 
+    if args.emit:
+        from sievepack.cluster import emit_run
+
+        target = emit_run(args.scene, preset_overrides(args.preset) + args.set, out=args.out, np_ranks=args.np,
+                          nodes=args.nodes, module=args.module, force=args.force)
+        print(f"wrote {target}; submit with: cd {target.parent} && sbatch {target.name}; afterwards: "
+              f"sievepack analyze {target.parent}")
+        return 0
+    if args.nodes is not None or args.module is not None:
+        raise_error("--nodes and --module go with --emit slurm (a local run uses --np and --launcher)")
+
     result = run_scene(args.scene, preset_overrides(args.preset) + args.set, out=args.out, np_ranks=args.np, force=args.force,
                        launcher=args.launcher, progress=not args.quiet)
     print(json.dumps({k: result[k] for k in ("run_dir", "n_particles", "steps", "wall_s", "stable",
@@ -107,7 +119,17 @@ def _cmd_analyze(args) -> int:
             raise_error("give a RUN_DIR, or --spheres FILE (a sphere CSV with --box, or a custom dump)")
         if args.contacts or args.box:
             raise_error("--box and --contacts go with --spheres; a run directory has its own")
-        metrics = analyze_run(args.run_dir, json_out=args.json, plots=not args.no_plots, trades=measured_trades())
+        from sievepack import cluster
+
+        run_dir = Path(args.run_dir)
+        if (run_dir / cluster.MARKER).exists() and not (run_dir / "metrics.json").exists():
+            # a deck a cluster ran: judged from its log as `sievepack run` judges, then measured
+            metrics = cluster.conclude_cluster_run(run_dir)
+            if metrics.get("failed"):
+                print(f"sievepack: error: {metrics['failed']}", file=sys.stderr)
+                return 3
+        else:
+            metrics = analyze_run(run_dir, json_out=args.json, plots=not args.no_plots, trades=measured_trades())
     print(json.dumps({k: metrics[k] for k in ("n_particles", "porosity_bulk", "porosity_bulk_uncertainty", "porosity_paper", "porosity_core",
                                                "coordination_mean", "stability_ratio", "report", "vtk") if k in metrics}, indent=2))
     return 0
@@ -126,8 +148,10 @@ def _cmd_study(args) -> int:
 
     if args.emit and args.collect:
         raise_error("--emit and --collect are two steps: emit, run the array on the cluster, then collect")
+    if not args.emit and (args.nodes is not None or args.module is not None):
+        raise_error("--nodes and --module go with --emit slurm")
     if args.emit:
-        script = S.emit_slurm(args.study, scale=args.scale, np_ranks=args.np)
+        script = S.emit_slurm(args.study, scale=args.scale, np_ranks=args.np, nodes=args.nodes, module=args.module)
         print(f"wrote {script} and {script.parent / 'points.txt'}; submit with: cd {script.parent} && sbatch "
               f"{script.name}; afterwards: sievepack study {args.study} --scale {args.scale} --collect")
         return 0
@@ -144,6 +168,14 @@ def _cmd_paper(args) -> int:
 
     print(f"wrote {build_paper(args.scale)}")
     return 0
+
+
+def _cluster_options(p, emit_help: str) -> None:
+    p.add_argument("--emit", choices=["slurm"], help=emit_help)
+    p.add_argument("--nodes", type=int, help="with --emit slurm: nodes to spread the ranks over (#SBATCH --nodes)")
+    p.add_argument("--module", metavar="LINE",
+                   help="with --emit slurm: a shell line that provides the solver on the nodes, e.g. "
+                        "'module load lammps/2024' (sievepack's own solvers are put on PATH regardless)")
 
 
 def raise_error(msg: str):
@@ -206,14 +238,15 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--launcher", help="command prefix for --np > 1 (default 'mpirun -np {np}')")
     u.add_argument("--force", action="store_true", help="replace an existing run directory")
     u.add_argument("--quiet", action="store_true", help="no progress bar")
+    _cluster_options(u, "render the run and write RUN_DIR/run.sbatch instead of running it")
 
     st = sub.add_parser("study", help="run a parametric study file (studies/*.toml) and report it")
     st.add_argument("study", help="study TOML")
     st.add_argument("--scale", choices=["full", "quick"], default="full", help="quick: the study's [quick] settings")
     st.add_argument("--jobs", type=int, default=1, help="solver runs at once")
     st.add_argument("--quiet", action="store_true", help="no progress bar")
-    st.add_argument("--emit", choices=["slurm"], help="render the points and write a Slurm array script instead")
-    st.add_argument("--np", type=int, default=1, help="with --emit: MPI ranks (srun tasks) per point")
+    _cluster_options(st, "render the points and write a Slurm array script instead")
+    st.add_argument("--np", type=int, default=1, help="with --emit: MPI ranks (Slurm tasks) per point")
     st.add_argument("--collect", action="store_true", help="judge and measure points a cluster ran; write the report")
 
     pp = sub.add_parser("paper", help="gather every study's finished points into one report against the paper")

@@ -38,14 +38,13 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from postproc.logparse import parse_log
 from sievepack.deck import write_deck
 from sievepack.engines import ENGINES
 from sievepack.errors import USER_ERRORS, SievepackError
 from sievepack.plan import THROUGHPUT_GUESS, deck_plan, plan_cost
-from sievepack.runner import conclude, keep_aside, made_from, prepare_run_dir, run_scene
+from sievepack import cluster
+from sievepack.runner import keep_aside, made_from, prepare_run_dir, run_scene
 from sievepack.scene import REPO, load_scene, read_toml
-from sievepack.templating import render
 
 PAPER_RESULTS = REPO.parent / "shared" / "paper" / "paper-results.json"
 
@@ -168,18 +167,19 @@ def _value_plan(study: dict, v) -> dict:
     return deck_plan(load_scene(study["scene"], study["set"] + [f"{study['key']}={_toml(v)}"]))
 
 
-def emit_slurm(path, scale: str = "full", np_ranks: int = 1) -> Path:
+def emit_slurm(path, scale: str = "full", np_ranks: int = 1, nodes: int | None = None,
+               module: str | None = None) -> Path:
     """Render every point still to do and write STUDY_DIR/study.sbatch, a Slurm array running them.
 
-    Each array task runs one point's deck with ``srun`` in that point's directory, exactly as
-    `sievepack run` would, and records its start, end and exit status in cluster-run.txt.
-    `sievepack study FILE --collect` then judges and measures them. Finished points are not
-    rendered again, and nothing existing is overwritten (a partial point is renamed aside).
+    Each array task runs one point's deck in that point's directory, exactly as `sievepack run`
+    would, with its engine's launcher (sievepack/cluster.py), and records how it went in
+    cluster-run.txt. `sievepack study FILE --collect` then judges and measures them. Finished
+    points are not rendered again, and nothing existing is overwritten (a partial point is
+    renamed aside).
     """
 
     study = load_study(path, scale)
-    if np_ranks < 1:
-        raise SievepackError(f"--np must be at least 1, got {np_ranks}")
+    cluster.check_ranks(np_ranks, nodes)
     out = study_dir(study)
     out.mkdir(parents=True, exist_ok=True)
     rate = estimate(study)["rate"]
@@ -194,32 +194,18 @@ def emit_slurm(path, scale: str = "full", np_ranks: int = 1) -> Path:
             engine = ENGINES[plan["engine"]]
             run_dir = prepare_run_dir(out / point, force=True)
             write_deck(run_dir, scene, plan)
-            solver = engine.executable_name
-            manifest = {"engine": engine.name, "solver": f"{solver} on the cluster", "np": np_ranks,
-                        "command": ["srun", solver, "-in", "in.deposit", "-log", engine.log, "-echo", "none"],
-                        "scene_source": scene.source, "scene": scene.values, "seed": s, "host": "slurm"}
-            (run_dir / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))
-            lines.append(f"{point} {solver} {engine.log}")
+            cluster.write_manifest(run_dir, scene, engine, np_ranks)
+            lines.append(f"{point}\t{engine.log}\t{cluster.launch(engine, np_ranks)}")
             longest = max(longest, plan_cost(plan) / rate)
     if not lines:
         raise SievepackError(f"{out}: every point of {study['name']} is complete already; nothing to submit")
     (out / "points.txt").write_text("\n".join(lines) + "\n")
-    limit = int(3 * longest / np_ranks + 600)  # three times the estimate, plus ten minutes
-    solvers = ", ".join(f"{e.title} as `{e.executable_name}`" for e in ENGINES.values())
-    paths: dict[str, list[str]] = {}
-    for e in ENGINES.values():
-        for var, d in e.solver_paths().items():
-            if d not in paths.setdefault(var, []):
-                paths[var].append(d)
-    script = render("slurm/array.sh.j2", name=study["name"], scale=scale, n=len(lines), np=np_ranks,
-                    time=f"{limit // 3600:02d}:{limit % 3600 // 60:02d}:00", source=study["source"], solvers=solvers,
-                    paths={var: ":".join(ds) for var, ds in paths.items()})
+    text = cluster.script("array.sh.j2", np_ranks, nodes, module, name=study["name"], scale=scale, n=len(lines),
+                          time=cluster.time_limit(longest / np_ranks), source=study["source"])
     target = out / "study.sbatch"
     keep_aside(target)
-    target.write_text(script)
+    target.write_text(text)
     return target
-
-
 
 
 def collect(path, scale: str = "full") -> dict:
@@ -231,21 +217,9 @@ def collect(path, scale: str = "full") -> dict:
     for v in study["values"]:
         for s in study["seeds"]:
             point_dir = out / f"{point_name(v)}-s{s}"
-            m = point_result(study, v, s)
-            marker = point_dir / "cluster-run.txt"
-            if m is None and marker.exists():
-                try:
-                    start, end, status = marker.read_text().split()
-                    summary = parse_log((point_dir / "stdout.txt").read_text())
-                    summary.returncode = int(status)
-                    plan = json.loads((point_dir / "plan.json").read_text())
-                    m = conclude(point_dir, plan, summary, float(end) - float(start))
-                except (ValueError, FileNotFoundError) as exc:
-                    m = {"stable": False, "failed": f"{point_dir}: cannot read the cluster's outputs ({exc})"}
-                except USER_ERRORS as exc:
-                    m = {"stable": False, "failed": str(exc)}
-            elif m is None:
-                m = {"stable": False, "failed": f"{point_dir}: not run yet (no cluster-run.txt)"}
+            m = point_result(study, v, s) or cluster.conclude_cluster_run(point_dir)
+            if m is None:
+                m = {"stable": False, "failed": f"{point_dir}: not run yet (no {cluster.MARKER})"}
             rows.append(_row(study, v, s, m))
     return _finish(study, rows, out)
 

@@ -48,6 +48,10 @@ class Engine:
     def mpirun(self) -> list[str]:
         return ["mpirun"]
 
+    def cluster_launcher(self, np_ranks: int) -> list[str]:
+        """How a Slurm task starts the solver on np_ranks processes, right for the solver's MPI."""
+        return ["srun", "-n", str(np_ranks)]
+
     def launcher(self, np_ranks: int) -> list[str]:
         return [] if np_ranks <= 1 else self.mpirun() + ["-np", str(np_ranks)]
 

@@ -46,6 +46,11 @@ class Lammps(Engine):
         mpirun = base.VENV_BIN / "mpirun"  # the wheel's lmp is linked to the MPICH it brings
         return [str(mpirun) if mpirun.exists() else "mpirun"]
 
+    def cluster_launcher(self, np_ranks: int) -> list[str]:
+        # the wheel's lmp is linked to MPICH, which Slurm starts through PMI-2; srun's default
+        # (MpiDefault=none on many clusters) would start np copies of a one-process run instead
+        return ["srun", "--mpi=pmi2", "-n", str(np_ranks)]
+
     def version(self) -> str:
         try:
             return f"LAMMPS {version('lammps')} (PyPI lammps)"

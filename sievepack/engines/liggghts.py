@@ -28,6 +28,11 @@ class Liggghts(Engine):
             return ["mpirun", "--allow-run-as-root"]  # OpenMPI refuses root without it
         return ["mpirun"]
 
+    def cluster_launcher(self, np_ranks: int) -> list[str]:
+        # Debian's LIGGGHTS is linked to OpenMPI: its mpirun starts the ranks inside the job's
+        # allocation (srun --mpi=pmi2 fails for it, and Debian's Slurm lacks PMIx for OpenMPI)
+        return ["mpirun", "-np", str(np_ranks)]
+
     def version(self) -> str:
         exe = shutil.which("liggghts")
         if not exe:

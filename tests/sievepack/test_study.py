@@ -64,13 +64,15 @@ def test_slurm_array_script_runs_the_rendered_decks_and_collect_reports_them(tmp
     assert directives["array"] == f"1-{len(points)}" and len(points) == 4
     assert re.fullmatch(r"\d\d:\d\d:00", directives["time"]) and directives["ntasks"] == "1"
     for line in points:
-        point, solver, log = line.split()
-        assert (script.parent / point / "in.deposit").exists() and solver == "lmp" and log == "log.lammps"
+        point, log, command = line.split("\t")
+        assert (script.parent / point / "in.deposit").exists() and log == "log.lammps"
+        assert command == "srun --mpi=pmi2 -n 1 lmp"  # the wheel's MPICH is started through PMI-2
     assert re.search(r'^export PATH="[^"]*\.venv/bin', text, re.M) and "export LD_LIBRARY_PATH=" in text
     # Play the cluster: the same script per array task, with an srun that just runs its command.
     shim = tmp_path / "bin"
     shim.mkdir()
-    (shim / "srun").write_text('#!/bin/sh\nexec "$@"\n')
+    # an srun that starts one process of the command after its own options
+    (shim / "srun").write_text("#!/bin/sh\nwhile [ $# -gt 0 ]; do case \"$1\" in -n) shift 2;; -*) shift;; *) break;; esac; done\nexec \"$@\"\n")
     (shim / "srun").chmod(0o755)
     env = dict(os.environ, PATH=f"{shim}:/usr/bin:/bin", SLURM_SUBMIT_DIR=str(script.parent))  # no venv on PATH
     env.pop("LD_LIBRARY_PATH", None)
@@ -84,7 +86,7 @@ def test_slurm_array_script_runs_the_rendered_decks_and_collect_reports_them(tmp
     assert "| 0.3 |" in (script.parent / "report.md").read_text()
     # Emitting again renders only the point still to do.
     again = S.emit_slurm(REPO / "studies" / "height.toml", scale="quick")
-    assert len((again.parent / "points.txt").read_text().split()) == 3
+    assert [ln.split("\t")[0] for ln in (again.parent / "points.txt").read_text().splitlines()] == ["0.6-s2"]
     assert list(script.parent.glob("study.sbatch.replaced-*"))
 
 
