@@ -9,7 +9,7 @@ SUDO    := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 JOBS    ?= 1
 export MPLBACKEND := Agg
 
-.PHONY: setup solver test demo bench clean-runs study-accuracy study-batch study-count study-height study-ratio \
+.PHONY: setup solver test test-cluster demo bench clean-runs study-accuracy study-batch study-count study-height study-ratio \
         study-gsd study-impact paper
 SCALE   ?= full
 
@@ -30,6 +30,11 @@ solver:
 
 test: setup
 	$(BIN)/python -m pytest -q
+
+# The Slurm path on a real single-node Slurm (tests/cluster/slurm-up.sh installs and starts it; the
+# tests skip, saying why, where it cannot start). `make test` runs these too.
+test-cluster: setup
+	$(BIN)/python -m pytest -q tests/cluster
 
 demo: setup
 	$(BIN)/python -m sievepack.demo

@@ -23,15 +23,21 @@ class Liggghts(Engine):
             raise SievepackError("'liggghts' is not on PATH; install it with `make setup` (Debian package liggghts)")
         return exe
 
+    @staticmethod
+    def openmpi_mpirun() -> str:
+        # Debian's LIGGGHTS is linked to OpenMPI; the venv's bin/ (first on PATH when activated, and in
+        # sievepack's Slurm scripts) holds MPICH's mpirun, which cannot start it
+        return "mpirun.openmpi" if shutil.which("mpirun.openmpi") else "mpirun"
+
     def mpirun(self) -> list[str]:
         if hasattr(os, "geteuid") and os.geteuid() == 0:
-            return ["mpirun", "--allow-run-as-root"]  # OpenMPI refuses root without it
-        return ["mpirun"]
+            return [self.openmpi_mpirun(), "--allow-run-as-root"]  # OpenMPI refuses root without it
+        return [self.openmpi_mpirun()]
 
     def cluster_launcher(self, np_ranks: int) -> list[str]:
         # Debian's LIGGGHTS is linked to OpenMPI: its mpirun starts the ranks inside the job's
         # allocation (srun --mpi=pmi2 fails for it, and Debian's Slurm lacks PMIx for OpenMPI)
-        return ["mpirun", "-np", str(np_ranks)]
+        return [self.openmpi_mpirun(), "-np", str(np_ranks)]
 
     def version(self) -> str:
         exe = shutil.which("liggghts")
