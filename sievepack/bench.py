@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import re
@@ -30,8 +31,9 @@ from postproc.analyze import analyze_spheres
 from postproc.logparse import parse_log
 from sievepack.deck import render_scene
 from sievepack.engines import ENGINES
+from sievepack.plan import deck_plan, plan_cost
 from sievepack.runner import run_scene
-from sievepack.scene import REPO
+from sievepack.scene import REPO, load_scene
 
 # The plain deck's skin: one mean radius, the usual hand-written choice. LAMMPS' SI default (1 mm) is
 # no choice at all here: at the base case's 9 m/s impacts a sphere moves 0.8 mm per step, so with it
@@ -242,6 +244,75 @@ def neighbour_lists(tmp: Path, np_ranks: int = 2) -> list[dict]:
     return out
 
 
+SCALING_RANKS = (16, 64, 128, 512)
+SCALING_N = (100_000, 1_000_000)
+
+
+def _slurm_wait(job: str, limit_s: float = 900) -> None:
+    deadline = time.monotonic() + limit_s
+    while time.monotonic() < deadline:
+        q = subprocess.run(["squeue", "-h", "-j", job], capture_output=True, text=True)
+        if q.returncode == 0 and not q.stdout.strip():
+            return
+        time.sleep(1)
+    subprocess.run(["scancel", job])
+    raise RuntimeError(f"bench: Slurm job {job} did not end within {limit_s:.0f} s")
+
+
+def slurm_scaling(tmp: Path) -> dict:
+    """The Table 2 x20 cell's first NEIGHBOUR_BATCHES batches submitted through Slurm on 1 and 2 ranks
+    (tests/cluster/slurm-up.sh brings up a single-node Slurm); the cost per sphere-step from each."""
+    from sievepack.cluster import emit_run, read_marker  # deferred: only this part submits jobs
+
+    up = subprocess.run(["bash", str(REPO / "tests" / "cluster" / "slurm-up.sh")], capture_output=True, text=True)
+    if up.returncode != 0:
+        return {"rows": [], "note": f"not measured: no Slurm here ({(up.stdout + up.stderr).strip()[-200:]})"}
+    rows = []
+    for np_ranks in (1, 2):
+        d = tmp / f"slurm-{np_ranks}"
+        script = emit_run(REPO / "scenes" / "table2-rve.toml", ["engine.name=lammps"], out=d, np_ranks=np_ranks)
+        (d / "in.deposit").write_text(_first_batches((d / "in.deposit").read_text(), NEIGHBOUR_BATCHES))
+        job = subprocess.run(["sbatch", "--parsable", script.name], cwd=d, capture_output=True, text=True,
+                             check=True).stdout.strip().split(";")[0]
+        _slurm_wait(job)
+        marker = read_marker(d)
+        plan = json.loads((d / "plan.json").read_text())
+        spheres = plan["batch"] * sum(range(1, NEIGHBOUR_BATCHES + 1))
+        wall = marker["end"] - marker["start"]
+        rows.append({"np": np_ranks, "status": marker["status"], "wall_s": wall,
+                     "us_per_sphere_step": 1e6 * wall * np_ranks / (spheres * plan["interval_steps"])})
+    demo = deck_plan(load_scene(REPO / "scenes" / "table2-demo.toml"))
+    return {"rows": rows, "demo_steps": plan_cost(demo) / demo["n"], "demo_n": demo["n"]}
+
+
+def _scaling_lines(scaling: dict) -> list[str]:
+    lines = ["## Scaling", ""]
+    rows = scaling.get("rows") or []
+    if len(rows) < 2 or any(r["status"] != "0" for r in rows):
+        return lines + [scaling.get("note", "not measured: the Slurm runs failed"), ""]
+    one, two = rows
+    eff = one["wall_s"] / (2 * two["wall_s"])
+    steps = scaling["demo_steps"]
+    lines += ["Measured through Slurm on this machine (`sievepack run --emit slurm`, the Table 2 x20 cell's first "
+              f"{NEIGHBOUR_BATCHES} batches, LAMMPS, `sbatch` on the single-node cluster of tests/cluster):", "",
+              "| ranks | wall (s) | core-us per sphere-step | parallel efficiency | |", "|---|---|---|---|---|",
+              f"| 1 | {one['wall_s']:.1f} | {one['us_per_sphere_step']:.2f} | 1 | measured |",
+              f"| 2 | {two['wall_s']:.1f} | {two['us_per_sphere_step']:.2f} | {eff:.2f} | measured |", "",
+              f"Projected time of a Table 2 x20 specimen of the demo's protocol, {steps:.3g} steps (the demo's plan: "
+              "batches, landing and 20 checks; the step count is set by the fall and the time step, not by N), "
+              f"from {one['us_per_sphere_step']:.2f} core-us per sphere-step. Assumptions: cost per sphere-step flat "
+              "in N (measured O(N) above); parallel efficiency the measured 2-rank one compounded per doubling "
+              f"({eff:.2f}^log2(P), pessimistic) or ideal (1); nodes of the same cores; rows under 2000 spheres a rank "
+              "are marked: there the ghost shell of the coarse grains is most of a subdomain and neither holds.", "",
+              "| N | ranks | spheres a rank | hours, ideal | hours, compounded | |", "|---|---|---|---|---|---|"]
+    for n in SCALING_N:
+        for p in SCALING_RANKS:
+            core_h = one["us_per_sphere_step"] * 1e-6 * n * steps / 3600
+            lines.append(f"| {n:.0e} | {p} | {n // p} | {core_h / p:.2f} | {core_h / (p * eff ** math.log2(p)):.2f} | "
+                         f"projected{'; under 2000 a rank' if n / p < 2000 else ''} |")
+    return lines + [""]
+
+
 def _truncated(deck: str) -> str:
     """Our deck up to and including its first batch run: the per-step cost of the deck as rendered."""
     lines, out = deck.splitlines(), []
@@ -372,7 +443,7 @@ def _pm(xs, spec=".3f"):
 
 
 def document(cmp_small: dict, cmp_base: dict, cmp_lammps: dict, cmp_graded: dict, neighbour: list[dict],
-             skins: list[dict], bins: list[dict], grow: list[dict], post: list[dict], took: float, dates: dict) -> str:
+             scaling: dict, skins: list[dict], bins: list[dict], grow: list[dict], post: list[dict], took: float, dates: dict) -> str:
     lines = [f"# sievepack benchmark ({time.strftime('%Y-%m-%d')}, {platform.node()}, {os.cpu_count()} cores)", "",
              f"`make bench` (sievepack/bench.py) took {took / 60:.1f} min (its parts' sum). Every number below is from "
              "this machine; the machine is shared, so the ratios (measured minutes apart) hold better than the "
@@ -429,7 +500,8 @@ def document(cmp_small: dict, cmp_base: dict, cmp_lammps: dict, cmp_graded: dict
                      f"{g['collections'] if g['variant'] == 'as rendered' else '-'} | {g['wall_s']:.1f} | "
                      f"{g['us_per_sphere_step']:.2f} | {ph['pair_s']:.1f} | {ph['neigh_s']:.1f} | {ph['comm_s']:.1f} | "
                      f"{ph['modify_s']:.1f} | {g['wall_s'] / rendered[g['grading']]:.2f} |")
-    lines += ["", "## Skin", "", "Our deck, base protocol at N 1000, 1 rank, the skin as a multiple of the smallest "
+    lines += [""] + _scaling_lines(scaling)
+    lines += ["## Skin", "", "Our deck, base protocol at N 1000, 1 rank, the skin as a multiple of the smallest "
               "radius (the default is `SKIN_RADII` in sievepack/plan.py). Bins are LAMMPS' default, half the "
               "neighbour cutoff.", "",
               "| skin (r_min) | skin (m) | wall (s) | batches: ms/step | builds | settling: ms/step | builds | dangerous |",
@@ -512,6 +584,7 @@ def main(argv: list[str] | None = None) -> int:
              "cmp_graded_lammps": lambda tmp: compare_plain(tmp, 2800, (1,), ours_np=2, plain_np=2, engine="lammps",
                                                             scene="scenes/table2-rve.toml", protocol="Table 2 x20 cell"),
              "neighbour": lambda tmp: neighbour_lists(tmp),
+             "scaling": lambda tmp: slurm_scaling(tmp),
              "skins": lambda tmp: skin_sweep(tmp),
              "bins": lambda tmp: bin_sweep(tmp),
              "grow": lambda tmp: growth(tmp)}
@@ -538,7 +611,7 @@ def main(argv: list[str] | None = None) -> int:
         PARTS.write_text(json.dumps(done, indent=1))
         print(f"bench: {name} done after {(time.perf_counter() - t0) / 60:.1f} min", file=sys.stderr)
     text = document(done["cmp_small"], done["cmp_base"], done["cmp_base_lammps"], done["cmp_graded_lammps"],
-                    done["neighbour"], done["skins"], done["bins"], done["grow"], done["post"],
+                    done["neighbour"], done["scaling"], done["skins"], done["bins"], done["grow"], done["post"],
                     sum(done.get("took_s", {}).values()), done.get("measured", {}))
     print(text)
     out = REPO / "docs" / "bench.md"
