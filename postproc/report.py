@@ -35,6 +35,10 @@ def warnings_for(metrics: dict, plan: dict | None) -> list[str]:
     out = []
     if metrics.get("stable") is False:
         out.append(metrics.get("problem") or "the run ended without reaching the stability threshold")
+    ins = (plan or {}).get("ins") or {}
+    if ins.get("release") == "fixed" and (plan or {}).get("n", N_BIASED_BELOW) < N_BIASED_BELOW:
+        out.append(f"N {plan['n']} in the paper's fixed-height protocol: a regime the accuracy study found biased "
+                   f"({N_TREND}); see 'Is the specimen big enough'")
     rattle = rattler_warning(metrics)
     if rattle:
         out.append(rattle)
@@ -217,7 +221,7 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
                     _rdf_section(metrics, pictures),
                     _grading_section(metrics, pictures),
                     _pictures_section(pictures),
-                    _scene_section(manifest, measured_trades)):
+                    _scene_section(manifest, measured_trades, metrics)):
         lines += section
     return "\n".join(lines) + "\n"
 
@@ -467,13 +471,42 @@ def _pictures_section(pictures: dict) -> list[str]:
     return lines
 
 
-def _scene_section(manifest: dict | None, measured_trades: dict | None) -> list[str]:
-    """The report's what the scene trades, and the scene itself."""
+# The paper's fixed-height protocol against N (base scene, core porosity and solid-like core; the
+# accuracy study, three seeds, LIGGGHTS) and the paper's own code (YADE 2023.02a, two seeds at N 2000).
+N_TREND = "core porosity 0.342 / 0.360 / 0.366 at N 2000 / 5000 / 10000, 29 % / 3 % / 0.4 % of the core solid-like"
+N_BIASED_BELOW = 5000
+
+
+def size_effects(scene: dict, metrics: dict) -> list[str]:
+    """Which of the measured size effects apply to this scene, each with what was measured."""
+    out = []
+    box, ins, parts = (scene.get(k) or {} for k in ("box", "insertion", "particles"))
+    depth, height = metrics.get("bed_depth_dmax"), metrics.get("h_ave_m")
+    if box.get("sides") == "periodic" and metrics.get("footprint_m") and depth and height:
+        width = min(hi - lo for lo, hi in metrics["footprint_m"]) / (height / depth)  # in d_max
+        out.append(f"periodic cell {width:.2g} d_max wide: on Table 2 (LAMMPS) cells of 2.1 and 4.1 d_max read "
+                   "the same core porosity within their spread (0.316-0.321 against 0.315, docs/benchmarks.md, The "
+                   "demo); under 2 d_max a cell is refused (a grain and its own image would squeeze one sphere)")
+    if ins.get("release", "fixed") == "fixed" and parts.get("count"):
+        n = parts["count"]
+        regime = (f"this scene's N {n} is in the regime the study found biased (under {N_BIASED_BELOW}: a thin bed "
+                  "layered by its floor)" if n < N_BIASED_BELOW else f"this scene's N is {n}")
+        out.append(f"N in the paper's fixed-height protocol does not converge: {N_TREND} (docs/studies.md); the "
+                   "paper's own code shows the same trend (YADE: 0.345-0.353 at N 2000, 0.365 at 5000), so it is the "
+                   f"protocol's property, not an engine's; {regime}")
+    return out
+
+
+def _scene_section(manifest: dict | None, measured_trades: dict | None, metrics: dict | None = None) -> list[str]:
+    """The report's what the scene trades, which size effects apply, and the scene itself."""
     lines = []
     if manifest and manifest.get("scene"):
         traded = trades(manifest["scene"], measured_trades)
         if traded:
             lines += ["", "## What this scene trades", ""] + [f"- {t}" for t in traded]
+        effects = size_effects(manifest["scene"], metrics or {})
+        if effects:
+            lines += ["", "## Is the specimen big enough", ""] + [f"- {t}" for t in effects]
         lines += ["", "## Scene", "", "| key | value |", "|---|---|"]
         lines += [f"| {k} | {v} |" for k, v in _flatten(manifest["scene"])]
     return lines

@@ -135,3 +135,18 @@ def test_a_trade_quotes_what_the_accuracy_study_measured_of_it():
     assert "against `gsd.scale=10` (3 seeds, Table 2 x20, docs/accuracy.md): core porosity +0.004 (seed spread " \
            "0.003), for 0.70x its wall time" in text
     assert "stiffer still: its effect on the packing is not yet measured" in text
+
+
+def test_the_report_says_which_measured_size_effects_apply():
+    from postproc.report import size_effects
+
+    cell = {"box": {"sides": "periodic"}, "insertion": {"release": "above_bed"}, "particles": {"count": 7000}}
+    bed = {"footprint_m": [[0, 0.2], [0, 0.2]], "h_ave_m": 0.6, "bed_depth_dmax": 6.45}  # d_max 0.093 m
+    (line,) = size_effects(cell, bed)
+    assert line.startswith("periodic cell 2.1 d_max wide")
+    thin = {"box": {"sides": "walls"}, "insertion": {"release": "fixed"}, "particles": {"count": 2000}}
+    (line,) = size_effects(thin, bed)
+    assert "does not converge" in line and "N 2000 is in the regime the study found biased" in line
+    assert any("regime the accuracy study found biased" in w
+               for w in warnings_for({}, {"ins": {"release": "fixed"}, "n": 2000}))
+    assert not any("biased" in w for w in warnings_for({}, {"ins": {"release": "fixed"}, "n": 5000}))
