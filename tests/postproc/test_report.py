@@ -141,7 +141,7 @@ def test_the_report_says_which_measured_size_effects_apply():
     from postproc.report import size_effects
 
     cell = {"box": {"sides": "periodic"}, "insertion": {"release": "above_bed"}, "particles": {"count": 7000}}
-    bed = {"footprint_m": [[0, 0.2], [0, 0.2]], "h_ave_m": 0.6, "bed_depth_dmax": 6.45}  # d_max 0.093 m
+    bed = {"footprint_m": [[0, 0.2], [0, 0.2]], "h_ave_m": 0.6, "bed_depth_dmax": 6.3}  # d_max 0.095 m
     (line,) = size_effects(cell, bed)
     assert line.startswith("periodic cell 2.1 d_max wide")
     thin = {"box": {"sides": "walls"}, "insertion": {"release": "fixed"}, "particles": {"count": 2000}}
