@@ -248,21 +248,10 @@ SCALING_RANKS = (16, 64, 128, 512)
 SCALING_N = (100_000, 1_000_000)
 
 
-def _slurm_wait(job: str, limit_s: float = 900) -> None:
-    deadline = time.monotonic() + limit_s
-    while time.monotonic() < deadline:
-        q = subprocess.run(["squeue", "-h", "-j", job], capture_output=True, text=True)
-        if q.returncode == 0 and not q.stdout.strip():
-            return
-        time.sleep(1)
-    subprocess.run(["scancel", job])
-    raise RuntimeError(f"bench: Slurm job {job} did not end within {limit_s:.0f} s")
-
-
 def slurm_scaling(tmp: Path) -> dict:
     """The Table 2 x20 cell's first NEIGHBOUR_BATCHES batches submitted through Slurm on 1 and 2 ranks
     (tests/cluster/slurm-up.sh brings up a single-node Slurm); the cost per sphere-step from each."""
-    from sievepack.cluster import emit_run, read_marker  # deferred: only this part submits jobs
+    from sievepack.cluster import emit_run, read_marker, submit, wait_for  # deferred: only this part submits jobs
 
     up = subprocess.run(["bash", str(REPO / "tests" / "cluster" / "slurm-up.sh")], capture_output=True, text=True)
     if up.returncode != 0:
@@ -272,9 +261,8 @@ def slurm_scaling(tmp: Path) -> dict:
         d = tmp / f"slurm-{np_ranks}"
         script = emit_run(REPO / "scenes" / "table2-rve.toml", ["engine.name=lammps"], out=d, np_ranks=np_ranks)
         (d / "in.deposit").write_text(_first_batches((d / "in.deposit").read_text(), NEIGHBOUR_BATCHES))
-        job = subprocess.run(["sbatch", "--parsable", script.name], cwd=d, capture_output=True, text=True,
-                             check=True).stdout.strip().split(";")[0]
-        _slurm_wait(job)
+        if not wait_for(submit(script), 900):
+            raise RuntimeError(f"bench: {script} did not end within 900 s")
         marker = read_marker(d)
         plan = json.loads((d / "plan.json").read_text())
         spheres = plan["batch"] * sum(range(1, NEIGHBOUR_BATCHES + 1))

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import json
 import shlex
+import subprocess
+import time
 from pathlib import Path
 
 from postproc.logparse import parse_log
@@ -129,3 +131,24 @@ def conclude_cluster_run(run_dir: Path) -> dict | None:
     except USER_ERRORS as exc:
         return {"stable": False, "failed": str(exc)}
 
+
+
+def submit(script: Path, *options: str) -> str:
+    """sbatch SCRIPT from its own directory (extra sbatch options first); the job id."""
+    out = subprocess.run(["sbatch", "--parsable", *options, script.name], cwd=script.parent, capture_output=True,
+                         text=True)
+    if out.returncode != 0:
+        raise SievepackError(f"{script}: sbatch refused it ({out.stderr.strip()[-300:]})")
+    return out.stdout.strip().split(";")[0]
+
+
+def wait_for(job: str, limit_s: float) -> bool:
+    """Wait until a job has left the queue; False (the job cancelled) after limit_s seconds."""
+    deadline = time.monotonic() + limit_s
+    while time.monotonic() < deadline:
+        q = subprocess.run(["squeue", "-h", "-j", job], capture_output=True, text=True)
+        if q.returncode == 0 and not q.stdout.strip():
+            return True
+        time.sleep(1)
+    subprocess.run(["scancel", job])
+    return False

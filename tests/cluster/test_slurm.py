@@ -5,7 +5,6 @@ each point's own log must show the ranks asked for, and the results must equal a
 same decks. Skips, with the reason, where the cluster cannot be started (no root, no apt).
 """
 import json
-import os
 import re
 import subprocess
 import time
@@ -13,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import REPO, SMALL_SCENE
+from conftest import SMALL_SCENE
 from sievepack import cluster
 from sievepack import study as S
 from sievepack.cli import main
@@ -42,20 +41,12 @@ def _study_file(tmp_path: Path, engine: str, name: str) -> Path:
 
 
 def _submit(script: Path, *extra: str) -> str:
-    out = subprocess.run(["sbatch", "--parsable", *extra, script.name], cwd=script.parent, capture_output=True,
-                         text=True, check=True)
-    return out.stdout.strip().split(";")[0]
+    return cluster.submit(script, *extra)
 
 
 def _wait(job: str) -> None:
-    deadline = time.monotonic() + WAIT_S
-    while time.monotonic() < deadline:
-        q = subprocess.run(["squeue", "-h", "-j", job], capture_output=True, text=True)
-        if q.returncode == 0 and not q.stdout.strip():
-            return
-        time.sleep(1)
-    subprocess.run(["scancel", job])
-    pytest.fail(f"Slurm job {job} did not finish within {WAIT_S} s")
+    if not cluster.wait_for(job, WAIT_S):
+        pytest.fail(f"Slurm job {job} did not finish within {WAIT_S} s")
 
 
 def _ranks(log: Path) -> int:
