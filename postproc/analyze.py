@@ -337,6 +337,9 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None, tr
     metrics["density_state"] = M.density_state(metrics, plan.get("e_min"), plan.get("e_max"))
     result = dict(base or {})
     result.update(metrics)
+    if result.get("target"):  # a [target] run: the request, judged against this specimen
+        result["target"] = M.target_verdict(result["target"], result.get("porosity_bulk"),
+                                            result.get("porosity_bulk_uncertainty"))
     result["vtk"] = str(write_specimen_vtk(run_dir / "paraview.vtk", atoms, contacts))
     out = Path(json_out) if json_out else run_dir / "metrics.json"
     own = run_dir / "metrics.json"

@@ -449,3 +449,30 @@ def density_state(metrics: dict, e_min: float | None, e_max: float | None) -> di
         out["relative_density"] = (e_max - bulk) / (e_max - e_min)
     return out
 
+
+
+def porosity_as(quantity: str, porosity: float, e_min: float | None = None, e_max: float | None = None) -> float:
+    """A porosity n as ``quantity``: itself, the void ratio e = n / (1 - n), or the relative density
+    D_r = 100 (e_max - e) / (e_max - e_min), percent."""
+    if quantity == "porosity":
+        return porosity
+    e = porosity / (1 - porosity)
+    if quantity == "void_ratio":
+        return e
+    return 100 * (e_max - e) / (e_max - e_min)
+
+
+def target_verdict(target: dict, porosity: float | None, uncertainty: float | None) -> dict:
+    """A `[target]` request (quantity, value, porosity, tolerance, e_min, e_max) judged against the
+    specimen's bulk porosity: met when |n - n_target| <= its 95 % half-width + the tolerance."""
+    out = dict(target)
+    out["achieved_porosity"], out["uncertainty"] = porosity, uncertainty
+    out["achieved"] = None if porosity is None else porosity_as(target["quantity"], porosity, target.get("e_min"),
+                                                                 target.get("e_max"))
+    out["met"] = porosity is not None and abs(porosity - target["porosity"]) <= (uncertainty or 0.0) + target["tolerance"]
+    out.pop("problem", None)
+    if not out["met"]:
+        got = "no bulk porosity" if porosity is None else f"porosity {porosity:.4f}"
+        out["problem"] = (f"target missed: {got}, not within {uncertainty or 0:.4f} (its 95 % half-width) + "
+                          f"{target['tolerance']:g} of the target {target['porosity']:.4f} (specimen kept)")
+    return out

@@ -25,7 +25,7 @@ def fmt(x, digits: int = 4) -> str:
         return "-"
     if isinstance(x, bool):
         return "yes" if x else "no"
-    if isinstance(x, int):
+    if isinstance(x, (int, str)):
         return str(x)
     return f"{x:.{digits}g}"
 
@@ -35,6 +35,8 @@ def warnings_for(metrics: dict, plan: dict | None) -> list[str]:
     out = []
     if metrics.get("stable") is False:
         out.append(metrics.get("problem") or "the run ended without reaching the stability threshold")
+    if (metrics.get("target") or {}).get("problem"):
+        out.append(metrics["target"]["problem"])
     ins = (plan or {}).get("ins") or {}
     if ins.get("release") == "fixed" and (plan or {}).get("n", N_BIASED_BELOW) < N_BIASED_BELOW:
         out.append(f"N {plan['n']} in the paper's fixed-height protocol: a regime the accuracy study found biased "
@@ -216,6 +218,7 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
                     _impact_section(metrics),
                     _stability_section(metrics, pictures),
                     _porosity_section(metrics, pictures),
+                    _target_section(metrics),
                     _contacts_section(metrics, pictures),
                     _order_section(metrics),
                     _rdf_section(metrics, pictures),
@@ -224,6 +227,37 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
                     _scene_section(manifest, measured_trades, metrics)):
         lines += section
     return "\n".join(lines) + "\n"
+
+
+def _target_section(metrics: dict) -> list[str]:
+    """The report's target density: asked, achieved, the control chosen and the calibration behind it."""
+    t = metrics.get("target")
+    if not t:
+        return []
+    unit = {"porosity": "-", "void_ratio": "-", "relative_density": "%"}[t["quantity"]]
+    lines = ["", "## Target density (`[target]`)", "", "| quantity | key | value | units | definition |",
+             "|---|---|---|---|---|",
+             _row(f"asked: {t['quantity']}", "target.value", t["value"], "the scene's target", unit),
+             _row("asked, as porosity", "target.porosity", t["porosity"], "n = e / (1 + e); e = e_max - D_r (e_max - e_min)"),
+             _row("achieved porosity", "target.achieved_porosity", t.get("achieved_porosity"), "the bulk porosity above"),
+             _row(f"achieved {t['quantity']}", "target.achieved", t.get("achieved"), "the same in the asked quantity", unit),
+             _row("95 % half-width", "target.uncertainty", t.get("uncertainty"), "the bulk porosity's interval"),
+             _row("tolerance", "target.tolerance", t["tolerance"], "allowed beyond the interval, in porosity"),
+             _row("met", "target.met", t.get("met"), "abs(achieved - asked) <= half-width + tolerance (else exit 3)"),
+             _row("deposition friction chosen", "target.deposition_friction_deg", t["deposition_friction_deg"],
+                  "mu_dep between spheres while depositing, interpolated in the calibration; the material's own "
+                  "friction restored after", "deg"),
+             _row("reachable porosity", "target.reachable_porosity",
+                  " - ".join(fmt(x) for x in t["reachable_porosity"]),
+                  "what the calibration cell reached over its friction range, with this scene's release"),
+             _row("calibration time", "target.calibration_s", t["calibration_s"], "solver and analysis time of the "
+                  "calibration runs this time (0 when all were reused)", "s"), "",
+             "| calibration mu_dep (deg) | bulk porosity | 95 % half-width | wall (s) | run |", "|---|---|---|---|---|"]
+    lines += [f"| {p['deposition_friction_deg']:g} | {fmt(p['porosity'])} | {fmt(p['uncertainty'])} | "
+              f"{fmt(p['wall_s'])} | {p['run_dir']} |" for p in t["calibration"]]
+    if t.get("problem"):
+        lines += ["", f"**{t['problem']}**"]
+    return lines
 
 
 def _run_section(metrics: dict, manifest: dict | None) -> list[str]:

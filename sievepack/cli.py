@@ -95,14 +95,27 @@ def _cmd_run(args) -> int:
     if args.nodes is not None or args.module is not None:
         raise_error("--nodes and --module go with --emit slurm (a local run uses --np and --launcher)")
 
-    result = run_scene(args.scene, preset_overrides(args.preset) + args.set, out=args.out, np_ranks=args.np, force=args.force,
-                       launcher=args.launcher, progress=not args.quiet)
+    from sievepack.scene import load_scene
+    from sievepack.target import run_targeted, target_porosity
+
+    overrides = preset_overrides(args.preset) + args.set
+    run = run_targeted if target_porosity(load_scene(args.scene, overrides)) else run_scene
+    result = run(args.scene, overrides, out=args.out, np_ranks=args.np, force=args.force,
+                 launcher=args.launcher, progress=not args.quiet)
     print(json.dumps({k: result[k] for k in ("run_dir", "n_particles", "steps", "wall_s", "stable",
                                               "stability_ratio", "porosity_bulk", "porosity_bulk_uncertainty", "porosity_paper",
                                               "coordination_mean") if k in result}, indent=2))
+    if "target" in result:
+        t = result["target"]
+        print(json.dumps({"target": {k: t[k] for k in ("quantity", "value", "porosity", "achieved_porosity",
+                                                        "uncertainty", "met", "deposition_friction_deg",
+                                                        "reachable_porosity", "calibration_s")}}, indent=2))
     if not result["stable"]:
         print(f"sievepack: error: {result['run_dir']}: {result['problem']} (specimen and metrics.json kept)",
               file=sys.stderr)
+        return 3
+    if result.get("target") and not result["target"]["met"]:
+        print(f"sievepack: error: {result['run_dir']}: {result['target']['problem']}", file=sys.stderr)
         return 3
     return 0
 

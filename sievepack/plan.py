@@ -112,6 +112,9 @@ class Contact:
     y_wall: float | None     # effective sphere-wall modulus of the Hooke law, Pa (None for hooke/stiffness)
     local_damping: float     # YADE's alpha, 0 when the contacts carry dashpots instead
     rotate: bool
+    # friction coefficients while the spheres are deposited (material.deposition_friction_deg between
+    # spheres, the walls' own), restored to tables.mu before the final settling; None: tables.mu throughout
+    mu_deposit: np.ndarray | None = None
 
 
 def contact_plan(scene: Scene, sizes: SizeClasses) -> Contact:
@@ -137,9 +140,15 @@ def contact_plan(scene: Scene, sizes: SizeClasses) -> Contact:
         kn[k, k] = kn[:k, k].max()
     else:
         kn = tables.kn
+    mu_deposit, dep = None, mat["deposition_friction_deg"]
+    if dep is not None and dep != mat["friction_deg"]:
+        k = len(r)
+        mu_deposit = tables.mu.copy()
+        mu_deposit[:k, :k] = math.tan(math.radians(dep))
     return Contact(model=model, youngs=youngs, tables=tables, kn=kn, v_char=v_imp, y_wall=y_pw,
                    local_damping=mat["damping"] if mat["damping_model"] == "local" else 0.0,
-                   rotate=mat["friction_deg"] > 0 or mat["wall_friction_deg"] > 0)
+                   rotate=mat["friction_deg"] > 0 or mat["wall_friction_deg"] > 0 or bool(dep),
+                   mu_deposit=mu_deposit)
 
 
 @dataclass(frozen=True)
@@ -293,7 +302,7 @@ def serialise(scene: Scene, sizes: SizeClasses, bed: Bed, contact: Contact, step
         wall_force = f"{contact.youngs:.10g}*c_rad*v_wdel"
     return {
         "version": __version__, "name": scene.name, "source": display_path(scene.source), "engine": engine.name,
-        "periodic": bed.periodic, "engine_context": engine.deck_context(scene, t),
+        "periodic": bed.periodic, "engine_context": engine.deck_context(scene, t, contact.mu_deposit),
         "sc_pair_force": engine.sc_pair_force,
         "box": {"width": bed.width, "depth": bed.depth, "height": ins.release["height"]},
         "k": k, "ntypes": k + 1, "n": bed.n, "batch": ins.batch, "n_batches": ins.n_batches,
@@ -302,7 +311,11 @@ def serialise(scene: Scene, sizes: SizeClasses, bed: Bed, contact: Contact, step
         "dt_check_fraction": SAFE_DT_FRACTION, "rotate": contact.rotate, "bed_height_estimate": bed.height_estimate,
         "contact": {
             "model": contact.model, "restitution": t.restitution, "kn": t.kn.tolist(), "kt": t.kt.tolist(),
-            "gamman": t.gamman.tolist(), "gammat": t.gammat.tolist(), "mu": t.mu.tolist(),
+            "gamman": t.gamman.tolist(), "gammat": t.gammat.tolist(),
+            "mu": (t.mu if contact.mu_deposit is None else contact.mu_deposit).tolist(),
+            "mu_restore": None if contact.mu_deposit is None else t.mu.tolist(),
+            "deposition_friction_deg": None if contact.mu_deposit is None else mat["deposition_friction_deg"],
+            "friction_deg": mat["friction_deg"],
             "youngs": [contact.youngs] * (k + 1), "poisson": [mat["poisson"]] * k + [mat["wall_poisson"]],
             "restitution_table": np.full((k + 1, k + 1), t.restitution).tolist(), "v_char": contact.v_char,
             "kn_matrix": contact.kn.tolist(),

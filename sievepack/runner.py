@@ -29,7 +29,8 @@ from sievepack.trades import measured_trades
 
 # Keys that change neither the deck's physics nor its outputs: the run's name, and the threshold of a
 # check made before the run (a run made under another impact limit is the same run).
-NOT_PHYSICS = {("scene", "name"), ("insertion", "impact_limit")}
+# what names or judges a run without changing its deck; a [target] run's physics is the deposition friction it chose
+NOT_PHYSICS = {("scene", "name"), ("insertion", "impact_limit")} | {("target", k) for k in SCHEMA["target"]}
 
 
 def made_from(run_dir: Path, scene) -> bool:
@@ -57,7 +58,8 @@ def same_physics(resolved: str, scene) -> bool:
                     return False
             elif value != SCHEMA.get(section, {}).get(key, (None,))[0]:
                 return False
-    return all(key in new.get(section, {}) for section, keys in old.items() for key in keys)
+    return all(key in new.get(section, {}) for section, keys in old.items() for key in keys
+               if (section, key) not in NOT_PHYSICS)
 
 
 def keep_aside(path: Path) -> None:
@@ -89,8 +91,10 @@ def prepare_run_dir(out: Path, force: bool) -> Path:
 
 
 def run_scene(scene_path=None, overrides=None, out=None, np_ranks: int = 1, force: bool = False,
-              launcher: str | None = None, progress: bool = True, analyze: bool = True) -> dict:
-    """Render, run, judge and measure one scene; returns the contents of metrics.json."""
+              launcher: str | None = None, progress: bool = True, analyze: bool = True,
+              extra: dict | None = None) -> dict:
+    """Render, run, judge and measure one scene; returns the contents of metrics.json (``extra``, what
+    the caller knows of the run, e.g. its `target` request, merged in before the analysis)."""
     scene = load_scene(scene_path, overrides)
     plan = deck_plan(scene)
     engine = ENGINES[plan["engine"]]
@@ -120,16 +124,18 @@ def run_scene(scene_path=None, overrides=None, out=None, np_ranks: int = 1, forc
     wall = time.perf_counter() - t0
     manifest.update({"finished": datetime.now(timezone.utc).isoformat(timespec="seconds"), "wall_s": wall})
     (run_dir / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))
-    return conclude(run_dir, plan, summary, wall, analyze)
+    return conclude(run_dir, plan, summary, wall, analyze, extra)
 
 
-def conclude(run_dir: Path, plan: dict, summary: LogSummary, wall: float, analyze: bool = True) -> dict:
+def conclude(run_dir: Path, plan: dict, summary: LogSummary, wall: float, analyze: bool = True,
+             extra: dict | None = None) -> dict:
     """Judge a finished solver run and measure its specimen; writes and returns metrics.json.
 
     Shared by `sievepack run` and by `sievepack study --collect`, which concludes runs a
     cluster made from the same rendered decks.
     """
     result = judge(summary, plan, run_dir, wall)
+    result.update(extra or {})
     if analyze:
         result.update(analyze_run(run_dir, json_out=None, plots=True, base=result, trades=measured_trades()))
     (run_dir / "metrics.json").write_text(json.dumps(result, indent=2))

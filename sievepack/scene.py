@@ -110,6 +110,10 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
         "youngs_modulus": (15e6, "float", _within(1e3, 1e13), "Young's modulus E, Pa"),
         "poisson": (0.5, "float", _poisson, "Poisson entry (YADE: ks/kn of particle contacts)"),
         "friction_deg": (18.0, "float", _friction, "particle friction angle, degrees"),
+        "deposition_friction_deg": (None, "float", _friction,
+                                    "friction angle between spheres while they are deposited (mu_dep); the bed is "
+                                    "then settled again with friction_deg, so the specimen ends with its own "
+                                    "material (default: friction_deg throughout). The control `[target]` sets"),
         "wall_poisson": (0.2, "float", _poisson, "box Poisson entry (ks/kn contribution of the walls)"),
         "wall_friction_deg": (0.0, "float", _friction, "box friction angle, degrees"),
         "damping": (0.2, "float", _unit_interval, "YADE local damping coefficient alpha (Table 1's force damping)"),
@@ -122,6 +126,14 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
         "stiffness_scale": (1.0, "float", _within(1e-6, 1e6), "multiply E (and so every stiffness) by this factor"),
         "e_min": (None, "float", _within(0.0, 10.0), "laboratory minimum void ratio, for the relative density D_r"),
         "e_max": (None, "float", _within(0.0, 10.0), "laboratory maximum void ratio, for the relative density D_r"),
+    },
+    "target": {
+        "porosity": (None, "float", _unit_interval, "make the specimen at this bulk (core-box) porosity"),
+        "void_ratio": (None, "float", _pos, "instead: at this void ratio e = n / (1 - n)"),
+        "relative_density": (None, "float", _pct,
+                             "instead: at this relative density D_r, percent, from material.e_min and e_max"),
+        "tolerance": (0.005, "float", _pos, "in porosity: the achieved value must lie within its 95 % interval "
+                                            "plus this of the target, or the run exits 3"),
     },
     "contact": {
         "model": ("hooke/stiffness", "choice:hooke/stiffness|hooke", None,
@@ -335,6 +347,13 @@ def _check_combinations(scene: Scene) -> None:
     if scene["insertion"]["gap"] is not None and scene["insertion"]["release"] != "above_bed":
         raise SievepackError(f"{src}: insertion.gap applies to insertion.release = 'above_bed' (the fixed release "
                              f"starts at insertion.drop_height)")
+    t = scene["target"]
+    aims = [k for k in ("porosity", "void_ratio", "relative_density") if t[k] is not None]
+    if len(aims) > 1:
+        raise SievepackError(f"{src}: target.{aims[0]} and target.{aims[1]} both given; a specimen has one target")
+    if t["relative_density"] is not None and m["e_min"] is None:
+        raise SievepackError(f"{src}: target.relative_density needs material.e_min and material.e_max (the "
+                             f"laboratory's limits of this soil)")
     if scene["time"]["dt"] is not None and scene["time"]["dt_fraction"] != SCHEMA["time"]["dt_fraction"][0]:
         raise SievepackError(f"{src}: time.dt and time.dt_fraction both given; use one")
 

@@ -69,6 +69,7 @@ class Engine:
     def version(self) -> str:
         raise NotImplementedError
 
-    def deck_context(self, scene, tables) -> dict | None:
-        """The engine's own part of the deck context (plan["engine_context"]); raises on what it cannot do."""
+    def deck_context(self, scene, tables, mu_deposit=None) -> dict | None:
+        """The engine's own part of the deck context (plan["engine_context"]); raises on what it cannot do.
+        ``mu_deposit``: the friction table while depositing, when it is not tables.mu (restored after)."""
         return None

@@ -57,7 +57,7 @@ class Lammps(Engine):
         except PackageNotFoundError:
             return "LAMMPS (unknown version)"
 
-    def deck_context(self, scene, tables) -> dict:
+    def deck_context(self, scene, tables, mu_deposit=None) -> dict:
         """pair_coeff and wall coefficients of the linear law for LAMMPS' granular styles; checks what LAMMPS cannot do.
 
         LAMMPS multiplies the hooke damping coefficient by m_eff (damping mass_velocity), as LIGGGHTS
@@ -73,10 +73,12 @@ class Lammps(Engine):
                                  f"drop it (paraview.vtk is written for every run of either engine)")
         k = tables.kn.shape[0] - 1
 
+        mu = tables.mu if mu_deposit is None else mu_deposit
+
         def coeffs(i, j):
             x = tables.gammat[i, j] / tables.gamman[i, j] if tables.gamman[i, j] > 0 else 0.0
             return {"kn": f"{tables.kn[i, j]:.10g}", "gn": f"{tables.gamman[i, j]:.10g}", "kt": f"{tables.kt[i, j]:.10g}",
-                    "xg": f"{x:.10g}", "mu": f"{tables.mu[i, j]:.10g}"}
+                    "xg": f"{x:.10g}", "mu": f"{mu[i, j]:.10g}", "mu_restore": f"{tables.mu[i, j]:.10g}"}
 
         pairs = [{"i": i + 1, "j": j + 1, **coeffs(i, j)} for i in range(k) for j in range(i, k)]
         walls = [{"type": i + 1, **coeffs(i, k)} for i in range(k)]
