@@ -334,7 +334,13 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None, tr
     if metrics["grading_max_deviation_pp"] is None:
         metrics["grading_max_deviation_pp_note"] = "no sieve table: the scene's sizes do not come from a grading curve"
     metrics["impact"] = impact_section(run_dir, plan)
-    metrics["density_state"] = M.density_state(metrics, plan.get("e_min"), plan.get("e_max"))
+    limits = (base or {}).get("dem_limits") if plan.get("e_min") is None else None
+    if limits:
+        metrics["density_state"] = M.density_state(metrics, limits["e_min"], limits["e_max"])
+        metrics["density_state"]["relative_density_source"] = (
+            f"the DEM method's limits of this soil ({limits['source']}, `sievepack limits`), not ASTM D4253/D4254")
+    else:
+        metrics["density_state"] = M.density_state(metrics, plan.get("e_min"), plan.get("e_max"))
     result = dict(base or {})
     result.update(metrics)
     if result.get("target"):  # a [target] run: the request, judged against this specimen

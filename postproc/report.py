@@ -381,7 +381,9 @@ def _porosity_section(metrics: dict, pictures: dict) -> list[str]:
                   "", "| quantity | key | value | units | definition |", "|---|---|---|---|---|",
                   _na_row("relative density of the bulk", "density_state.relative_density",
                           state.get("relative_density"), state.get("relative_density_note"),
-                          "D_r = (e_max - e) / (e_max - e_min), e of the core box, e_min and e_max from the scene")]
+                          "D_r = (e_max - e) / (e_max - e_min), e of the core box, e_min and e_max "
+                          + (f"from {state['relative_density_source']}" if state.get("relative_density_source")
+                             else "from the scene"))]
     return lines
 
 

@@ -176,6 +176,29 @@ def _cmd_study(args) -> int:
     return 0 if all(r["stable"] for r in result["rows"]) else 3
 
 
+def _cmd_limits(args) -> int:
+    from sievepack.limits import measure
+
+    source = args.scene_or_table
+    if source and source.lower().endswith(".csv"):  # a bare table: the base scene's material and protocol
+        scene, sets = None, [f"gsd.table={Path(source).resolve()}"] + args.set
+    else:
+        scene, sets = source, args.set
+    r = measure(scene, sets)
+    lines = [f"{r['source']}: {r['note']}"]
+    for name, key in (("dense", "e_min"), ("loose", "e_max")):
+        run = r["runs"][name]
+        unc = f" +- {run['void_ratio_uncertainty']:.3f} (95 %)" if run["void_ratio_uncertainty"] is not None else ""
+        solid = run["solid_fraction_core"]
+        lines.append(f"  {key} = {run['void_ratio']:.3f}{unc} (porosity {run['porosity']:.3f}): mu_dep "
+                     f"{run['deposition_friction_deg']:g} deg, {run['arrival']}; {run['n']} spheres, "
+                     f"{run['wall_s']:.0f} s of solver, this call {run['this_call_s']:.0f} s"
+                     + (f"; {100 * solid:.1f} % of the core solid-like" if solid is not None else "")
+                     + f" ({run['run_dir']})")
+    print("\n".join(lines))
+    return 0
+
+
 def _cmd_paper(args) -> int:
     from sievepack.paper import build_paper
 
@@ -262,6 +285,10 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--np", type=int, default=1, help="with --emit: MPI ranks (Slurm tasks) per point")
     st.add_argument("--collect", action="store_true", help="judge and measure points a cluster ran; write the report")
 
+    li = sub.add_parser("limits", help="the densest and loosest packings this method makes of a soil: e_min, e_max")
+    li.add_argument("scene_or_table", nargs="?", help="scene TOML, or a sieve-table CSV (the base scene's material)")
+    li.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
+
     pp = sub.add_parser("paper", help="gather every study's finished points into one report against the paper")
     pp.add_argument("--scale", choices=["full", "quick"], default="full")
 
@@ -290,7 +317,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     handler = {"gsd": _cmd_gsd, "render": _cmd_render, "run": _cmd_run, "analyze": _cmd_analyze, "export": _cmd_export,
-               "study": _cmd_study, "paper": _cmd_paper}[args.cmd]
+               "study": _cmd_study, "paper": _cmd_paper, "limits": _cmd_limits}[args.cmd]
     try:
         return handler(args)
     except USER_ERRORS as exc:

@@ -24,6 +24,7 @@ from sievepack.engines import ENGINES
 from sievepack.errors import SievepackError
 from sievepack.plan import deck_plan, grading_warning
 from postproc.logparse import BATCH_RE, CHECK_RE, LogSummary, parse_log
+from sievepack.cells import known_limits
 from sievepack.scene import REPO, SCHEMA, load_scene, tomllib
 from sievepack.trades import measured_trades
 
@@ -119,6 +120,9 @@ def run_scene(scene_path=None, overrides=None, out=None, np_ranks: int = 1, forc
         "host": platform.node(), "started": datetime.now(timezone.utc).isoformat(timespec="seconds"),
     }
     (run_dir / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))
+    limits = known_limits(scene) if scene["material"]["e_min"] is None else None
+    if limits:  # the method's own limits of this soil, for D_r when the scene gives no laboratory ones
+        extra = {**(extra or {}), "dem_limits": limits}
     t0 = time.perf_counter()
     summary = _launch(cmd, run_dir, plan, progress, engine.env())
     wall = time.perf_counter() - t0

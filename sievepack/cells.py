@@ -1,0 +1,43 @@
+"""Where the small periodic cells of a grading keep their runs: runs/calibration/ (`[target]`) and
+runs/limits/ (`sievepack limits`), one folder per grading and material, named by a digest of them,
+so that any later scene of the same soil finds them."""
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+from sievepack.scene import REPO, Scene, resolve_path
+
+# the material keys a cell's result does not depend on: the control the cells set, and the lab's limits
+NOT_THE_SOIL = ("deposition_friction_deg", "e_min", "e_max")
+
+
+def soil_digest(scene: Scene) -> str:
+    """A digest of the scene's grading (a sieve table by its contents, wherever it lies) and material
+    (NOT_THE_SOIL aside)."""
+    gsd = dict(scene["gsd"])
+    if gsd.get("table"):
+        table = resolve_path(scene, gsd["table"])
+        gsd["table"] = hashlib.sha256(table.read_bytes()).hexdigest() if table.is_file() else str(table)
+    material = {k: v for k, v in scene["material"].items() if k not in NOT_THE_SOIL}
+    return hashlib.sha256(json.dumps({"gsd": gsd, "material": material}, sort_keys=True,
+                                     default=str).encode()).hexdigest()[:10]
+
+
+def limits_file(scene: Scene) -> Path:
+    """runs/limits/DIGEST/limits.json: the DEM density limits of this scene's soil, once measured."""
+    return REPO / "runs" / "limits" / soil_digest(scene) / "limits.json"
+
+
+def known_limits(scene: Scene) -> dict | None:
+    """e_min and e_max that `sievepack limits` measured for this scene's soil, or None."""
+    f = limits_file(scene)
+    try:
+        data = json.loads(f.read_text()) if f.exists() else None
+    except ValueError:
+        return None
+    if not data or "e_min" not in data:
+        return None
+    return {"e_min": data["e_min"], "e_max": data["e_max"],
+            "source": str(f.relative_to(REPO)) if f.is_relative_to(REPO) else str(f)}

@@ -1,0 +1,97 @@
+"""`sievepack limits SCENE_OR_TABLE`: the densest and loosest packings of a soil this method makes.
+
+Both are deposited on the small periodic cell of `[target]`'s calibration (sievepack/target.py):
+densest with no friction between spheres while they fall and settle (mu_dep 0) and the hardest
+arrival the impact check allows (the fixed release from the highest drop it accepts, up to
+DROP_MAX_M; a scene released on the bed keeps that release, whose falls the check bounds);
+loosest with mu_dep LOOSE_FRICTION_DEG and the gentlest arrival (released on the bed, no gap).
+The material's own friction is restored in both before the final settling. e_min and e_max are
+the void ratios of their core boxes, with the 95 % half-width of each.
+
+These are this method's limits, not the laboratory's: ASTM D4253 (vibratory table) and D4254
+(funnel deposition) are other procedures on the real grains, and a frictionless DEM deposition
+of mono-sized spheres partly crystallises, which no sand does. The results are kept in
+runs/limits/DIGEST/limits.json (cells.limits_file), where a later run of the same soil finds them
+and gives its D_r against them when the scene has no material.e_min and e_max of its own.
+"""
+from __future__ import annotations
+
+import json
+import time
+
+from sievepack.cells import limits_file
+from sievepack.errors import SievepackError
+from sievepack.plan import deck_plan
+from sievepack.scene import REPO, load_scene
+from sievepack.study import run_or_reuse
+from sievepack.target import cell_overrides
+
+DENSE_FRICTION_DEG = 0.0
+LOOSE_FRICTION_DEG = 60.0
+DROP_MAX_M = 4.0  # the paper's base drop; a higher one packs no denser in its N study's beds
+DROP_STEPS = 12   # bisection steps for the hardest drop the impact check allows
+
+
+def _accepted(scene_path, overrides: list[str]) -> bool:
+    try:
+        deck_plan(load_scene(scene_path, overrides))
+        return True
+    except SievepackError:
+        return False
+
+
+def hardest_drop(scene_path, cell: list[str]) -> float | None:
+    """The highest fixed-release drop (m, up to DROP_MAX_M) the scene's impact and batch checks accept
+    for the cell at mu_dep 0; None when none does."""
+    base = cell + ["insertion.release=fixed", f"material.deposition_friction_deg={DENSE_FRICTION_DEG:g}"]
+    if _accepted(scene_path, base + [f"insertion.drop_height={DROP_MAX_M}"]):
+        return DROP_MAX_M
+    lo, hi = 0.0, DROP_MAX_M
+    for _ in range(DROP_STEPS):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if _accepted(scene_path, base + [f"insertion.drop_height={mid:.6g}"]) else (lo, mid)
+    return lo if lo > 0 else None
+
+
+def measure(scene_path=None, overrides: list[str] | None = None) -> dict:
+    """Run (or reuse) the densest and loosest cells of the scene's soil; write and return limits.json."""
+    overrides = list(overrides or [])
+    scene = load_scene(scene_path, overrides)
+    cell = overrides + cell_overrides(scene)
+    out = limits_file(scene)
+    settings = {}
+    if scene["insertion"]["release"] == "above_bed":
+        settings["dense"] = cell + [f"material.deposition_friction_deg={DENSE_FRICTION_DEG:g}"]
+        dense_arrival = "released on the bed, as the scene (the impact check bounds its falls)"
+    else:
+        drop = hardest_drop(scene_path, cell)
+        if drop is None:
+            raise SievepackError(f"{scene.source}: the impact check accepts no fixed drop for this soil's cell; "
+                                 f"release it on the bed (insertion.release = above_bed) or stiffen it")
+        settings["dense"] = cell + ["insertion.release=fixed", f"insertion.drop_height={drop:.6g}",
+                                    f"material.deposition_friction_deg={DENSE_FRICTION_DEG:g}"]
+        dense_arrival = f"fixed release from {drop:.3g} m, the highest the impact check accepts (up to {DROP_MAX_M:g} m)"
+    settings["loose"] = cell + ["insertion.release=above_bed", "insertion.gap=0",
+                                f"material.deposition_friction_deg={LOOSE_FRICTION_DEG:g}"]
+    result = {"source": scene.source, "cell": cell_overrides(scene), "runs": {}}
+    for name, sets in settings.items():
+        t0 = time.perf_counter()
+        m = run_or_reuse(scene_path, sets, out.parent / name)
+        n, dn = m.get("porosity_bulk"), m.get("porosity_bulk_uncertainty")
+        if n is None:
+            raise SievepackError(f"{scene.source}: the {name} cell gave no bulk porosity "
+                                 f"({m.get('failed') or m.get('porosity_bulk_note')}; {out.parent / name})")
+        result["runs"][name] = {
+            "porosity": n, "porosity_uncertainty": dn, "void_ratio": n / (1 - n),
+            "void_ratio_uncertainty": None if dn is None else dn / (1 - n) ** 2,
+            "solid_fraction_core": (m.get("order") or {}).get("solid_fraction_core"),
+            "deposition_friction_deg": DENSE_FRICTION_DEG if name == "dense" else LOOSE_FRICTION_DEG,
+            "arrival": dense_arrival if name == "dense" else "released on the bed, no gap",
+            "wall_s": m.get("wall_s"), "this_call_s": time.perf_counter() - t0, "n": m.get("n_particles"),
+            "run_dir": str((out.parent / name).relative_to(REPO)) if out.is_relative_to(REPO) else str(out.parent / name)}
+    result["e_min"], result["e_max"] = result["runs"]["dense"]["void_ratio"], result["runs"]["loose"]["void_ratio"]
+    result["note"] = ("the density limits of this DEM method (deposition friction and arrival, on a small periodic "
+                      "cell), not the ASTM D4253/D4254 laboratory limits")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=2))
+    return result
