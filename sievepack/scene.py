@@ -351,9 +351,6 @@ def _check_combinations(scene: Scene) -> None:
     aims = [k for k in ("porosity", "void_ratio", "relative_density") if t[k] is not None]
     if len(aims) > 1:
         raise SievepackError(f"{src}: target.{aims[0]} and target.{aims[1]} both given; a specimen has one target")
-    if t["relative_density"] is not None and m["e_min"] is None:
-        raise SievepackError(f"{src}: target.relative_density needs material.e_min and material.e_max (the "
-                             f"laboratory's limits of this soil)")
     if scene["time"]["dt"] is not None and scene["time"]["dt_fraction"] != SCHEMA["time"]["dt_fraction"][0]:
         raise SievepackError(f"{src}: time.dt and time.dt_fraction both given; use one")
 

@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from postproc.metrics import BLOCK_MIN_DMAX, BLOCK_MIN_DMEAN
+from sievepack.cells import known_limits
 from sievepack.errors import SievepackError
 from sievepack.plan import deck_plan
 from sievepack.runner import run_scene
@@ -32,23 +34,35 @@ from sievepack.study import run_or_reuse
 CALIBRATION_DEG = (0.0, 20.0, 45.0)  # mu_dep of the calibration runs, degrees
 CELL_MIN_DMEAN = 8.0   # the calibration cell: periodic, at least this many mean diameters wide
 CELL_MIN_DMAX = 2.1    # and this many largest ones (2 is the floor for a periodic cell)
-# the cell's bed: 2 d_max clear of floor and surface around a core box one sub-block tall (postproc.metrics)
-CORE_BLOCK_DMAX, CORE_BLOCK_DMEAN = 1.0, 3.0
 PACKED_FRACTION = 0.62  # solid fraction the cell's count is sized with
 
 
 def target_porosity(scene) -> tuple[str, float, float] | None:
     """(quantity, value asked, porosity it means) of the scene's target, or None without one."""
-    t, m = scene["target"], scene["material"]
+    t = scene["target"]
     if t["porosity"] is not None:
         return "porosity", t["porosity"], t["porosity"]
     if t["void_ratio"] is not None:
         e = t["void_ratio"]
         return "void_ratio", e, e / (1 + e)
     if t["relative_density"] is not None:
-        e = m["e_max"] - t["relative_density"] / 100 * (m["e_max"] - m["e_min"])
+        e_min, e_max = limits_of(scene)
+        e = e_max - t["relative_density"] / 100 * (e_max - e_min)
         return "relative_density", t["relative_density"], e / (1 + e)
     return None
+
+
+def limits_of(scene) -> tuple[float, float]:
+    """e_min and e_max for a relative density: the scene's laboratory ones, else the method's own
+    (`sievepack limits` of this soil)."""
+    m = scene["material"]
+    if m["e_min"] is not None:
+        return m["e_min"], m["e_max"]
+    lim = known_limits(scene)
+    if lim is None:
+        raise SievepackError(f"{scene.source}: target.relative_density needs material.e_min and material.e_max (the "
+                             f"laboratory's limits of this soil), or `sievepack limits` run for it first")
+    return lim["e_min"], lim["e_max"]
 
 
 def cell_overrides(scene) -> list[str]:
@@ -59,7 +73,8 @@ def cell_overrides(scene) -> list[str]:
     d_mean, d_max = float(2 * np.dot(r, f)), float(2 * r.max())
     width = max(CELL_MIN_DMEAN * d_mean, CELL_MIN_DMAX * d_max)
     mean_volume = float(np.dot(f, 4 / 3 * math.pi * r ** 3))
-    depth = 4 * d_max + max(CORE_BLOCK_DMAX * d_max, CORE_BLOCK_DMEAN * d_mean)
+    # 2 d_max clear of floor and surface around a core box one uncertainty sub-block tall
+    depth = 4 * d_max + max(BLOCK_MIN_DMAX * d_max, BLOCK_MIN_DMEAN * d_mean)
     n = int(math.ceil(width ** 2 * depth * PACKED_FRACTION / mean_volume))
     return ["box.sides=periodic", f"box.width={width:.6g}", f"box.depth={width:.6g}", f"particles.count={n}"]
 
@@ -127,9 +142,9 @@ def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_opti
     points = calibrate(scene_path, overrides, scene)
     spent = time.perf_counter() - t0
     mu, reach = choose(points, porosity, scene.source)
-    m = scene["material"]
+    e_min, e_max = limits_of(scene) if quantity == "relative_density" else (None, None)
     request = {"quantity": quantity, "value": value, "porosity": porosity, "tolerance": scene["target"]["tolerance"],
-               "e_min": m["e_min"], "e_max": m["e_max"], "deposition_friction_deg": mu,
+               "e_min": e_min, "e_max": e_max, "deposition_friction_deg": mu,
                "reachable_porosity": list(reach), "calibration": points, "calibration_s": spent,
                "control": "deposition friction between spheres; the arrival (drop height, release) is the scene's"}
     return run_scene(scene_path, overrides + [f"material.deposition_friction_deg={mu:.4g}"],

@@ -24,10 +24,14 @@ def test_a_target_in_any_quantity_is_a_porosity():
 
 @pytest.mark.parametrize("sets, message", [
     (["target.porosity=0.4", "target.void_ratio=0.6"], "both given; a specimen has one target"),
-    (["target.relative_density=70"], "needs material.e_min and material.e_max"),
+    (["target.relative_density=70"], "needs material.e_min and material.e_max (the laboratory's limits of this "
+                                     "soil), or `sievepack limits` run for it first"),
     (["target.porosity=1.2"], "target.porosity"),
 ])
-def test_a_target_that_cannot_be_is_one_line(sets, message, capsys, tmp_path):
+def test_a_target_that_cannot_be_is_one_line(sets, message, capsys, tmp_path, monkeypatch):
+    from sievepack import cells
+
+    monkeypatch.setattr(cells, "REPO", tmp_path)  # no `sievepack limits` of this soil here
     args = ["run", str(SMALL_SCENE), "--out", str(tmp_path / "r"), "--quiet"]
     for s in sets:
         args += ["--set", s]
