@@ -32,11 +32,11 @@ def slurm():
         pytest.skip(f"no Slurm here: {(proc.stdout + proc.stderr).strip()[-300:]}")
 
 
-def _study_file(tmp_path: Path, engine: str, name: str) -> Path:
+def _study_file(tmp_path: Path, engine: str, name: str, values=(25, 50)) -> Path:
     f = tmp_path / f"{name}.toml"
     sets = ", ".join(f'"{s}"' for s in POINT_SET + [f"engine.name={engine}"])
-    f.write_text(f'[study]\nname = "{name}"\nscene = "{SMALL_SCENE}"\nkey = "insertion.batch_percent"\nvalues = [25, 50]\n'
-                 f'seeds = [1]\nset = [{sets}]\nmetrics = ["porosity_paper", "coordination_mean"]\n')
+    f.write_text(f'[study]\nname = "{name}"\nscene = "{SMALL_SCENE}"\nkey = "insertion.batch_percent"\n'
+                 f'values = {list(values)}\nseeds = [1]\nset = [{sets}]\nmetrics = ["porosity_paper", "coordination_mean"]\n')
     return f
 
 
@@ -59,22 +59,20 @@ def _ranks(log: Path) -> int:
 def test_a_study_on_slurm_runs_each_point_on_the_ranks_asked_and_matches_a_local_run(
         slurm, engine, np_ranks, tmp_path, monkeypatch):
     monkeypatch.setattr(S, "study_dir", lambda st: tmp_path / st["name"])
-    study = _study_file(tmp_path, engine, f"{engine}-np{np_ranks}")
+    study = _study_file(tmp_path, engine, f"{engine}-np{np_ranks}", values=(50,))  # the other tests run two
     script = S.emit_slurm(study, np_ranks=np_ranks)
     _wait(_submit(script))
     rows = S.collect(study)["rows"]
-    assert len(rows) == 2 and all(r["stable"] for r in rows), [r.get("failed") for r in rows]
+    assert len(rows) == 1 and all(r["stable"] for r in rows), [r.get("failed") for r in rows]
     log_name = "log.lammps" if engine == "lammps" else "log.liggghts"
-    for batch in (25, 50):
-        assert _ranks(script.parent / f"{batch}-s1" / log_name) == np_ranks
-    for batch in (50,):  # one point against a local run of its deck: the other is the same path
-        point = script.parent / f"{batch}-s1"
-        local = run_scene(SMALL_SCENE, POINT_SET + [f"engine.name={engine}", f"insertion.batch_percent={batch}",
-                                                    "insertion.seed=1", f"scene.name={engine}-np{np_ranks}"],
-                          out=tmp_path / f"local-{batch}", np_ranks=np_ranks, progress=False)
-        remote = json.loads((point / "metrics.json").read_text())
-        for key in ("n_particles", "steps", "stability_ratio", "h_ave_m", "coordination_mean"):
-            assert remote[key] == pytest.approx(local[key], rel=1e-9), key
+    point = script.parent / "50-s1"
+    assert _ranks(point / log_name) == np_ranks
+    local = run_scene(SMALL_SCENE, POINT_SET + [f"engine.name={engine}", "insertion.batch_percent=50",
+                                                "insertion.seed=1", f"scene.name={engine}-np{np_ranks}"],
+                      out=tmp_path / "local", np_ranks=np_ranks, progress=False)
+    remote = json.loads((point / "metrics.json").read_text())
+    for key in ("n_particles", "steps", "stability_ratio", "h_ave_m", "coordination_mean"):
+        assert remote[key] == pytest.approx(local[key], rel=1e-9), key
 
 
 def test_failed_and_killed_tasks_are_reported_kept_and_emitted_again(slurm, tmp_path, monkeypatch):
