@@ -138,6 +138,12 @@ def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_opti
         raise SievepackError(f"{scene.source}: target.{aim[0]} chooses material.deposition_friction_deg itself; "
                              f"give one or the other")
     quantity, value, porosity = aim
+    plan = deck_plan(scene)
+    d_max = 2 * max(plan["sizes"]["radii"])
+    if plan["bed_height_estimate"] < 5 * d_max:  # 2 d_max clear of floor and surface, and a core between
+        raise SievepackError(f"{scene.source}: a target is a bulk (core-box) density, and this bed (about "
+                             f"{plan['bed_height_estimate'] / d_max:.2g} d_max deep) is too thin for a core box; "
+                             f"raise particles.count")
     t0 = time.perf_counter()
     points = calibrate(scene_path, overrides, scene)
     spent = time.perf_counter() - t0

@@ -27,6 +27,7 @@ def test_a_target_in_any_quantity_is_a_porosity():
     (["target.relative_density=70"], "needs material.e_min and material.e_max (the laboratory's limits of this "
                                      "soil), or `sievepack limits` run for it first"),
     (["target.porosity=1.2"], "target.porosity"),
+    (["target.porosity=0.4"], "too thin for a core box; raise particles.count"),  # the small bed, 300 spheres
 ])
 def test_a_target_that_cannot_be_is_one_line(sets, message, capsys, tmp_path, monkeypatch):
     from sievepack import cells
