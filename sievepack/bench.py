@@ -198,7 +198,9 @@ NEIGHBOUR_GRADINGS = {
     "mono": (None, ["box.sides=periodic", "box.width=0.25", "box.depth=0.25", "particles.count=5000",
                     "insertion.release=above_bed", "insertion.gap=0", "insertion.batch_percent=20"]),
     "Table 2 x20": ("scenes/table2-rve.toml", []),
-    "wide sand x20": ("scenes/table2-rve.toml", ["gsd.table=../data/well-graded-wide.csv", "material.youngs_modulus=5e8"]),
+    # a cell 3.2 d_max wide: in the 2.1 d_max one a batch's coarse grains do not fit its region side by side
+    "wide sand x20": ("scenes/table2-rve.toml", ["gsd.table=../data/well-graded-wide.csv", "material.youngs_modulus=5e8",
+                                                "box.width=0.3", "box.depth=0.3"]),
 }
 NEIGHBOUR_BATCHES = 2
 
