@@ -517,7 +517,7 @@ def document(cmp_small: dict, cmp_base: dict, cmp_lammps: dict, cmp_graded: dict
     for g in grow:
         lines.append(f"| {g['n']} | {g['engine']} | {g['np']} | {'yes' if g['damped'] else 'no'} | {g['loop_s']:.2f} | "
                      f"{g['us_per_particle_step']:.3f} |")
-    lines += [""] + _damping_lines(grow) + [""] + _projection_lines(grow, cmp_base)
+    lines += [""] + _damping_lines(grow)
     lines += ["", "## Post-processing", "", "| what | wall (s) | peak RSS (GB) | ok |", "|---|---|---|---|"]
     for p in post:
         lines.append(f"| {p['what']} | {p['wall_s']:.1f} | {p['peak_rss_gb']:.2f} | {'yes' if p['ok'] else 'NO ' + p['err']} |")
@@ -534,29 +534,6 @@ def _damping_lines(grow: list[dict]) -> list[str]:
             if on and off:
                 out.append(f"- {engine}, N {n}: +{100 * (on / off - 1):.0f} %"
                            + (" (`fix damping/cundall`)" if engine == "lammps" else " (`fix addforce` of atom-style variables)"))
-    return out
-
-
-def _projection_lines(grow: list[dict], cmp_base: dict) -> list[str]:
-    """10^5 and 10^6 graded spheres on a cluster, from the measured per-sphere-step cost (projected, not measured)."""
-    big = [g for g in grow if g["engine"] == "liggghts" and g["damped"] and g["n"] == max(GROWTH_N)]
-    one = next((g for g in big if g["np"] == 1), None)
-    two = next((g for g in big if g["np"] == 2), None)
-    if not one or not two:
-        return []
-    eff = one["loop_s"] / (2 * two["loop_s"])
-    steps = cmp_base["rows"][0]["steps"]
-    out = ["## Projection to a cluster (projected, not measured)", "",
-           f"Measured: {one['us_per_particle_step']:.3f} us per sphere-step on 1 rank at N {one['n']} (LIGGGHTS), "
-           f"parallel efficiency {100 * eff:.0f} % on 2 ranks, {steps} steps for the base protocol. Assumed: the "
-           "cost stays O(N) (the table above), a graded specimen needs about the same steps as the demo "
-           "(2.4 x 10^5, docs/benchmarks.md, The demo), and the efficiency at 2 ranks holds per doubling up to ~10^4 spheres "
-           "per rank, a common figure for granular LAMMPS that this machine cannot check. Run with "
-           "`sievepack study FILE --emit slurm --np RANKS`.", "",
-           "| spheres | ranks | spheres per rank | projected wall time |", "|---|---|---|---|"]
-    for n, ranks in ((100_000, 16), (1_000_000, 128)):
-        t = one["us_per_particle_step"] * 1e-6 * n * 2.4e5 / (ranks * eff)
-        out.append(f"| {n:,} | {ranks} | {n // ranks:,} | {t / 3600:.1f} h |")
     return out
 
 
