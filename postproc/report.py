@@ -244,17 +244,22 @@ def _target_section(metrics: dict) -> list[str]:
              _row("95 % half-width", "target.uncertainty", t.get("uncertainty"), "the bulk porosity's interval"),
              _row("tolerance", "target.tolerance", t["tolerance"], "allowed beyond the interval, in porosity"),
              _row("met", "target.met", t.get("met"), "abs(achieved - asked) <= half-width + tolerance (else exit 3)"),
-             _row("deposition friction chosen", "target.deposition_friction_deg", t["deposition_friction_deg"],
+             _row("controls chosen by the calibration", "target.controls", ", ".join(t.get("controls") or ["-"]),
+                  "the others are the scene's (target.arrival, material.deposition_friction_deg)"),
+             _row("deposition friction", "target.deposition_friction_deg", t["deposition_friction_deg"],
                   "mu_dep between spheres while depositing, interpolated in the calibration; the material's own "
                   "friction restored after", "deg"),
+             _row("arrival", "target.arrival", t.get("arrival", "the scene's"),
+                  "how the batches arrive on the bed (docs/scenes.md, A specimen at the density you ask for)"),
              _row("reachable porosity", "target.reachable_porosity",
                   " - ".join(fmt(x) for x in t["reachable_porosity"]),
-                  "what the calibration cell reached over its friction range, with this scene's release"),
+                  "what the calibration cells reached over the controls they tried"),
              _row("calibration time", "target.calibration_s", t["calibration_s"], "solver and analysis time of the "
                   "calibration runs this time (0 when all were reused)", "s"), "",
-             "| calibration mu_dep (deg) | bulk porosity | 95 % half-width | wall (s) | run |", "|---|---|---|---|---|"]
-    lines += [f"| {p['deposition_friction_deg']:g} | {fmt(p['porosity'])} | {fmt(p['uncertainty'])} | "
-              f"{fmt(p['wall_s'])} | {p['run_dir']} |" for p in t["calibration"]]
+             "| calibration arrival | mu_dep (deg) | bulk porosity | 95 % half-width | wall (s) | run |",
+             "|---|---|---|---|---|---|"]
+    lines += [f"| {p.get('arrival', 'as the scene')} | {p['deposition_friction_deg']:g} | {fmt(p['porosity'])} | "
+              f"{fmt(p['uncertainty'])} | {fmt(p['wall_s'])} | {p['run_dir']} |" for p in t["calibration"]]
     if t.get("problem"):
         lines += ["", f"**{t['problem']}**"]
     return lines

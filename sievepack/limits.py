@@ -2,9 +2,9 @@
 
 Both are deposited on the small periodic cell of `[target]`'s calibration (sievepack/target.py):
 densest with no friction between spheres while they fall and settle (mu_dep 0) and the hardest
-arrival the impact check allows (the fixed release from the highest drop it accepts, up to
-DROP_MAX_M; a scene released on the bed keeps that release, whose falls the check bounds);
-loosest with mu_dep LOOSE_FRICTION_DEG and the gentlest arrival (released on the bed, no gap).
+arrival the impact check allows (arrival.hardest: the fixed release from the highest drop it accepts,
+up to 4 m, else the widest above-bed gap it accepts); loosest with mu_dep LOOSE_FRICTION_DEG and the
+gentlest arrival (arrival.GENTLE: released on the bed, no gap).
 The material's own friction is restored in both before the final settling. e_min and e_max are
 the void ratios of their core boxes, with the 95 % half-width of each.
 
@@ -19,38 +19,15 @@ from __future__ import annotations
 import json
 import time
 
+from sievepack import arrival
 from sievepack.cells import limits_file
 from sievepack.errors import SievepackError
-from sievepack.plan import deck_plan
 from sievepack.scene import REPO, load_scene
 from sievepack.study import run_or_reuse
 from sievepack.target import cell_overrides
 
 DENSE_FRICTION_DEG = 0.0
 LOOSE_FRICTION_DEG = 60.0
-DROP_MAX_M = 4.0  # the paper's base drop; a higher one packs no denser in its N study's beds
-DROP_STEPS = 12   # bisection steps for the hardest drop the impact check allows
-
-
-def _accepted(scene_path, overrides: list[str]) -> bool:
-    try:
-        deck_plan(load_scene(scene_path, overrides))
-        return True
-    except SievepackError:
-        return False
-
-
-def hardest_drop(scene_path, cell: list[str]) -> float | None:
-    """The highest fixed-release drop (m, up to DROP_MAX_M) the scene's impact and batch checks accept
-    for the cell at mu_dep 0; None when none does."""
-    base = cell + ["insertion.release=fixed", f"material.deposition_friction_deg={DENSE_FRICTION_DEG:g}"]
-    if _accepted(scene_path, base + [f"insertion.drop_height={DROP_MAX_M}"]):
-        return DROP_MAX_M
-    lo, hi = 0.0, DROP_MAX_M
-    for _ in range(DROP_STEPS):
-        mid = (lo + hi) / 2
-        lo, hi = (mid, hi) if _accepted(scene_path, base + [f"insertion.drop_height={mid:.6g}"]) else (lo, mid)
-    return lo if lo > 0 else None
 
 
 def measure(scene_path=None, overrides: list[str] | None = None) -> dict:
@@ -59,20 +36,11 @@ def measure(scene_path=None, overrides: list[str] | None = None) -> dict:
     scene = load_scene(scene_path, overrides)
     cell = overrides + cell_overrides(scene)
     out = limits_file(scene)
-    settings = {}
-    if scene["insertion"]["release"] == "above_bed":
-        settings["dense"] = cell + [f"material.deposition_friction_deg={DENSE_FRICTION_DEG:g}"]
-        dense_arrival = "released on the bed, as the scene (the impact check bounds its falls)"
-    else:
-        drop = hardest_drop(scene_path, cell)
-        if drop is None:
-            raise SievepackError(f"{scene.source}: the impact check accepts no fixed drop for this soil's cell; "
-                                 f"release it on the bed (insertion.release = above_bed) or stiffen it")
-        settings["dense"] = cell + ["insertion.release=fixed", f"insertion.drop_height={drop:.6g}",
-                                    f"material.deposition_friction_deg={DENSE_FRICTION_DEG:g}"]
-        dense_arrival = f"fixed release from {drop:.3g} m, the highest the impact check accepts (up to {DROP_MAX_M:g} m)"
-    settings["loose"] = cell + ["insertion.release=above_bed", "insertion.gap=0",
-                                f"material.deposition_friction_deg={LOOSE_FRICTION_DEG:g}"]
+    dense = arrival.hardest(scene_path, cell)
+    settings = {"dense": cell + dense + [f"material.deposition_friction_deg={DENSE_FRICTION_DEG:g}"],
+                "loose": cell + arrival.GENTLE + [f"material.deposition_friction_deg={LOOSE_FRICTION_DEG:g}"]}
+    dense_arrival = (f"{arrival.describe(load_scene(scene_path, cell + dense))}, the hardest the impact check "
+                     f"accepts (up to {arrival.DROP_MAX_M:g} m)")
     result = {"source": scene.source, "cell": cell_overrides(scene), "runs": {}}
     for name, sets in settings.items():
         t0 = time.perf_counter()

@@ -113,7 +113,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
         "deposition_friction_deg": (None, "float", _friction,
                                     "friction angle between spheres while they are deposited (mu_dep); the bed is "
                                     "then settled again with friction_deg, so the specimen ends with its own "
-                                    "material (default: friction_deg throughout). The control `[target]` sets"),
+                                    "material (default: friction_deg throughout). `[target]` chooses it unless given"),
         "wall_poisson": (0.2, "float", _poisson, "box Poisson entry (ks/kn contribution of the walls)"),
         "wall_friction_deg": (0.0, "float", _friction, "box friction angle, degrees"),
         "damping": (0.2, "float", _unit_interval, "YADE local damping coefficient alpha (Table 1's force damping)"),
@@ -134,6 +134,10 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
                              "instead: at this relative density D_r, percent, from material.e_min and e_max"),
         "tolerance": (0.005, "float", _pos, "in porosity: the achieved value must lie within its 95 % interval "
                                             "plus this of the target, or the run exits 3"),
+        "arrival": ("auto", "choice:auto|free|scene", None,
+                    "may the calibration change how batches arrive (the release, drop height, gap) as well as the "
+                    "deposition friction? free: yes, within the impact check; scene: no, the scene's arrival stays; "
+                    "auto: free unless the scene or --set gives insertion.release, drop_height or gap"),
     },
     "contact": {
         "model": ("hooke/stiffness", "choice:hooke/stiffness|hooke", None,
@@ -193,6 +197,7 @@ class Scene:
     values: dict
     source: str
     base_dir: Path
+    given: frozenset = frozenset()  # "section.key" of every value the file or a --set gave, not a default
 
     def __getitem__(self, section: str) -> dict:
         return self.values[section]
@@ -294,7 +299,7 @@ def load_scene(path: str | Path | None = None, overrides: list[str] | None = Non
         p = Path(path)
         raw = read_toml(p, "scene")
         source, base_dir = str(p), p.resolve().parent
-    values = defaults()
+    values, given = defaults(), set()
     for section, keys in raw.items():
         if section not in SCHEMA:
             raise SievepackError(f"{source}: unknown section [{section}] (known: {', '.join(SCHEMA)})")
@@ -302,12 +307,14 @@ def load_scene(path: str | Path | None = None, overrides: list[str] | None = Non
             raise SievepackError(f"{source}: [{section}] must be a table of keys")
         for key, value in keys.items():
             values[section][key] = _checked(source, section, key, value)
+            given.add(f"{section}.{key}")
     for text in overrides or []:
         section, key, value = _parse_override(text)
         if section not in SCHEMA:
             raise SievepackError(f"--set {text}: unknown section [{section}] (known: {', '.join(SCHEMA)})")
         values[section][key] = _checked(f"--set {text}", section, key, value)
-    scene = Scene(values, source, base_dir)
+        given.add(f"{section}.{key}")
+    scene = Scene(values, source, base_dir, frozenset(given))
     _check_combinations(scene)
     return scene
 

@@ -1,29 +1,36 @@
 """A specimen at the density asked for: `[target]` porosity, void ratio or relative density.
 
-The control is the deposition friction mu_dep between spheres (material.deposition_friction_deg):
-the spheres are deposited and settled with it, then the material's own friction is restored and
-the bed settled again, so the specimen ends with the scene's material. Looser with more friction:
-grains that cannot slide stop in open arches. The arrival (drop height or release) stays the
-scene's, and bounds what friction alone can reach.
+Two controls, both within gravitational deposition:
+- the deposition friction mu_dep between spheres (material.deposition_friction_deg): the spheres are
+  deposited and settled with it, then the material's own friction is restored and the bed settled
+  again, so the specimen ends with the scene's material. Looser with more friction: grains that
+  cannot slide stop in open arches;
+- the arrival of the batches (sievepack/arrival.py): gentler is looser, from a fixed drop of up to
+  4 m down to a release on the bed's top.
+A control the scene fixed stays fixed (controls()); the reachable range then says what the other can do.
 
-Calibration: a small periodic cell of the same grading, material and protocol (CALIBRATION_DEG),
-each run once and kept in runs/calibration/ for later runs of the same cell; the bulk porosity
-against mu_dep is interpolated for the target, which is refused (exit 2, with the reachable range)
-when it lies outside what the cell reached. The full scene then runs once with the chosen mu_dep,
-and the achieved bulk porosity must lie within its 95 % interval plus target.tolerance of the
-target, or the run says so and exits 3, keeping the specimen.
+Calibration: a small periodic cell of the same grading, material and protocol, each run once and
+kept in runs/calibration/ for later runs of the same cell: the friction line (CALIBRATION_DEG) at
+the scene's arrival, then, for a target beyond it and the arrival free, the friction line at the
+gentlest or the hardest arrival. The bulk porosity is interpolated for the target, which is refused
+(exit 2, with the reachable range) when it lies outside what the cells reached. The full scene then
+runs once with the chosen controls, and the achieved bulk porosity must lie within its 95 % interval
+plus target.tolerance of the target, or the run says so and exits 3, keeping the specimen.
 """
 from __future__ import annotations
 
 import hashlib
 import json
 import math
+import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 from postproc.metrics import BLOCK_MIN_DMAX, BLOCK_MIN_DMEAN
+from sievepack import arrival
 from sievepack.cells import known_limits
 from sievepack.errors import SievepackError
 from sievepack.plan import deck_plan
@@ -80,8 +87,8 @@ def cell_overrides(scene) -> list[str]:
 
 
 def calibration_dir(scene_path, cell: list[str]) -> Path:
-    """runs/calibration/NAME-HASH: one folder per cell, the hash of its scene without what the calibration
-    varies or does not use (the name, the deposition friction, the target)."""
+    """runs/calibration/NAME-HASH: one folder per cell and arrival, the hash of its scene without what the
+    calibration varies or does not use (the name, the deposition friction, the target)."""
     scene = load_scene(scene_path, cell)
     values = {sec: dict(keys) for sec, keys in scene.values.items() if sec != "target"}
     values["scene"].pop("name", None)
@@ -90,54 +97,133 @@ def calibration_dir(scene_path, cell: list[str]) -> Path:
     return REPO / "runs" / "calibration" / f"{scene.name}-{digest}"
 
 
-def calibrate(scene_path, overrides: list[str], scene) -> list[dict]:
-    """The calibration points: bulk porosity (with its interval) and cost at each CALIBRATION_DEG."""
-    cell = overrides + cell_overrides(scene)
-    where = calibration_dir(scene_path, cell)
-    points = []
-    for deg in CALIBRATION_DEG:
-        out = where / f"dep{deg:g}"
-        m = run_or_reuse(scene_path, cell + [f"material.deposition_friction_deg={deg:g}"], out)
-        points.append({"deposition_friction_deg": deg, "porosity": m.get("porosity_bulk"),
-                       "uncertainty": m.get("porosity_bulk_uncertainty"), "wall_s": m.get("wall_s"),
-                       "stable": bool(m.get("stable")), "failed": m.get("failed") or m.get("porosity_bulk_note"),
-                       "run_dir": str(out.relative_to(REPO)) if out.is_relative_to(REPO) else str(out)})
-    return points
+def controls(scene) -> tuple[bool, bool]:
+    """(friction free, arrival free): which controls the calibration may choose. A control the scene (or
+    --set) fixed stays fixed: the deposition friction when material.deposition_friction_deg is given, the
+    arrival when target.arrival = scene, or under auto when insertion.release, drop_height or gap is given."""
+    mode = scene["target"]["arrival"]
+    arrival_free = mode == "free" or (mode == "auto" and not arrival.given_by_scene(scene))
+    return scene["material"]["deposition_friction_deg"] is None, arrival_free
+
+
+def _points(scene_path, cell: list[str], runs: list[tuple[list[str], float]]) -> list[dict]:
+    """Run (or reuse) the calibration cell at each (arrival overrides, mu_dep), two at a time on a 2-core
+    machine (each is one rank), and return the points in the order asked."""
+    def one(run):
+        sets, deg = run
+        out = calibration_dir(scene_path, cell + sets) / f"dep{deg:g}"
+        m = run_or_reuse(scene_path, cell + sets + [f"material.deposition_friction_deg={deg:g}"], out)
+        scene = load_scene(scene_path, cell + sets)
+        return {"deposition_friction_deg": deg, "arrival": arrival.describe(scene), "arrival_set": sets,
+                "gap": scene["insertion"]["gap"], "porosity": m.get("porosity_bulk"),
+                "uncertainty": m.get("porosity_bulk_uncertainty"), "wall_s": m.get("wall_s"),
+                "stable": bool(m.get("stable")), "failed": m.get("failed") or m.get("porosity_bulk_note"),
+                "run_dir": str(out.relative_to(REPO)) if out.is_relative_to(REPO) else str(out)}
+    with ThreadPoolExecutor(max_workers=max(1, min(len(runs), os.cpu_count() or 1))) as pool:
+        return list(pool.map(one, runs))
+
+
+def _usable(points: list[dict], source: str) -> None:
+    bad = [p for p in points if p["porosity"] is None or not p["stable"]]
+    if bad:
+        raise SievepackError(f"{source}: the calibration run at mu_dep {bad[0]['deposition_friction_deg']:g} deg "
+                             f"({bad[0]['arrival']}) gave no bulk porosity ({bad[0]['failed'] or 'not stable'}; "
+                             f"{bad[0]['run_dir']})")
+
+
+def interpolate(points: list[dict], porosity: float, control: str) -> float | None:
+    """The value of ``control`` (a point's key: deposition_friction_deg or gap) that gives the porosity,
+    linear between the calibration points; None when the porosity lies outside them. Sorted by porosity,
+    so a control that loosens (friction) or densifies (gap) is read alike, and a noisy point stays usable."""
+    por = np.array([p["porosity"] for p in points])
+    if not por.min() <= porosity <= por.max():
+        return None
+    order = np.argsort(por)
+    return float(np.interp(porosity, por[order], np.array([p[control] for p in points], float)[order]))
+
+
+def reach(points: list[dict]) -> tuple[float, float]:
+    por = [p["porosity"] for p in points]
+    return float(min(por)), float(max(por))
 
 
 def choose(points: list[dict], porosity: float, source: str) -> tuple[float, tuple[float, float]]:
-    """mu_dep for the target porosity by interpolation between the calibration points, and the reachable range.
+    """mu_dep for the target porosity on one arrival's friction line, and the line's reachable range.
 
     Refuses (SievepackError, exit 2) a target outside the range, or a calibration that gave no bulk value."""
-    bad = [p for p in points if p["porosity"] is None or not p["stable"]]
-    if bad:
-        raise SievepackError(f"{source}: the calibration run at mu_dep {bad[0]['deposition_friction_deg']:g} deg gave "
-                             f"no bulk porosity ({bad[0]['failed'] or 'not stable'}; {bad[0]['run_dir']})")
-    deg = np.array([p["deposition_friction_deg"] for p in points])
-    por = np.array([p["porosity"] for p in points])
-    lo, hi = float(por.min()), float(por.max())
-    if not lo <= porosity <= hi:
-        raise SievepackError(
-            f"{source}: target porosity {porosity:.4f} is outside what deposition friction reaches with this "
-            f"scene's grading and release: {lo:.4f}-{hi:.4f} (mu_dep {deg.min():g}-{deg.max():g} deg, calibration in "
-            f"{Path(points[0]['run_dir']).parent}); for a looser specimen release more gently "
-            f"(insertion.release = above_bed), for a denser one drop from higher")
-    order = np.argsort(por)  # porosity rises with friction; sorting keeps a noisy calibration usable
-    return float(np.interp(porosity, por[order], deg[order])), (lo, hi)
+    _usable(points, source)
+    mu, (lo, hi) = interpolate(points, porosity, "deposition_friction_deg"), reach(points)
+    if mu is None:
+        raise SievepackError(_refusal(source, porosity, points, "deposition friction", True))
+    return mu, (lo, hi)
+
+
+def _refusal(source: str, porosity: float, points: list[dict], what: str, arrival_fixed: bool) -> str:
+    lo, hi = reach(points)
+    degs = [p["deposition_friction_deg"] for p in points]
+    arrivals = sorted({p["arrival"] for p in points})
+    advice = ("; for a looser specimen release more gently (insertion.release = above_bed), for a denser one drop "
+              "from higher, or let the calibration choose the arrival (target.arrival = free)" if arrival_fixed else
+              "; the arrival already ranged from the hardest the impact check accepts to the gentlest")
+    return (f"{source}: target porosity {porosity:.4f} is outside what {what} reaches with this scene's grading: "
+            f"{lo:.4f}-{hi:.4f} (mu_dep {min(degs):g}-{max(degs):g} deg; {' / '.join(arrivals)}; calibration in "
+            f"{Path(points[0]['run_dir']).parent.parent}){advice}")
+
+
+def _same_arrival(scene_path, cell: list[str], sets: list[str]) -> bool:
+    return load_scene(scene_path, cell + sets)["insertion"] == load_scene(scene_path, cell)["insertion"]
+
+
+def calibrate(scene_path, overrides: list[str], scene, porosity: float) -> dict:
+    """Choose the controls for the target porosity: {deposition_friction_deg, arrival_set, reachable, points}.
+
+    With the friction free: its line (CALIBRATION_DEG) at the scene's arrival first; a target beyond that
+    line, with the arrival free, moves to the gentlest arrival (looser) or the hardest (denser) and its
+    friction line. With the friction fixed: the arrival alone, as the above-bed gap (arrival.gap_levels)."""
+    friction_free, arrival_free = controls(scene)
+    cell = overrides + cell_overrides(scene)
+    if not friction_free:
+        mu = scene["material"]["deposition_friction_deg"]
+        points = _points(scene_path, cell, [(["insertion.release=above_bed", f"insertion.gap={g:g}"], mu)
+                                            for g in arrival.gap_levels(scene_path, cell)])
+        _usable(points, scene.source)
+        gap = interpolate(points, porosity, "gap")
+        if gap is None:
+            raise SievepackError(_refusal(scene.source, porosity, points, "the arrival (above-bed gap)", False))
+        return {"deposition_friction_deg": mu, "arrival_set": ["insertion.release=above_bed", f"insertion.gap={gap:.4g}"],
+                "reachable_porosity": reach(points), "calibration": points}
+    points = _points(scene_path, cell, [([], d) for d in CALIBRATION_DEG])
+    _usable(points, scene.source)
+    line, sets = points, []
+    if interpolate(line, porosity, "deposition_friction_deg") is None and arrival_free:
+        sets = arrival.GENTLE if porosity > reach(line)[1] else arrival.hardest(scene_path, cell)
+        if not _same_arrival(scene_path, cell, sets):
+            line = _points(scene_path, cell, [(sets, d) for d in CALIBRATION_DEG])
+            _usable(line, scene.source)
+            points = points + line
+    mu = interpolate(line, porosity, "deposition_friction_deg")
+    if mu is None:
+        what = "deposition friction" + (" and the arrival" if arrival_free else "")
+        raise SievepackError(_refusal(scene.source, porosity, points, what, not arrival_free))
+    return {"deposition_friction_deg": mu, "arrival_set": list(sets), "reachable_porosity": reach(points),
+            "calibration": points}
 
 
 def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_options) -> dict:
-    """Calibrate, run the scene once at the chosen mu_dep, and judge the achieved density; metrics.json's
+    """Calibrate, run the scene once with the chosen controls, and judge the achieved density; metrics.json's
     `target` section says all of it. A missed target is ``stable`` with ``target.met`` false."""
     overrides = list(overrides or [])
     scene = load_scene(scene_path, overrides)
     aim = target_porosity(scene)
     if aim is None:
         raise SievepackError(f"{scene.source}: no [target] (porosity, void_ratio or relative_density)")
-    if scene["material"]["deposition_friction_deg"] is not None:
-        raise SievepackError(f"{scene.source}: target.{aim[0]} chooses material.deposition_friction_deg itself; "
-                             f"give one or the other")
     quantity, value, porosity = aim
+    friction_free, arrival_free = controls(scene)
+    if not (friction_free or arrival_free):
+        fixed_by = ", ".join(arrival.given_by_scene(scene)) if scene["target"]["arrival"] == "auto" else "target.arrival = scene"
+        raise SievepackError(f"{scene.source}: target.{quantity} needs a control to choose, and the scene fixes both: "
+                             f"material.deposition_friction_deg and the arrival ({fixed_by}); leave one free "
+                             f"(target.arrival = free lets the calibration change the arrival)")
     plan = deck_plan(scene)
     d_max = 2 * max(plan["sizes"]["radii"])
     if plan["bed_height_estimate"] < 5 * d_max:  # 2 d_max clear of floor and surface, and a core between
@@ -145,13 +231,14 @@ def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_opti
                              f"{plan['bed_height_estimate'] / d_max:.2g} d_max deep) is too thin for a core box; "
                              f"raise particles.count")
     t0 = time.perf_counter()
-    points = calibrate(scene_path, overrides, scene)
+    chosen = calibrate(scene_path, overrides, scene, porosity)
     spent = time.perf_counter() - t0
-    mu, reach = choose(points, porosity, scene.source)
     e_min, e_max = limits_of(scene) if quantity == "relative_density" else (None, None)
+    final = overrides + chosen["arrival_set"] + [f"material.deposition_friction_deg={chosen['deposition_friction_deg']:.4g}"]
     request = {"quantity": quantity, "value": value, "porosity": porosity, "tolerance": scene["target"]["tolerance"],
-               "e_min": e_min, "e_max": e_max, "deposition_friction_deg": mu,
-               "reachable_porosity": list(reach), "calibration": points, "calibration_s": spent,
-               "control": "deposition friction between spheres; the arrival (drop height, release) is the scene's"}
-    return run_scene(scene_path, overrides + [f"material.deposition_friction_deg={mu:.4g}"],
-                     extra={"target": request}, **run_options)
+               "e_min": e_min, "e_max": e_max, "deposition_friction_deg": chosen["deposition_friction_deg"],
+               "arrival": arrival.describe(load_scene(scene_path, final)), "arrival_set": chosen["arrival_set"],
+               "controls": [c for c, free in (("deposition friction", friction_free), ("arrival", arrival_free)) if free],
+               "reachable_porosity": list(chosen["reachable_porosity"]), "calibration": chosen["calibration"],
+               "calibration_s": spent}
+    return run_scene(scene_path, final, extra={"target": request}, **run_options)

@@ -8,7 +8,7 @@ from postproc.metrics import porosity_as, target_verdict
 from sievepack.cli import main
 from sievepack.errors import SievepackError
 from sievepack.scene import load_scene
-from sievepack.target import choose, target_porosity
+from sievepack.target import choose, controls, interpolate, target_porosity
 
 # a periodic cell of the small scene's spheres deep enough for a core box: 600 spheres, about 7 d deep
 CELL = ["box.sides=periodic", "box.width=0.16", "box.depth=0.16", "particles.count=600"]
@@ -28,6 +28,8 @@ def test_a_target_in_any_quantity_is_a_porosity():
                                      "soil), or `sievepack limits` run for it first"),
     (["target.porosity=1.2"], "target.porosity"),
     (["target.porosity=0.4"], "too thin for a core box; raise particles.count"),  # the small bed, 300 spheres
+    (["target.porosity=0.4", "material.deposition_friction_deg=20"],
+     "the scene fixes both: material.deposition_friction_deg and the arrival (insertion.drop_height); leave one free"),
 ])
 def test_a_target_that_cannot_be_is_one_line(sets, message, capsys, tmp_path, monkeypatch):
     from sievepack import cells
@@ -43,11 +45,27 @@ def test_a_target_that_cannot_be_is_one_line(sets, message, capsys, tmp_path, mo
 
 def test_the_friction_is_interpolated_and_a_target_outside_the_calibration_refused():
     points = [{"deposition_friction_deg": d, "porosity": p, "uncertainty": 0.005, "stable": True, "failed": None,
-               "run_dir": "runs/calibration/x/dep" + str(d)} for d, p in ((0, 0.36), (20, 0.40), (45, 0.41))]
+               "arrival": "fixed release from 4 m", "run_dir": "runs/calibration/x/dep" + str(d)}
+              for d, p in ((0, 0.36), (20, 0.40), (45, 0.41))]
     mu, reach = choose(points, 0.38, "s.toml")
     assert mu == pytest.approx(10) and reach == (0.36, 0.41)
     with pytest.raises(SievepackError, match=r"s.toml: target porosity 0.3000 is outside .* 0.3600-0.4100"):
         choose(points, 0.30, "s.toml")
+
+
+def test_a_control_the_scene_gives_stays_fixed():
+    assert controls(load_scene(None)) == (True, True)  # the built-in base case leaves both at their defaults
+    assert controls(load_scene(SMALL_SCENE)) == (True, False)  # it gives insertion.drop_height
+    assert controls(load_scene(SMALL_SCENE, ["target.arrival=free"])) == (True, True)
+    assert controls(load_scene(None, ["insertion.release=above_bed"])) == (True, False)
+    assert controls(load_scene(None, ["target.arrival=scene"])) == (True, False)
+    assert controls(load_scene(None, ["material.deposition_friction_deg=10"])) == (False, True)
+
+
+def test_the_arrival_is_interpolated_in_the_gap_which_densifies():
+    points = [{"gap": g, "porosity": p} for g, p in ((0.0, 0.41), (1.0, 0.39), (4.0, 0.38))]
+    assert interpolate(points, 0.40, "gap") == pytest.approx(0.5)
+    assert interpolate(points, 0.42, "gap") is None
 
 
 def test_a_target_is_met_within_the_interval_and_tolerance():
@@ -73,24 +91,64 @@ def test_the_deposition_friction_acts_and_is_restored(engine, tmp_path):
     assert "SIEVEPACK DEPOSITED" in (tmp_path / "r" / "stdout.txt").read_text()
 
 
+@pytest.fixture(scope="module")
+def calibration_home(tmp_path_factory):
+    """One runs/calibration/ for this module's targeted runs, so that they share the cells they have in common
+    (the reuse is part of what they test)."""
+    return tmp_path_factory.mktemp("home")
+
+
+def _targeted(engine, sets, out):
+    args = ["run", str(SMALL_SCENE), "--quiet", "--out", str(out)]
+    return main(args + [a for s in CELL + [f"engine.name={engine}"] + sets for a in ("--set", s)])
+
+
 @pytest.mark.solver
 @pytest.mark.parametrize("engine", ["lammps", "liggghts"])
 def test_a_targeted_run_meets_its_void_ratio_and_an_unreachable_one_is_refused_at_once(engine, tmp_path, capsys,
-                                                                                       monkeypatch):
+                                                                                       monkeypatch, calibration_home):
     from sievepack import target as T
 
-    monkeypatch.setattr(T, "REPO", tmp_path)  # the calibration kept beside this test's runs
-    args = ["run", str(SMALL_SCENE), "--quiet"] + [a for s in CELL + [f"engine.name={engine}"] for a in ("--set", s)]
-    assert main(args + ["--set", "target.void_ratio=0.64", "--out", str(tmp_path / "t")]) == 0
+    monkeypatch.setattr(T, "REPO", calibration_home)
+    assert _targeted(engine, ["target.void_ratio=0.64"], tmp_path / "t") == 0
     t = json.loads((tmp_path / "t" / "metrics.json").read_text())["target"]
     assert t["met"] and abs(t["achieved_porosity"] - 0.64 / 1.64) <= t["uncertainty"] + t["tolerance"]
     assert len(t["calibration"]) == 3 and 0 < t["deposition_friction_deg"] < 45
+    assert t["controls"] == ["deposition friction"] and t["arrival"] == "fixed release from 0.3 m"
     assert "## Target density" in (tmp_path / "t" / "report.md").read_text()
     capsys.readouterr()
     # the same cell again: its calibration is reused, so the refusal runs no solver at all
-    kept = {p: p.stat().st_mtime_ns for p in (tmp_path / "runs" / "calibration").rglob("metrics.json")}
-    assert main(args + ["--set", "target.porosity=0.2", "--out", str(tmp_path / "u")]) == 2
-    assert {p: p.stat().st_mtime_ns for p in (tmp_path / "runs" / "calibration").rglob("metrics.json")} == kept
+    kept = {p: p.stat().st_mtime_ns for p in (calibration_home / "runs" / "calibration").rglob("metrics.json")}
+    assert _targeted(engine, ["target.porosity=0.2"], tmp_path / "u") == 2
+    assert {p: p.stat().st_mtime_ns for p in (calibration_home / "runs" / "calibration").rglob("metrics.json")} == kept
     err = capsys.readouterr().err
-    assert "target porosity 0.2000 is outside" in err and len(err.strip().splitlines()) == 1
-    assert not (tmp_path / "u").exists()
+    assert "target porosity 0.2000 is outside" in err and "target.arrival = free" in err
+    assert len(err.strip().splitlines()) == 1 and not (tmp_path / "u").exists()
+
+
+@pytest.mark.solver
+def test_a_target_looser_than_friction_gives_moves_to_a_gentler_arrival(tmp_path, monkeypatch, calibration_home):
+    # from the scene's 0.3 m drop, mu_dep 45 deg reaches 0.413; released on the bed, 0.421 (measured)
+    from sievepack import target as T
+
+    monkeypatch.setattr(T, "REPO", calibration_home)
+    assert _targeted("lammps", ["target.arrival=free", "target.porosity=0.418"], tmp_path / "t") == 0
+    t = json.loads((tmp_path / "t" / "metrics.json").read_text())["target"]
+    assert t["met"] and t["controls"] == ["deposition friction", "arrival"]
+    assert t["arrival"] == "released on the bed's top, gap 0 m" and len(t["calibration"]) == 6
+    scene_line, gentle = t["calibration"][:3], t["calibration"][3:]
+    assert max(p["porosity"] for p in scene_line) < 0.418 <= max(p["porosity"] for p in gentle)
+    assert load_scene(tmp_path / "t" / "scene.resolved.toml")["insertion"]["release"] == "above_bed"
+
+
+@pytest.mark.solver
+def test_with_the_friction_fixed_the_arrival_alone_reaches_the_target(tmp_path, monkeypatch, calibration_home):
+    from sievepack import target as T
+
+    monkeypatch.setattr(T, "REPO", calibration_home)
+    sets = ["target.arrival=free", "material.deposition_friction_deg=20", "target.porosity=0.40"]
+    assert _targeted("lammps", sets, tmp_path / "t") == 0
+    t = json.loads((tmp_path / "t" / "metrics.json").read_text())["target"]
+    assert t["met"] and t["controls"] == ["arrival"] and t["deposition_friction_deg"] == 20
+    gaps = [p["gap"] for p in t["calibration"]]
+    assert gaps[0] == 0 and gaps == sorted(gaps) and 0 < float(t["arrival_set"][1].split("=")[1]) < gaps[-1]
