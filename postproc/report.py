@@ -251,6 +251,10 @@ def _target_section(metrics: dict) -> list[str]:
                   "friction restored after", "deg"),
              _row("arrival", "target.arrival", t.get("arrival", "the scene's"),
                   "how the batches arrive on the bed (docs/scenes.md, A specimen at the density you ask for)"),
+             _row("the cell's porosity at these controls", "target.cell_porosity", t.get("cell_porosity"),
+                  "interpolated on the calibration line; the full scene differs from its small cell by an offset"),
+             _row("full run", "target.attempt", t.get("attempt", 1),
+                  "of target.attempts; after a miss the offset corrects the controls and the scene runs again"),
              _row("reachable porosity", "target.reachable_porosity",
                   " - ".join(fmt(x) for x in t["reachable_porosity"]),
                   "what the calibration cells reached over the controls they tried"),
@@ -260,6 +264,12 @@ def _target_section(metrics: dict) -> list[str]:
              "|---|---|---|---|---|---|"]
     lines += [f"| {p.get('arrival', 'as the scene')} | {p['deposition_friction_deg']:g} | {fmt(p['porosity'])} | "
               f"{fmt(p['uncertainty'])} | {fmt(p['wall_s'])} | {p['run_dir']} |" for p in t["calibration"]]
+    if t.get("earlier_attempts"):
+        lines += ["", "| earlier full run (kept) | mu_dep (deg) | arrival overrides | cell porosity | achieved | 95 % half-width | wall (s) |",
+                  "|---|---|---|---|---|---|---|"]
+        lines += [f"| {a['run_dir']} | {fmt(a['deposition_friction_deg'])} | {' '.join(a['arrival_set']) or 'the scene'} | "
+                  f"{fmt(a['cell_porosity'])} | {fmt(a['achieved_porosity'])} | {fmt(a['uncertainty'])} | {fmt(a['wall_s'])} |"
+                  for a in t["earlier_attempts"]]
     if t.get("problem"):
         lines += ["", f"**{t['problem']}**"]
     return lines

@@ -109,7 +109,7 @@ def _cmd_run(args) -> int:
         t = result["target"]
         print(json.dumps({"target": {k: t[k] for k in ("quantity", "value", "porosity", "achieved_porosity",
                                                         "uncertainty", "met", "deposition_friction_deg",
-                                                        "arrival", "reachable_porosity", "calibration_s")}}, indent=2))
+                                                        "arrival", "attempt", "reachable_porosity", "calibration_s")}}, indent=2))
     if not result["stable"]:
         print(f"sievepack: error: {result['run_dir']}: {result['problem']} (specimen and metrics.json kept)",
               file=sys.stderr)

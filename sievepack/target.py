@@ -184,14 +184,13 @@ def calibrate(scene_path, overrides: list[str], scene, porosity: float) -> dict:
     cell = overrides + cell_overrides(scene)
     if not friction_free:
         mu = scene["material"]["deposition_friction_deg"]
-        points = _points(scene_path, cell, [(["insertion.release=above_bed", f"insertion.gap={g:g}"], mu)
-                                            for g in arrival.gap_levels(scene_path, cell)])
+        points = _points(scene_path, cell, [(_gap_set(g), mu) for g in arrival.gap_levels(scene_path, cell)])
         _usable(points, scene.source)
         gap = interpolate(points, porosity, "gap")
         if gap is None:
             raise SievepackError(_refusal(scene.source, porosity, points, "the arrival (above-bed gap)", False))
-        return {"deposition_friction_deg": mu, "arrival_set": ["insertion.release=above_bed", f"insertion.gap={gap:.4g}"],
-                "reachable_porosity": reach(points), "calibration": points}
+        return {"deposition_friction_deg": mu, "arrival_set": _gap_set(gap), "control": "gap", "value": gap,
+                "line": points, "reachable_porosity": reach(points), "calibration": points}
     points = _points(scene_path, cell, [([], d) for d in CALIBRATION_DEG])
     _usable(points, scene.source)
     line, sets = points, []
@@ -205,8 +204,27 @@ def calibrate(scene_path, overrides: list[str], scene, porosity: float) -> dict:
     if mu is None:
         what = "deposition friction" + (" and the arrival" if arrival_free else "")
         raise SievepackError(_refusal(scene.source, porosity, points, what, not arrival_free))
-    return {"deposition_friction_deg": mu, "arrival_set": list(sets), "reachable_porosity": reach(points),
-            "calibration": points}
+    return {"deposition_friction_deg": mu, "arrival_set": list(sets), "control": "deposition_friction_deg", "value": mu,
+            "line": line, "reachable_porosity": reach(points), "calibration": points}
+
+
+def _gap_set(gap: float) -> list[str]:
+    return ["insertion.release=above_bed", f"insertion.gap={gap:.4g}"]
+
+
+def cell_porosity(line: list[dict], control: str, value: float) -> float:
+    """What the calibration cell gives at this value of the control, linear between its points."""
+    order = np.argsort([p[control] for p in line])
+    return float(np.interp(value, np.array([p[control] for p in line], float)[order],
+                           np.array([p["porosity"] for p in line])[order]))
+
+
+def corrected_aim(line: list[dict], control: str, aim_cell: float, achieved: float, predicted: float):
+    """The next aim on the calibration line after a full run that missed, and the control's value for it (None
+    beyond the line). The full scene and the small cell differ (depth, walls, the bed's layering near its
+    floor), so the cell's porosity at a control is off by an offset, measured by the run that missed."""
+    aim_cell -= achieved - predicted
+    return aim_cell, interpolate(line, aim_cell, control)
 
 
 def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_options) -> dict:
@@ -230,15 +248,41 @@ def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_opti
         raise SievepackError(f"{scene.source}: a target is a bulk (core-box) density, and this bed (about "
                              f"{plan['bed_height_estimate'] / d_max:.2g} d_max deep) is too thin for a core box; "
                              f"raise particles.count")
+    run_dir = Path(run_options.pop("out", None) or REPO / "runs" / scene.name)
+    if run_dir.exists() and not run_options.get("force"):  # before the calibration, not after it
+        raise SievepackError(f"{run_dir}: a run directory exists already; choose --out or pass --force "
+                             f"(the old one is then renamed, not deleted)")
     t0 = time.perf_counter()
     chosen = calibrate(scene_path, overrides, scene, porosity)
     spent = time.perf_counter() - t0
     e_min, e_max = limits_of(scene) if quantity == "relative_density" else (None, None)
-    final = overrides + chosen["arrival_set"] + [f"material.deposition_friction_deg={chosen['deposition_friction_deg']:.4g}"]
-    request = {"quantity": quantity, "value": value, "porosity": porosity, "tolerance": scene["target"]["tolerance"],
-               "e_min": e_min, "e_max": e_max, "deposition_friction_deg": chosen["deposition_friction_deg"],
-               "arrival": arrival.describe(load_scene(scene_path, final)), "arrival_set": chosen["arrival_set"],
-               "controls": [c for c, free in (("deposition friction", friction_free), ("arrival", arrival_free)) if free],
-               "reachable_porosity": list(chosen["reachable_porosity"]), "calibration": chosen["calibration"],
-               "calibration_s": spent}
-    return run_scene(scene_path, final, extra={"target": request}, **run_options)
+    attempts, aim_cell = [], porosity
+    for k in range(1, scene["target"]["attempts"] + 1):
+        final = overrides + chosen["arrival_set"] + [f"material.deposition_friction_deg={chosen['deposition_friction_deg']:.4g}"]
+        request = {"quantity": quantity, "value": value, "porosity": porosity, "tolerance": scene["target"]["tolerance"],
+                   "e_min": e_min, "e_max": e_max, "deposition_friction_deg": chosen["deposition_friction_deg"],
+                   "arrival": arrival.describe(load_scene(scene_path, final)), "arrival_set": chosen["arrival_set"],
+                   "controls": [c for c, free in (("deposition friction", friction_free), ("arrival", arrival_free)) if free],
+                   "reachable_porosity": list(chosen["reachable_porosity"]), "calibration": chosen["calibration"],
+                   "calibration_s": spent, "cell_porosity": cell_porosity(chosen["line"], chosen["control"], chosen["value"]),
+                   "attempt": k, "earlier_attempts": list(attempts)}
+        result = run_scene(scene_path, final, out=run_dir, extra={"target": request}, **run_options)
+        t = result["target"]
+        if t["met"] or not result["stable"] or t["achieved_porosity"] is None or k == scene["target"]["attempts"]:
+            return result
+        aim_cell, corrected = corrected_aim(chosen["line"], chosen["control"], aim_cell, t["achieved_porosity"],
+                                            request["cell_porosity"])
+        if corrected is None:
+            return result  # the corrected aim lies beyond the calibrated line: the miss stands, and says so
+        kept = run_dir.with_name(f"{run_dir.name}.attempt-{k}")
+        run_dir.rename(kept)
+        attempts.append({"run_dir": str(kept), "deposition_friction_deg": chosen["deposition_friction_deg"],
+                         "arrival_set": chosen["arrival_set"], "cell_porosity": request["cell_porosity"],
+                         "achieved_porosity": t["achieved_porosity"], "uncertainty": t["uncertainty"],
+                         "wall_s": result.get("wall_s")})
+        chosen = {**chosen, "value": corrected}
+        if chosen["control"] == "gap":
+            chosen["arrival_set"] = _gap_set(corrected)
+        else:
+            chosen["deposition_friction_deg"] = corrected
+    return result

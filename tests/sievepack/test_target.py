@@ -8,7 +8,7 @@ from postproc.metrics import porosity_as, target_verdict
 from sievepack.cli import main
 from sievepack.errors import SievepackError
 from sievepack.scene import load_scene
-from sievepack.target import choose, controls, interpolate, target_porosity
+from sievepack.target import cell_porosity, choose, controls, corrected_aim, interpolate, target_porosity
 
 # a periodic cell of the small scene's spheres deep enough for a core box: 600 spheres, about 7 d deep
 CELL = ["box.sides=periodic", "box.width=0.16", "box.depth=0.16", "particles.count=600"]
@@ -66,6 +66,17 @@ def test_the_arrival_is_interpolated_in_the_gap_which_densifies():
     points = [{"gap": g, "porosity": p} for g, p in ((0.0, 0.41), (1.0, 0.39), (4.0, 0.38))]
     assert interpolate(points, 0.40, "gap") == pytest.approx(0.5)
     assert interpolate(points, 0.42, "gap") is None
+
+
+def test_a_miss_corrects_the_aim_by_the_offset_between_the_scene_and_its_cell():
+    # measured on the base case: the cell reads 0.3585 at mu_dep 20 deg, the full scene about 0.008 looser
+    line = [{"deposition_friction_deg": d, "porosity": p} for d, p in ((0, 0.343), (20, 0.3585), (45, 0.369))]
+    mu = interpolate(line, 0.36, "deposition_friction_deg")
+    predicted = cell_porosity(line, "deposition_friction_deg", mu)
+    assert predicted == pytest.approx(0.36)
+    aim, mu2 = corrected_aim(line, "deposition_friction_deg", 0.36, 0.368, predicted)
+    assert aim == pytest.approx(0.352) and mu2 < mu and cell_porosity(line, "deposition_friction_deg", mu2) == pytest.approx(0.352)
+    assert corrected_aim(line, "deposition_friction_deg", 0.345, 0.36, 0.345)[1] is None  # beyond the line
 
 
 def test_a_target_is_met_within_the_interval_and_tolerance():
