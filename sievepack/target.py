@@ -154,17 +154,18 @@ def choose(points: list[dict], porosity: float, source: str) -> tuple[float, tup
     _usable(points, source)
     mu, (lo, hi) = interpolate(points, porosity, "deposition_friction_deg"), reach(points)
     if mu is None:
-        raise SievepackError(_refusal(source, porosity, points, "deposition friction", True))
+        raise SievepackError(_refusal(source, porosity, points, "deposition friction", FREE_THE_ARRIVAL))
     return mu, (lo, hi)
 
 
-def _refusal(source: str, porosity: float, points: list[dict], what: str, arrival_fixed: bool) -> str:
+FREE_THE_ARRIVAL = ("; for a looser specimen release more gently (insertion.release = above_bed), for a denser one "
+                    "drop from higher, or let the calibration choose the arrival (target.arrival = free)")
+
+
+def _refusal(source: str, porosity: float, points: list[dict], what: str, advice: str) -> str:
     lo, hi = reach(points)
     degs = [p["deposition_friction_deg"] for p in points]
     arrivals = sorted({p["arrival"] for p in points})
-    advice = ("; for a looser specimen release more gently (insertion.release = above_bed), for a denser one drop "
-              "from higher, or let the calibration choose the arrival (target.arrival = free)" if arrival_fixed else
-              "; the arrival already ranged from the hardest the impact check accepts to the gentlest")
     return (f"{source}: target porosity {porosity:.4f} is outside what {what} reaches with this scene's grading: "
             f"{lo:.4f}-{hi:.4f} (mu_dep {min(degs):g}-{max(degs):g} deg; {' / '.join(arrivals)}; calibration in "
             f"{Path(points[0]['run_dir']).parent.parent}){advice}")
@@ -175,7 +176,9 @@ def _same_arrival(scene_path, cell: list[str], sets: list[str]) -> bool:
 
 
 def calibrate(scene_path, overrides: list[str], scene, porosity: float) -> dict:
-    """Choose the controls for the target porosity: {deposition_friction_deg, arrival_set, reachable, points}.
+    """Choose the controls for the target porosity: deposition_friction_deg and arrival_set (the overrides of
+    the arrival chosen), the control interpolated and its value on its calibration line, the reachable
+    range and every calibration point.
 
     With the friction free: its line (CALIBRATION_DEG) at the scene's arrival first; a target beyond that
     line, with the arrival free, moves to the gentlest arrival (looser) or the hardest (denser) and its
@@ -188,7 +191,8 @@ def calibrate(scene_path, overrides: list[str], scene, porosity: float) -> dict:
         _usable(points, scene.source)
         gap = interpolate(points, porosity, "gap")
         if gap is None:
-            raise SievepackError(_refusal(scene.source, porosity, points, "the arrival (above-bed gap)", False))
+            raise SievepackError(_refusal(scene.source, porosity, points, "the arrival (above-bed gap)",
+                                         "; with material.deposition_friction_deg left out, the friction is chosen too"))
         return {"deposition_friction_deg": mu, "arrival_set": _gap_set(gap), "control": "gap", "value": gap,
                 "line": points, "reachable_porosity": reach(points), "calibration": points}
     points = _points(scene_path, cell, [([], d) for d in CALIBRATION_DEG])
@@ -201,9 +205,16 @@ def calibrate(scene_path, overrides: list[str], scene, porosity: float) -> dict:
             _usable(line, scene.source)
             points = points + line
     mu = interpolate(line, porosity, "deposition_friction_deg")
+    if mu is None and line is not points and reach(points)[0] <= porosity <= reach(points)[1]:
+        raise SievepackError(f"{scene.source}: target porosity {porosity:.4f} falls between two arrivals' friction "
+                             f"lines ({points[0]['arrival']}: {reach(points[:3])[0]:.4f}-{reach(points[:3])[1]:.4f}; "
+                             f"{line[0]['arrival']}: {reach(line)[0]:.4f}-{reach(line)[1]:.4f}); set an arrival "
+                             f"between them in the scene (insertion.release = above_bed with a gap, or a lower "
+                             f"drop_height) and run again")
     if mu is None:
         what = "deposition friction" + (" and the arrival" if arrival_free else "")
-        raise SievepackError(_refusal(scene.source, porosity, points, what, not arrival_free))
+        advice = "; no arrival the impact check accepts reaches it with mu_dep 0-45 deg" if arrival_free else FREE_THE_ARRIVAL
+        raise SievepackError(_refusal(scene.source, porosity, points, what, advice))
     return {"deposition_friction_deg": mu, "arrival_set": list(sets), "control": "deposition_friction_deg", "value": mu,
             "line": line, "reachable_porosity": reach(points), "calibration": points}
 
