@@ -17,11 +17,14 @@ and gives its D_r against them when the scene has no material.e_min and e_max of
 from __future__ import annotations
 
 import json
+import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 from sievepack import arrival
 from sievepack.cells import limits_file
 from sievepack.errors import SievepackError
+from sievepack.plan import THROUGHPUT_GUESS, deck_plan, plan_cost
 from sievepack.scene import REPO, load_scene
 from sievepack.study import run_or_reuse
 from sievepack.target import cell_overrides
@@ -42,9 +45,19 @@ def measure(scene_path=None, overrides: list[str] | None = None) -> dict:
     dense_arrival = (f"{arrival.describe(load_scene(scene_path, cell + dense))}, the hardest the impact check "
                      f"accepts (up to {arrival.DROP_MAX_M:g} m)")
     result = {"source": scene.source, "cell": cell_overrides(scene), "runs": {}}
-    for name, sets in settings.items():
+    guess = max(plan_cost(deck_plan(load_scene(scene_path, sets))) for sets in settings.values()) / THROUGHPUT_GUESS
+    print(f"sievepack: {scene.source}: two cells of {load_scene(scene_path, cell)['particles']['count']} spheres, "
+          f"side by side, one rank each: about {guess / 60:.0f} min unless kept from before ({out.parent})",
+          file=sys.stderr)
+
+    def one(item):
+        name, sets = item
         t0 = time.perf_counter()
-        m = run_or_reuse(scene_path, sets, out.parent / name)
+        return name, run_or_reuse(scene_path, sets, out.parent / name), time.perf_counter() - t0
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        done = list(pool.map(one, settings.items()))
+    for name, m, spent in done:
         n, dn = m.get("porosity_bulk"), m.get("porosity_bulk_uncertainty")
         if n is None:
             raise SievepackError(f"{scene.source}: the {name} cell gave no bulk porosity "
@@ -55,7 +68,7 @@ def measure(scene_path=None, overrides: list[str] | None = None) -> dict:
             "solid_fraction_core": (m.get("order") or {}).get("solid_fraction_core"),
             "deposition_friction_deg": DENSE_FRICTION_DEG if name == "dense" else LOOSE_FRICTION_DEG,
             "arrival": dense_arrival if name == "dense" else "released on the bed, no gap",
-            "wall_s": m.get("wall_s"), "this_call_s": time.perf_counter() - t0, "n": m.get("n_particles"),
+            "wall_s": m.get("wall_s"), "this_call_s": spent, "n": m.get("n_particles"),
             "run_dir": str((out.parent / name).relative_to(REPO)) if out.is_relative_to(REPO) else str(out.parent / name)}
     result["e_min"], result["e_max"] = result["runs"]["dense"]["void_ratio"], result["runs"]["loose"]["void_ratio"]
     result["note"] = ("the density limits of this DEM method (deposition friction and arrival, on a small periodic "

@@ -36,6 +36,7 @@ from sievepack.errors import SievepackError
 from sievepack.plan import deck_plan
 from sievepack.runner import run_scene
 from sievepack.scene import REPO, load_scene
+from sievepack.sizes import size_classes
 from sievepack.study import run_or_reuse
 
 CALIBRATION_DEG = (0.0, 20.0, 45.0)  # mu_dep of the calibration runs, degrees
@@ -73,10 +74,11 @@ def limits_of(scene) -> tuple[float, float]:
 
 
 def cell_overrides(scene) -> list[str]:
-    """The calibration cell: the scene's grading, material and protocol in a small periodic cell."""
-    plan = deck_plan(scene)
-    r = np.array(plan["sizes"]["radii"])
-    f = np.array(plan["sizes"]["number_fractions"])
+    """The calibration cell: the scene's grading, material and protocol in a small periodic cell. Only the
+    sizes set it, so a scene whose own arrival the impact check refuses still has one (`sievepack limits`
+    chooses its arrivals itself)."""
+    sizes = size_classes(scene)
+    r, f = sizes.radii, sizes.number_fractions
     d_mean, d_max = float(2 * np.dot(r, f)), float(2 * r.max())
     width = max(CELL_MIN_DMEAN * d_mean, CELL_MIN_DMAX * d_max)
     mean_volume = float(np.dot(f, 4 / 3 * math.pi * r ** 3))
