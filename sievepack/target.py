@@ -281,13 +281,15 @@ def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_opti
                    "attempt": k, "earlier_attempts": list(attempts)}
         result = run_scene(scene_path, final, out=run_dir, extra={"target": request}, **run_options)
         t = result["target"]
-        if t["met"] or not result["stable"] or t["achieved_porosity"] is None or k == scene["target"]["attempts"]:
+        if t.get("met") or not result["stable"] or t.get("achieved_porosity") is None or k == scene["target"]["attempts"]:
             return result
         aim_cell, corrected = corrected_aim(chosen["line"], chosen["control"], aim_cell, t["achieved_porosity"],
                                             request["cell_porosity"])
         if corrected is None:
-            return result  # the corrected aim lies beyond the calibrated line: the miss stands, and says so
-        kept = run_dir.with_name(f"{run_dir.name}.attempt-{k}")
+            return result  # the corrected aim lies beyond the calibrated line: the miss stands (exit 3)
+        kept, n = run_dir.with_name(f"{run_dir.name}.attempt-{k}"), 1
+        while kept.exists():  # an earlier targeted run into the same directory kept its attempts too
+            kept, n = run_dir.with_name(f"{run_dir.name}.attempt-{k}-{n}"), n + 1
         run_dir.rename(kept)
         attempts.append({"run_dir": str(kept), "deposition_friction_deg": chosen["deposition_friction_deg"],
                          "arrival_set": chosen["arrival_set"], "cell_porosity": request["cell_porosity"],
