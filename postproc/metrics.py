@@ -464,12 +464,15 @@ def porosity_as(quantity: str, porosity: float, e_min: float | None = None, e_ma
 
 def target_verdict(target: dict, porosity: float | None, uncertainty: float | None) -> dict:
     """A `[target]` request (quantity, value, porosity, tolerance, e_min, e_max) judged against the
-    specimen's bulk porosity: met when |n - n_target| <= its 95 % half-width + the tolerance."""
+    specimen's bulk porosity: met when |n - n_target| <= its 95 % half-width + the tolerance, on target
+    when within the tolerance alone."""
     out = dict(target)
     out["achieved_porosity"], out["uncertainty"] = porosity, uncertainty
     out["achieved"] = None if porosity is None else porosity_as(target["quantity"], porosity, target.get("e_min"),
                                                                  target.get("e_max"))
     out["met"] = porosity is not None and abs(porosity - target["porosity"]) <= (uncertainty or 0.0) + target["tolerance"]
+    # within the tolerance itself: what a further attempt aims at, where a wide interval alone lets a value pass
+    out["on_target"] = porosity is not None and abs(porosity - target["porosity"]) <= target["tolerance"]
     out.pop("problem", None)
     if not out["met"]:
         got = "no bulk porosity" if porosity is None else f"porosity {porosity:.4f}"

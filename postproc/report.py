@@ -244,6 +244,8 @@ def _target_section(metrics: dict) -> list[str]:
              _row("95 % half-width", "target.uncertainty", t.get("uncertainty"), "the bulk porosity's interval"),
              _row("tolerance", "target.tolerance", t["tolerance"], "allowed beyond the interval, in porosity"),
              _row("met", "target.met", t.get("met"), "abs(achieved - asked) <= half-width + tolerance (else exit 3)"),
+             _row("on target", "target.on_target", t.get("on_target"), "abs(achieved - asked) <= tolerance: what a "
+                  "further attempt aims at (a wide half-width alone can make a run met)"),
              _row("controls chosen by the calibration", "target.controls", ", ".join(t.get("controls") or ["-"]),
                   "the others are the scene's (target.arrival, material.deposition_friction_deg)"),
              _row("deposition friction", "target.deposition_friction_deg", t["deposition_friction_deg"],

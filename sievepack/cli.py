@@ -108,7 +108,7 @@ def _cmd_run(args) -> int:
     if "target" in result:
         t = result["target"]
         print(json.dumps({"target": {k: t[k] for k in ("quantity", "value", "porosity", "achieved_porosity",
-                                                        "uncertainty", "met", "deposition_friction_deg",
+                                                        "uncertainty", "met", "on_target", "deposition_friction_deg",
                                                         "arrival", "attempt", "reachable_porosity", "calibration_s")}}, indent=2))
     if not result["stable"]:
         print(f"sievepack: error: {result['run_dir']}: {result['problem']} (specimen and metrics.json kept)",

@@ -281,7 +281,10 @@ def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_opti
                    "attempt": k, "earlier_attempts": list(attempts)}
         result = run_scene(scene_path, final, out=run_dir, extra={"target": request}, **run_options)
         t = result["target"]
-        if t.get("met") or not result["stable"] or t.get("achieved_porosity") is None or k == scene["target"]["attempts"]:
+        # a further attempt aims within the tolerance itself: the interval of a coarse grading's core box can be
+        # wide enough (0.015 on Table 2) to call a specimen met that is 0.015 off
+        if t.get("on_target") or not result["stable"] or t.get("achieved_porosity") is None \
+                or k == scene["target"]["attempts"]:
             return result
         aim_cell, corrected = corrected_aim(chosen["line"], chosen["control"], aim_cell, t["achieved_porosity"],
                                             request["cell_porosity"])

@@ -81,7 +81,8 @@ def test_a_miss_corrects_the_aim_by_the_offset_between_the_scene_and_its_cell():
 
 def test_a_target_is_met_within_the_interval_and_tolerance():
     ask = {"quantity": "void_ratio", "value": 0.6, "porosity": 0.375, "tolerance": 0.005}
-    assert target_verdict(ask, 0.381, 0.002)["met"]
+    assert target_verdict(ask, 0.381, 0.002)["met"] and not target_verdict(ask, 0.381, 0.002)["on_target"]
+    assert target_verdict(ask, 0.378, 0.002)["on_target"]
     missed = target_verdict(ask, 0.385, 0.002)
     assert not missed["met"] and "target missed" in missed["problem"] and missed["achieved"] == pytest.approx(0.385 / 0.615)
 
