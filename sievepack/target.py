@@ -184,7 +184,7 @@ def calibrate(scene_path, overrides: list[str], scene, porosity: float) -> dict:
 
     With the friction free: its line (CALIBRATION_DEG) at the scene's arrival first; a target beyond that
     line, with the arrival free, moves to the gentlest arrival (looser) or the hardest (denser) and its
-    friction line. With the friction fixed: the arrival alone, as the above-bed gap (arrival.gap_levels)."""
+    friction line, run from the target's side and only as far as it needs. With the friction fixed: the arrival alone, as the above-bed gap (arrival.gap_levels)."""
     friction_free, arrival_free = controls(scene)
     cell = overrides + cell_overrides(scene)
     if not friction_free:
@@ -203,8 +203,15 @@ def calibrate(scene_path, overrides: list[str], scene, porosity: float) -> dict:
     if interpolate(line, porosity, "deposition_friction_deg") is None and arrival_free:
         sets = arrival.GENTLE if porosity > reach(line)[1] else arrival.hardest(scene_path, cell)
         if not _same_arrival(scene_path, cell, sets):
-            line = _points(scene_path, cell, [(sets, d) for d in CALIBRATION_DEG])
+            # the two frictions on the target's side first (the most friction for a looser target, the least for
+            # a denser), the third only when those two do not bracket it
+            degs = sorted(CALIBRATION_DEG, reverse=porosity > reach(line)[1])
+            line = _points(scene_path, cell, [(sets, d) for d in degs[:2]])
             _usable(line, scene.source)
+            if interpolate(line, porosity, "deposition_friction_deg") is None:
+                line += _points(scene_path, cell, [(sets, d) for d in degs[2:]])
+                _usable(line, scene.source)
+            line.sort(key=lambda p: p["deposition_friction_deg"])
             points = points + line
     mu = interpolate(line, porosity, "deposition_friction_deg")
     if mu is None and line is not points and reach(points)[0] <= porosity <= reach(points)[1]:

@@ -147,9 +147,11 @@ def test_a_target_looser_than_friction_gives_moves_to_a_gentler_arrival(tmp_path
     assert _targeted("lammps", ["target.arrival=free", "target.porosity=0.418"], tmp_path / "t") == 0
     t = json.loads((tmp_path / "t" / "metrics.json").read_text())["target"]
     assert t["met"] and t["controls"] == ["deposition friction", "arrival"]
-    assert t["arrival"] == "released on the bed's top, gap 0 m" and len(t["calibration"]) == 6
+    assert t["arrival"] == "released on the bed's top, gap 0 m" and len(t["calibration"]) >= 5
     scene_line, gentle = t["calibration"][:3], t["calibration"][3:]
     assert max(p["porosity"] for p in scene_line) < 0.418 <= max(p["porosity"] for p in gentle)
+    # the gentle line starts from its most friction (the looser side) and stops once it brackets the target
+    assert [p["deposition_friction_deg"] for p in gentle][-2:] == [20, 45]
     assert load_scene(tmp_path / "t" / "scene.resolved.toml")["insertion"]["release"] == "above_bed"
 
 
