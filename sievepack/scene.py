@@ -134,9 +134,10 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
                              "instead: at this relative density D_r, percent, from material.e_min and e_max"),
         "tolerance": (0.005, "float", _pos, "in porosity: the achieved value must lie within its 95 % interval "
                                             "plus this of the target, or the run exits 3"),
-        "attempts": (2, "int", _within(1, 5),
-                     "full runs at most: when one misses, the offset between it and the calibration cell corrects "
-                     "the control and the scene runs again (the miss kept beside it as NAME.attempt-K)"),
+        "attempts": (3, "int", _within(1, 6),
+                     "full runs at most: when one is off by more than the tolerance, the scene runs again, the "
+                     "control corrected by the offset between the run and its calibration cell, then along the "
+                     "line through the last two runs (each miss kept beside it as NAME.attempt-K)"),
         "arrival": ("auto", "choice:auto|free|scene", None,
                     "may the calibration change how batches arrive (the release, drop height, gap) as well as the "
                     "deposition friction? free: yes, within the impact check; scene: no, the scene's arrival stays; "

@@ -247,6 +247,16 @@ def corrected_aim(line: list[dict], control: str, aim_cell: float, achieved: flo
     return aim_cell, interpolate(line, aim_cell, control)
 
 
+def secant(x0: float, n0: float, x1: float, n1: float, porosity: float, line: list[dict], control: str):
+    """The control's value for the target porosity on the line through two full runs (x0, n0) and (x1, n1),
+    kept within the calibrated range of the control; None when the two runs read the same porosity."""
+    if n1 == n0:
+        return None
+    x = x1 + (porosity - n1) * (x1 - x0) / (n1 - n0)
+    values = [p[control] for p in line]
+    return float(min(max(x, min(values)), max(values)))
+
+
 def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_options) -> dict:
     """Calibrate, run the scene once with the chosen controls, and judge the achieved density; metrics.json's
     `target` section says all of it. A missed target is ``stable`` with ``target.met`` false."""
@@ -295,6 +305,9 @@ def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_opti
             return result
         aim_cell, corrected = corrected_aim(chosen["line"], chosen["control"], aim_cell, t["achieved_porosity"],
                                             request["cell_porosity"])
+        if attempts:  # two full runs now: the full scene's own slope, between them, replaces the cell's
+            corrected = secant(attempts[-1][chosen["control"]], attempts[-1]["achieved_porosity"], chosen["value"],
+                               t["achieved_porosity"], porosity, chosen["line"], chosen["control"])
         if corrected is None:
             return result  # the corrected aim lies beyond the calibrated line: the miss stands (exit 3)
         kept, n = run_dir.with_name(f"{run_dir.name}.attempt-{k}"), 1
@@ -302,7 +315,7 @@ def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_opti
             kept, n = run_dir.with_name(f"{run_dir.name}.attempt-{k}-{n}"), n + 1
         run_dir.rename(kept)
         attempts.append({"run_dir": str(kept), "deposition_friction_deg": chosen["deposition_friction_deg"],
-                         "arrival_set": chosen["arrival_set"], "cell_porosity": request["cell_porosity"],
+                         "gap": chosen["value"] if chosen["control"] == "gap" else None, "arrival_set": chosen["arrival_set"], "cell_porosity": request["cell_porosity"],
                          "achieved_porosity": t["achieved_porosity"], "uncertainty": t["uncertainty"],
                          "wall_s": result.get("wall_s")})
         chosen = {**chosen, "value": corrected}

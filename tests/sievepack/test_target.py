@@ -8,7 +8,7 @@ from postproc.metrics import porosity_as, target_verdict
 from sievepack.cli import main
 from sievepack.errors import SievepackError
 from sievepack.scene import load_scene
-from sievepack.target import cell_porosity, choose, controls, corrected_aim, interpolate, target_porosity
+from sievepack.target import cell_porosity, choose, controls, corrected_aim, interpolate, secant, target_porosity
 
 # a periodic cell of the small scene's spheres deep enough for a core box: 600 spheres, about 7 d deep
 CELL = ["box.sides=periodic", "box.width=0.16", "box.depth=0.16", "particles.count=600"]
@@ -77,6 +77,15 @@ def test_a_miss_corrects_the_aim_by_the_offset_between_the_scene_and_its_cell():
     aim, mu2 = corrected_aim(line, "deposition_friction_deg", 0.36, 0.368, predicted)
     assert aim == pytest.approx(0.352) and mu2 < mu and cell_porosity(line, "deposition_friction_deg", mu2) == pytest.approx(0.352)
     assert corrected_aim(line, "deposition_friction_deg", 0.345, 0.36, 0.345)[1] is None  # beyond the line
+
+
+def test_after_two_full_runs_the_scene_s_own_slope_sets_the_next():
+    # measured on Table 2 x20, e = 0.40 asked (n 0.2857): 13.3 deg gave 0.302, 7.77 deg gave 0.278
+    line = [{"deposition_friction_deg": d, "porosity": p} for d, p in ((0, 0.246), (20, 0.3055), (45, 0.324))]
+    mu = secant(13.3, 0.302, 7.77, 0.278, 0.2857, line, "deposition_friction_deg")
+    assert mu == pytest.approx(7.77 + 0.0077 / 0.024 * 5.53, abs=1e-6)
+    assert secant(13.3, 0.302, 7.77, 0.278, 0.45, line, "deposition_friction_deg") == 45  # kept in the calibrated range
+    assert secant(1.0, 0.3, 2.0, 0.3, 0.31, line, "deposition_friction_deg") is None
 
 
 def test_a_target_is_met_within_the_interval_and_tolerance():
