@@ -29,6 +29,12 @@ class Liggghts(Engine):
         # sievepack's Slurm scripts) holds MPICH's mpirun, which cannot start it
         return "mpirun.openmpi" if shutil.which("mpirun.openmpi") else "mpirun"
 
+    def env(self) -> dict:
+        # a one-rank LIGGGHTS is an OpenMPI singleton, which by default starts a daemon of its own; two
+        # started at once on a loaded machine can fail MPI_Init ("Unable to start a daemon on the local
+        # node", seen with calibration cells run side by side), and a singleton never spawns, so it needs none
+        return dict(os.environ, OMPI_MCA_ess_singleton_isolated="1")
+
     def mpirun(self) -> list[str]:
         if hasattr(os, "geteuid") and os.geteuid() == 0:
             return [self.openmpi_mpirun(), "--allow-run-as-root"]  # OpenMPI refuses root without it
