@@ -83,11 +83,11 @@ def _fmt(x, f=".3f") -> str:
     return "" if x is None else format(x, f)
 
 
-def _ours(mean, std, done: int) -> str:
-    """Mean +- std over seeds, or why there is none (a bed too thin for a core box has no core values)."""
+def _ours(mean, std, done: int, note: str | None = None) -> str:
+    """Mean +- std over seeds, or why there is none: not run, or the reason the specimens' metrics.json gives."""
     if mean is None:
         return ("n/a: not run yet" if not done else
-                "n/a: not defined for these specimens (bed too thin for a core box)")
+                f"n/a: {note}" if note else "n/a: not defined for these specimens")
     return f"{_fmt(mean, '.4g')} +- {_fmt(std, '.2g')}" if std is not None else f"{_fmt(mean, '.4g')}"
 
 
@@ -153,14 +153,15 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
         lines += ["| value | " + " | ".join(study["metrics"]) + " | stable |",
                   "|---" * (len(study["metrics"]) + 2) + "|"]
         for r in summary:
-            cells = [_ours(r[m + "_mean"], r[m + "_std"], r["stable"]) for m in study["metrics"]]
+            cells = [_ours(r[m + "_mean"], r[m + "_std"], r["stable"], r.get(m + "_note")) for m in study["metrics"]]
             lines.append(f"| {r['value']} | " + " | ".join(cells) + f" | {r['stable']}/{r['runs']} |")
             if any(r[m + "_paper"] is not None for m in study["metrics"]):
                 # Where the paper printed a value, every quantity of the point is set beside it.
                 for metric in study["metrics"]:
                     comparison.append((study["name"], metric, r["value"], r[metric + "_paper"], r[metric + "_mean"],
                                        r[metric + "_std"], r[metric + "_diff"],
-                                       study["definitions"].get(metric, "docs/metrics.md, Metrics"), r["stable"]))
+                                       study["definitions"].get(metric, "docs/metrics.md, Metrics"), r["stable"],
+                                       r.get(metric + "_note")))
         if study["overlay"] and book["done"]:
             if study["overlay"] == "rdf":
                 png = rdf_overlay_plot(out / f"{study['name']}-rdf.png", _rdf_curves(study))
@@ -199,9 +200,9 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
             "the paper prints no value of.", "",
             "| study | quantity | value | paper | ours (mean +- std) | difference | definition |",
             "|---|---|---|---|---|---|---|"]
-    for st, metric, value, ref, mean, std, diff, definition, runs_done in comparison:
+    for st, metric, value, ref, mean, std, diff, definition, runs_done, note in comparison:
         shown_ref = "n/a" if ref is None else f"{ref:.4g}"
-        head.append(f"| {st} | `{metric}` | {value} | {shown_ref} | {_ours(mean, std, runs_done)} | "
+        head.append(f"| {st} | `{metric}` | {value} | {shown_ref} | {_ours(mean, std, runs_done, note)} | "
                     f"{_fmt(diff, '+.3f') or 'n/a'} | {definition} |")
     head += ["", COMMON_NOTES.read_text().strip(), "", "Definitions of every column: docs/metrics.md, Metrics. Every point and seed: "
              "[points.csv](points.csv).", ""]

@@ -225,8 +225,11 @@ def collect(path, scale: str = "full") -> dict:
 
 
 def _row(study: dict, v, s, m: dict) -> dict:
-    return {"value": v, "seed": s, "stable": m.get("stable", False), "failed": m.get("failed", ""),
-            "wall_s": m.get("wall_s"), **{k: metric_value(m, k) for k in study["metrics"]}}
+    row = {"value": v, "seed": s, "stable": m.get("stable", False), "failed": m.get("failed", ""),
+           "wall_s": m.get("wall_s"), **{k: metric_value(m, k) for k in study["metrics"]}}
+    if row["stable"]:  # why a finished point has no value of a metric, as its metrics.json says
+        row.update({k + "_note": metric_note(m, k) for k in study["metrics"] if row[k] is None and metric_note(m, k)})
+    return row
 
 
 def metric_value(metrics: dict, key: str):
@@ -240,13 +243,15 @@ def metric_value(metrics: dict, key: str):
 
 
 def metric_note(metrics: dict, key: str) -> str | None:
-    """Why a metrics.json value is null: its `KEY_note`, else its section's `core_note` (a core
-    measure) or `note` ('voronoi.porosity_cells' -> voronoi.note); None when none is given."""
+    """Why a metrics.json value is null: its `KEY_note`, else its section's `core_note` or the run's
+    `core_box_note` (a core measure), or its section's `note` ('voronoi.porosity_cells' -> voronoi.note);
+    None when none is given."""
     section, _, leaf = key.rpartition(".")
     container = metric_value(metrics, section) if section else metrics
     if not isinstance(container, dict):
         return None
-    for k in (leaf + "_note", "core_note" if leaf.endswith("_core") else "", "note" if section else ""):
+    core = ("core_note", "core_box_note") if leaf.endswith("_core") else ()
+    for k in (leaf + "_note", *core, "note" if section else ""):
         if k and container.get(k):
             return str(container[k])
     return None
@@ -315,6 +320,7 @@ def summarise(study: dict, rows: list[dict]) -> list[dict]:
             xs = [r[k] for r in pts if r.get(k) is not None and r["stable"]]
             row[k + "_mean"] = float(np.mean(xs)) if xs else None
             row[k + "_std"] = float(np.std(xs, ddof=1)) if len(xs) > 1 else None
+            row[k + "_note"] = next((r[k + "_note"] for r in pts if r.get(k + "_note")), None) if not xs else None
             ref = paper.get(k, {}).get(_paper_key(v))
             row[k + "_paper"] = ref
             row[k + "_diff"] = (row[k + "_mean"] - ref) if ref is not None and row[k + "_mean"] is not None else None
