@@ -256,7 +256,7 @@ def _target_section(metrics: dict) -> list[str]:
              _row("the cell's porosity at these controls", "target.cell_porosity", t.get("cell_porosity"),
                   "interpolated on the calibration line; the full scene differs from its small cell by an offset"),
              _row("full run", "target.attempt", t.get("attempt", 1),
-                  "of target.attempts; after a miss the offset corrects the controls and the scene runs again"),
+                  "of target.attempts; a run off by more than the tolerance is followed by one with corrected controls"),
              _row("reachable porosity", "target.reachable_porosity",
                   " - ".join(fmt(x) for x in t["reachable_porosity"]),
                   "what the calibration cells reached over the controls they tried"),
