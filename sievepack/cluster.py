@@ -22,8 +22,8 @@ from sievepack.deck import write_deck
 from sievepack.engines import ENGINES
 from sievepack.errors import USER_ERRORS, SievepackError
 from sievepack.plan import THROUGHPUT_GUESS, deck_plan, plan_cost
-from sievepack.runner import conclude, prepare_run_dir
-from sievepack.scene import REPO, load_scene
+from sievepack.runner import conclude, prepare_run_dir, run_dir_for
+from sievepack.scene import load_scene
 from sievepack.templating import render
 
 MARKER = "cluster-run.txt"
@@ -73,7 +73,7 @@ def emit_run(scene_path=None, overrides=None, out=None, np_ranks: int = 1, nodes
     scene = load_scene(scene_path, overrides)
     plan = deck_plan(scene)
     engine = ENGINES[plan["engine"]]
-    run_dir = prepare_run_dir(Path(out) if out else REPO / "runs" / scene.name, force)
+    run_dir = prepare_run_dir(run_dir_for(scene, out), force)
     write_deck(run_dir, scene, plan)
     write_manifest(run_dir, scene, engine, np_ranks)
     text = script("run.sh.j2", np_ranks, nodes, module, name=scene.name, log=engine.log,

@@ -25,7 +25,7 @@ from sievepack.errors import SievepackError
 from sievepack.plan import deck_plan, grading_warning
 from postproc.logparse import BATCH_RE, CHECK_RE, LogSummary, parse_log
 from sievepack.cells import known_limits
-from sievepack.scene import REPO, SCHEMA, load_scene, tomllib
+from sievepack.scene import REPO, SCHEMA, Scene, load_scene, tomllib
 from sievepack.trades import measured_trades
 
 # Keys that change neither the deck's physics nor its outputs: the run's name, and the threshold of a
@@ -63,26 +63,38 @@ def same_physics(resolved: str, scene) -> bool:
                if (section, key) not in NOT_PHYSICS)
 
 
-def keep_aside(path: Path) -> None:
-    """Rename an existing file or directory to NAME.replaced-DATE[-K], so that nothing is ever overwritten."""
+def keep_aside(path: Path, label: str | None = None) -> Path | None:
+    """Rename an existing file or directory to NAME.LABEL[-K] (by default NAME.replaced-DATE[-K]), so that
+    nothing is ever overwritten; the new path, or None when there was nothing to keep."""
     if not path.exists():
-        return
-    stem = f"{path.name}.replaced-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
+        return None
+    stem = f"{path.name}.{label or 'replaced-' + datetime.now().strftime('%Y%m%d-%H%M%S')}"
     target, k = path.with_name(stem), 1
-    while target.exists():  # two replacements within one second
+    while target.exists():  # two replacements within one second, or an attempt kept by an earlier run
         k += 1
         target = path.with_name(f"{stem}-{k}")
     try:
         path.rename(target)
     except OSError as exc:
         raise SievepackError(f"{path}: cannot keep it aside as {target.name} ({exc.strerror})") from None
+    return target
+
+
+def run_dir_for(scene: Scene, out=None) -> Path:
+    """The run directory: --out, else runs/NAME."""
+    return Path(out) if out else REPO / "runs" / scene.name
+
+
+def check_free(out: Path, force: bool) -> None:
+    """Refuse an existing run directory unless --force (which keeps it aside)."""
+    if out.exists() and not force:
+        raise SievepackError(f"{out}: a run directory exists already; choose --out or pass --force "
+                             f"(the old one is then renamed, not deleted)")
 
 
 def prepare_run_dir(out: Path, force: bool) -> Path:
     """Create the run directory; an existing one is kept aside (renamed), never deleted."""
-    if out.exists() and not force:
-        raise SievepackError(f"{out}: a run directory exists already; choose --out or pass --force "
-                             f"(the old one is then renamed, not deleted)")
+    check_free(out, force)
     keep_aside(out)
     try:
         out.mkdir(parents=True)
@@ -106,7 +118,7 @@ def run_scene(scene_path=None, overrides=None, out=None, np_ranks: int = 1, forc
     if np_ranks < 1:
         raise SievepackError(f"--np must be at least 1, got {np_ranks}")
     cmd = engine.command(np_ranks, launcher)
-    run_dir = Path(out) if out else REPO / "runs" / scene.name
+    run_dir = run_dir_for(scene, out)
     files = deck_files(scene, plan)  # a scene that cannot be drawn leaves no run directory behind
     run_dir = prepare_run_dir(run_dir, force)
     try:

@@ -34,7 +34,7 @@ from sievepack import arrival
 from sievepack.cells import known_limits
 from sievepack.errors import SievepackError
 from sievepack.plan import deck_plan
-from sievepack.runner import run_scene
+from sievepack.runner import check_free, keep_aside, run_dir_for, run_scene
 from sievepack.scene import REPO, load_scene
 from sievepack.sizes import size_classes
 from sievepack.study import run_or_reuse
@@ -108,9 +108,9 @@ def controls(scene) -> tuple[bool, bool]:
     return scene["material"]["deposition_friction_deg"] is None, arrival_free
 
 
-def _points(scene_path, cell: list[str], runs: list[tuple[list[str], float]]) -> list[dict]:
+def _points(scene_path, cell: list[str], runs: list[tuple[list[str], float]], source: str) -> list[dict]:
     """Run (or reuse) the calibration cell at each (arrival overrides, mu_dep), two at a time on a 2-core
-    machine (each is one rank), and return the points in the order asked."""
+    machine (each is one rank), and return the points in the order asked; refused when one gave no value."""
     def one(run):
         sets, deg = run
         out = calibration_dir(scene_path, cell + sets) / f"dep{deg:g}"
@@ -122,7 +122,9 @@ def _points(scene_path, cell: list[str], runs: list[tuple[list[str], float]]) ->
                 "stable": bool(m.get("stable")), "failed": m.get("failed") or m.get("porosity_bulk_note"),
                 "run_dir": str(out.relative_to(REPO)) if out.is_relative_to(REPO) else str(out)}
     with ThreadPoolExecutor(max_workers=max(1, min(len(runs), os.cpu_count() or 1))) as pool:
-        return list(pool.map(one, runs))
+        points = list(pool.map(one, runs))
+    _usable(points, source)
+    return points
 
 
 def _usable(points: list[dict], source: str) -> None:
@@ -184,46 +186,47 @@ def calibrate(scene_path, overrides: list[str], scene, porosity: float) -> dict:
 
     With the friction free: its line (CALIBRATION_DEG) at the scene's arrival first; a target beyond that
     line, with the arrival free, moves to the gentlest arrival (looser) or the hardest (denser) and its
-    friction line, run from the target's side and only as far as it needs. With the friction fixed: the arrival alone, as the above-bed gap (arrival.gap_levels)."""
+    friction line, run from the target's side and only as far as it needs. With the friction fixed: the
+    arrival alone, as the above-bed gap (arrival.gap_levels)."""
     friction_free, arrival_free = controls(scene)
     cell = overrides + cell_overrides(scene)
     if not friction_free:
         mu = scene["material"]["deposition_friction_deg"]
-        points = _points(scene_path, cell, [(_gap_set(g), mu) for g in arrival.gap_levels(scene_path, cell)])
-        _usable(points, scene.source)
+        points = _points(scene_path, cell, [(_gap_set(g), mu) for g in arrival.gap_levels(scene_path, cell)],
+                         scene.source)
         gap = interpolate(points, porosity, "gap")
         if gap is None:
             raise SievepackError(_refusal(scene.source, porosity, points, "the arrival (above-bed gap)",
                                          "; with material.deposition_friction_deg left out, the friction is chosen too"))
         return {"deposition_friction_deg": mu, "arrival_set": _gap_set(gap), "control": "gap", "value": gap,
                 "line": points, "reachable_porosity": reach(points), "calibration": points}
-    points = _points(scene_path, cell, [([], d) for d in CALIBRATION_DEG])
-    _usable(points, scene.source)
-    line, sets = points, []
-    if interpolate(line, porosity, "deposition_friction_deg") is None and arrival_free:
+    points = _points(scene_path, cell, [([], d) for d in CALIBRATION_DEG], scene.source)
+    if not arrival_free:
+        mu, _ = choose(points, porosity, scene.source)
+        return {"deposition_friction_deg": mu, "arrival_set": [], "control": "deposition_friction_deg", "value": mu,
+                "line": points, "reachable_porosity": reach(points), "calibration": points}
+    scene_line, line, sets = points, points, []
+    if interpolate(line, porosity, "deposition_friction_deg") is None:
         sets = arrival.GENTLE if porosity > reach(line)[1] else arrival.hardest(scene_path, cell)
         if not _same_arrival(scene_path, cell, sets):
             # the two frictions on the target's side first (the most friction for a looser target, the least for
             # a denser), the third only when those two do not bracket it
             degs = sorted(CALIBRATION_DEG, reverse=porosity > reach(line)[1])
-            line = _points(scene_path, cell, [(sets, d) for d in degs[:2]])
-            _usable(line, scene.source)
+            line = _points(scene_path, cell, [(sets, d) for d in degs[:2]], scene.source)
             if interpolate(line, porosity, "deposition_friction_deg") is None:
-                line += _points(scene_path, cell, [(sets, d) for d in degs[2:]])
-                _usable(line, scene.source)
+                line += _points(scene_path, cell, [(sets, d) for d in degs[2:]], scene.source)
             line.sort(key=lambda p: p["deposition_friction_deg"])
             points = points + line
     mu = interpolate(line, porosity, "deposition_friction_deg")
     if mu is None and line is not points and reach(points)[0] <= porosity <= reach(points)[1]:
         raise SievepackError(f"{scene.source}: target porosity {porosity:.4f} falls between two arrivals' friction "
-                             f"lines ({points[0]['arrival']}: {reach(points[:3])[0]:.4f}-{reach(points[:3])[1]:.4f}; "
+                             f"lines ({scene_line[0]['arrival']}: {reach(scene_line)[0]:.4f}-{reach(scene_line)[1]:.4f}; "
                              f"{line[0]['arrival']}: {reach(line)[0]:.4f}-{reach(line)[1]:.4f}); set an arrival "
                              f"between them in the scene (insertion.release = above_bed with a gap, or a lower "
                              f"drop_height) and run again")
     if mu is None:
-        what = "deposition friction" + (" and the arrival" if arrival_free else "")
-        advice = "; no arrival the impact check accepts reaches it with mu_dep 0-45 deg" if arrival_free else FREE_THE_ARRIVAL
-        raise SievepackError(_refusal(scene.source, porosity, points, what, advice))
+        raise SievepackError(_refusal(scene.source, porosity, points, "deposition friction and the arrival",
+                                      "; no arrival the impact check accepts reaches it with mu_dep 0-45 deg"))
     return {"deposition_friction_deg": mu, "arrival_set": list(sets), "control": "deposition_friction_deg", "value": mu,
             "line": line, "reachable_porosity": reach(points), "calibration": points}
 
@@ -278,23 +281,22 @@ def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_opti
         raise SievepackError(f"{scene.source}: a target is a bulk (core-box) density, and this bed (about "
                              f"{plan['bed_height_estimate'] / d_max:.2g} d_max deep) is too thin for a core box; "
                              f"raise particles.count")
-    run_dir = Path(run_options.pop("out", None) or REPO / "runs" / scene.name)
-    if run_dir.exists() and not run_options.get("force"):  # before the calibration, not after it
-        raise SievepackError(f"{run_dir}: a run directory exists already; choose --out or pass --force "
-                             f"(the old one is then renamed, not deleted)")
+    run_dir = run_dir_for(scene, run_options.pop("out", None))
+    check_free(run_dir, run_options.get("force", False))  # before the calibration, not after it
     t0 = time.perf_counter()
     chosen = calibrate(scene_path, overrides, scene, porosity)
-    spent = time.perf_counter() - t0
     e_min, e_max = limits_of(scene) if quantity == "relative_density" else (None, None)
+    asked = {"quantity": quantity, "value": value, "porosity": porosity, "tolerance": scene["target"]["tolerance"],
+             "e_min": e_min, "e_max": e_max,
+             "controls": [c for c, free in (("deposition friction", friction_free), ("arrival", arrival_free)) if free],
+             "reachable_porosity": list(chosen["reachable_porosity"]), "calibration": chosen["calibration"],
+             "calibration_s": time.perf_counter() - t0}
     attempts, aim_cell = [], porosity
     for k in range(1, scene["target"]["attempts"] + 1):
         final = overrides + chosen["arrival_set"] + [f"material.deposition_friction_deg={chosen['deposition_friction_deg']:.4g}"]
-        request = {"quantity": quantity, "value": value, "porosity": porosity, "tolerance": scene["target"]["tolerance"],
-                   "e_min": e_min, "e_max": e_max, "deposition_friction_deg": chosen["deposition_friction_deg"],
+        request = {**asked, "deposition_friction_deg": chosen["deposition_friction_deg"],
                    "arrival": arrival.describe(load_scene(scene_path, final)), "arrival_set": chosen["arrival_set"],
-                   "controls": [c for c, free in (("deposition friction", friction_free), ("arrival", arrival_free)) if free],
-                   "reachable_porosity": list(chosen["reachable_porosity"]), "calibration": chosen["calibration"],
-                   "calibration_s": spent, "cell_porosity": cell_porosity(chosen["line"], chosen["control"], chosen["value"]),
+                   "cell_porosity": cell_porosity(chosen["line"], chosen["control"], chosen["value"]),
                    "attempt": k, "earlier_attempts": list(attempts)}
         result = run_scene(scene_path, final, out=run_dir, extra={"target": request}, **run_options)
         t = result["target"]
@@ -310,10 +312,7 @@ def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_opti
                                t["achieved_porosity"], porosity, chosen["line"], chosen["control"])
         if corrected is None:
             return result  # the corrected aim lies beyond the calibrated line: the miss stands (exit 3)
-        kept, n = run_dir.with_name(f"{run_dir.name}.attempt-{k}"), 1
-        while kept.exists():  # an earlier targeted run into the same directory kept its attempts too
-            kept, n = run_dir.with_name(f"{run_dir.name}.attempt-{k}-{n}"), n + 1
-        run_dir.rename(kept)
+        kept = keep_aside(run_dir, f"attempt-{k}")
         attempts.append({"run_dir": str(kept), "deposition_friction_deg": chosen["deposition_friction_deg"],
                          "gap": chosen["value"] if chosen["control"] == "gap" else None, "arrival_set": chosen["arrival_set"], "cell_porosity": request["cell_porosity"],
                          "achieved_porosity": t["achieved_porosity"], "uncertainty": t["uncertainty"],
