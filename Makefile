@@ -29,7 +29,7 @@ solver:
 	@command -v liggghts >/dev/null 2>&1 || { echo "liggghts is still missing after apt-get" >&2; exit 1; }
 
 test: setup
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2
 
 # The Slurm path on a real single-node Slurm (tests/cluster/slurm-up.sh installs and starts it; the
 # tests skip, saying why, where it cannot start). `make test` runs these too.
@@ -37,10 +37,10 @@ test-cluster: setup
 	$(BIN)/python -m pytest -q tests/cluster
 
 demo: setup
-	$(BIN)/python -m sievepack.demo
+	$(BIN)/python -m sievepack.studies.demo
 
 bench: setup
-	$(BIN)/python -m sievepack.bench
+	$(BIN)/python -m sievepack.studies.bench
 
 clean-runs:
 	@echo "runs/ holds results; remove them by hand if you mean it: rm -r runs/NAME"
@@ -48,11 +48,11 @@ clean-runs:
 # What accuracy costs in time, on two specimens (studies/accuracy.toml): docs/accuracy.md. Finished runs
 # are reused, so an interrupted study resumes; SCALE=quick runs the whole pipeline in a few minutes.
 study-accuracy: setup
-	$(BIN)/python -m sievepack.accuracy --scale $(SCALE) --jobs $(JOBS)
+	$(BIN)/python -m sievepack.studies.accuracy --scale $(SCALE) --jobs $(JOBS)
 
 # The impact check against measured peak overlaps: docs/impact.md (README, Impact check).
 study-impact: setup
-	$(BIN)/python -m sievepack.impact_study --jobs $(JOBS)
+	$(BIN)/python -m sievepack.studies.impact --jobs $(JOBS)
 
 # Paper studies: `make study-batch SCALE=quick JOBS=2`; finished points are reused on a rerun.
 study-batch study-count study-height study-ratio study-gsd: setup

@@ -304,6 +304,29 @@ def _upgrade_plan(plan: dict) -> dict:
     return plan
 
 
+def unfinished(run_dir: Path) -> str:
+    """Why a run directory has no specimen, from its own files: interrupted (where and when, as the run
+    noted it), stopped without a word (the last step its solver output shows), or never started."""
+    try:
+        manifest = json.loads((run_dir / "manifest.json").read_text())
+    except (OSError, ValueError):
+        manifest = {}
+    stop = manifest.get("interrupted")
+    if stop:
+        return (f"{run_dir}: the run did not finish: interrupted {stop['where']} ({stop['at']}), so it has no "
+                f"specimen (atoms.dump); run it again with --force")
+    try:
+        summary = parse_log((run_dir / "stdout.txt").read_text(errors="replace"))
+    except OSError:
+        summary = None
+    if summary is None or not summary.history:
+        return f"{run_dir}: the run did not finish: its solver never reported a step (no atoms.dump, no history in stdout.txt)"
+    started = f", started {manifest['started']}" if "started" in manifest else ""
+    return (f"{run_dir}: the run did not finish{started}: its last report is step {summary.history[-1][0]} after "
+            f"{summary.batches_done} of {summary.batches_total or '?'} batches, and it wrote no atoms.dump "
+            f"(stopped, killed or still running)")
+
+
 def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None, trades: dict | None = None) -> dict:
     """Metrics of a finished run directory; writes metrics.json (merged with ``base``) and plots/.
 
@@ -324,6 +347,8 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None, tr
                             f"not from sievepack")
     if json_out and Path(json_out).exists():
         raise PostprocError(f"{json_out}: exists already; choose another --json (results are never overwritten)")
+    if not (run_dir / "atoms.dump").exists():
+        raise PostprocError(unfinished(run_dir))
     atoms = check_spheres(last_frame(run_dir / "atoms.dump"), run_dir / "atoms.dump")
     contacts = read_contacts(run_dir / "contacts.dump", atoms)
     box = plan["box"]

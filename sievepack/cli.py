@@ -1,7 +1,8 @@
 """The `sievepack` console script. Each subcommand calls one Python function and prints its result.
 
 User errors (bad tables, scenes, failed runs) print one line, ``sievepack: error: ...``,
-and exit with status 2; nothing else is caught, so a bug still shows its traceback.
+and exit with status 2; Ctrl-C exits with 130 (128 + SIGINT), saying where a run stopped; nothing
+else is caught, so a bug still shows its traceback.
 
 Each subcommand imports its module when it runs, on purpose: the whole package (numpy, scipy,
 jinja2, matplotlib, the post-processing) takes over a second to import, and `sievepack --help` or
@@ -14,7 +15,7 @@ import json
 import sys
 from pathlib import Path
 
-from sievepack.errors import USER_ERRORS, SievepackError
+from sievepack.errors import USER_ERRORS, Interrupted, SievepackError
 from sievepack.scene import SCHEMA, preset_overrides
 
 DEFAULT_RULE = SCHEMA["gsd"]["rule"][0]
@@ -157,7 +158,7 @@ def _cmd_export(args) -> int:
 
 
 def _cmd_study(args) -> int:
-    from sievepack import study as S
+    from sievepack.studies import study as S
 
     if args.emit and args.collect:
         raise_error("--emit and --collect are two steps: emit, run the array on the cluster, then collect")
@@ -200,7 +201,7 @@ def _cmd_limits(args) -> int:
 
 
 def _cmd_paper(args) -> int:
-    from sievepack.paper import build_paper
+    from sievepack.studies.paper import build_paper
 
     print(f"wrote {build_paper(args.scale)}")
     return 0
@@ -258,14 +259,14 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--radii", help="radii file from `gsd sample -o`")
     pl.add_argument("-o", "--output", required=True, help="PNG to write")
 
-    r = sub.add_parser("render", help="write the LIGGGHTS deck of a scene, run nothing")
+    r = sub.add_parser("render", help="write the solver deck of a scene (LAMMPS, or LIGGGHTS with engine.name), run nothing")
     r.add_argument("scene", nargs="?", help="scene TOML (default: the paper's base case)")
     r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
     r.add_argument("--preset", help="named overrides applied before --set: paper or fast (docs/accuracy.md, Presets)")
     r.add_argument("-o", "--output", required=True, help="directory to write the deck into")
     r.add_argument("--force", action="store_true", help="write into an existing directory")
 
-    u = sub.add_parser("run", help="render, run LIGGGHTS to a stable specimen, measure it")
+    u = sub.add_parser("run", help="render, run the solver (LAMMPS by default) to a stable specimen, measure it")
     u.add_argument("scene", nargs="?", help="scene TOML (default: the paper's base case)")
     u.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
     u.add_argument("--preset", help="named overrides applied before --set: paper or fast (docs/accuracy.md, Presets)")
@@ -323,6 +324,12 @@ def main(argv: list[str] | None = None) -> int:
     except USER_ERRORS as exc:
         print(f"sievepack: error: {exc}", file=sys.stderr)
         return 2
+    except Interrupted as exc:
+        print(f"sievepack: {exc}", file=sys.stderr)
+        return 130
+    except KeyboardInterrupt:  # outside a solver run: nothing half-written to explain
+        print("sievepack: interrupted", file=sys.stderr)
+        return 130
     except BrokenPipeError:  # output piped into head & co.
         sys.stderr.close()
         return 0

@@ -8,3 +8,8 @@ class SievepackError(Exception):
 
 
 USER_ERRORS = (SievepackError, GsdInputError, PostprocError)
+
+
+class Interrupted(Exception):
+    """Ctrl-C during a run: the solver was stopped and the partial outputs kept. The CLI prints the
+    message on one line and exits with status 130 (128 + SIGINT, the shell's convention)."""

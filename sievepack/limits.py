@@ -26,7 +26,7 @@ from sievepack.cells import limits_file
 from sievepack.errors import SievepackError
 from sievepack.plan import THROUGHPUT_GUESS, deck_plan, plan_cost
 from sievepack.scene import REPO, load_scene
-from sievepack.study import run_or_reuse
+from sievepack.runner import run_or_reuse
 from sievepack.target import cell_overrides
 
 DENSE_FRICTION_DEG = 0.0

@@ -16,14 +16,14 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from sievepack import __version__
-from tqdm import tqdm
 
 from postproc.analyze import analyze_run
 from sievepack.deck import deck_files, resolved_toml, write_files
 from sievepack.engines import ENGINES
-from sievepack.errors import SievepackError
+from sievepack.errors import USER_ERRORS, Interrupted, SievepackError
 from sievepack.plan import deck_plan, grading_warning
-from postproc.logparse import BATCH_RE, CHECK_RE, LogSummary, parse_log
+from sievepack.progress import RunProgress
+from postproc.logparse import LogSummary, parse_log
 from sievepack.cells import known_limits
 from sievepack.scene import REPO, SCHEMA, Scene, load_scene, tomllib
 from sievepack.trades import measured_trades
@@ -158,31 +158,62 @@ def conclude(run_dir: Path, plan: dict, summary: LogSummary, wall: float, analyz
     return result
 
 
-def _launch(cmd: list[str], run_dir: Path, plan: dict, progress: bool, env: dict) -> LogSummary:
-    bar = None
-    if progress:
-        bar = tqdm(total=plan["n_batches"], desc="batches", unit="batch", leave=False, mininterval=2.0)
+def _launch(cmd: list[str], run_dir: Path, plan: dict, progress, env: dict, label: str = "") -> LogSummary:
+    """Run the solver in ``run_dir``, its output teed to stdout.txt and shown by RunProgress. Ctrl-C stops
+    the solver, notes where in manifest.json and raises Interrupted."""
+    shown = RunProgress(plan, mode={True: "auto", False: "off"}.get(progress, progress), label=label)
     lines = []
     with open(run_dir / "stdout.txt", "w") as sink:
         try:
             proc = subprocess.Popen(cmd, cwd=run_dir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                     stdin=subprocess.DEVNULL, text=True, errors="replace", bufsize=1, env=env)
         except OSError as exc:
+            shown.close()
             raise SievepackError(f"cannot start {' '.join(cmd)}: {exc}") from None
-        for line in proc.stdout:
-            sink.write(line)
-            lines.append(line)
-            if bar is not None:
-                if m := BATCH_RE.match(line):
-                    bar.update(int(m.group(1)) - bar.n)
-                elif m := CHECK_RE.match(line):
-                    bar.set_postfix_str(f"step {m.group(1)} S_c {float(m.group(2)):.3g}", refresh=False)
-        proc.wait()
-    if bar is not None:
-        bar.close()
+        try:
+            for line in proc.stdout:
+                sink.write(line)
+                lines.append(line)
+                shown.line(line)
+            proc.wait()
+        except KeyboardInterrupt:
+            proc.terminate()
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+            shown.close()
+            summary = parse_log("".join(lines))
+            where = _where(summary, plan)
+            _note_interrupt(run_dir, where)
+            raise Interrupted(f"{run_dir}: interrupted {where}; the partial outputs are kept (the run did not "
+                              f"finish, so it has no specimen: run it again with --force)") from None
+    shown.close()
     summary = parse_log("".join(lines))
     summary.returncode = proc.returncode
     return summary
+
+
+def _where(summary: LogSummary, plan: dict) -> str:
+    """Where a run stopped, from its log: the last step the solver reported and the phase it was in."""
+    step = summary.history[-1][0] if summary.history else None
+    if summary.batches_done < plan["n_batches"]:
+        phase = f"in batch {summary.batches_done + 1} of {plan['n_batches']}"
+    elif not summary.checks:
+        phase = "while the last batch was landing"
+    else:
+        phase = f"while settling (S_c {summary.checks[-1][1]:.3g}, stop at {plan['stability_threshold']:g})"
+    return (f"at step {step} " if step is not None else "") + phase
+
+
+def _note_interrupt(run_dir: Path, where: str) -> None:
+    f = run_dir / "manifest.json"
+    try:
+        manifest = json.loads(f.read_text())
+    except (OSError, ValueError):
+        return
+    manifest["interrupted"] = {"at": datetime.now(timezone.utc).isoformat(timespec="seconds"), "where": where}
+    f.write_text(json.dumps(manifest, indent=2, default=str))
 
 
 def judge(s: LogSummary, plan: dict, run_dir: Path, wall: float) -> dict:
@@ -222,3 +253,27 @@ def judge(s: LogSummary, plan: dict, run_dir: Path, wall: float) -> dict:
         result["problem"] = (f"not stable after {plan['max_steps']} steps (S_c = {s.final_sc:.3g} > "
                              f"{plan['stability_threshold']}); raise stop.max_steps or loosen stop.stability_ratio")
     return result
+
+
+def complete_point(run_dir: Path) -> dict | None:
+    """The metrics of a finished, stable run in ``run_dir`` that a study can use as it is, or None."""
+    f = run_dir / "metrics.json"
+    if not f.exists():
+        return None
+    m = json.loads(f.read_text())
+    return m if m.get("stable") and "porosity_paper" in m else None
+
+
+def run_or_reuse(scene, overrides: list[str], out: Path, np_ranks: int = 1, reuse=complete_point) -> dict:
+    """The metrics of one run: reused when ``reuse(out)`` finds them for the same scene, else run.
+
+    A failure is a result too (a study's point, a calibration cell). A finished run made from a
+    different scene (a study or scene file edited since) is redone, its directory kept aside.
+    """
+    done = reuse(out)
+    if done and made_from(out, load_scene(scene, overrides)):
+        return done
+    try:
+        return run_scene(scene, overrides, out=out, np_ranks=np_ranks, force=out.exists(), progress=False)
+    except USER_ERRORS as exc:
+        return {"stable": False, "failed": str(exc)}

@@ -81,6 +81,10 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
     "engine": {
         "name": ("lammps", "choice:" + "|".join(ENGINES), None,
                  "solver: " + " or ".join(f"{e.name} ({e.title})" for e in ENGINES.values()) + "; one module each in sievepack/engines/"),
+        "pair_style": ("auto", "choice:auto|granular", None,
+                       "LAMMPS pair style: auto (default) takes gran/hooke/history where every sphere pair has one "
+                       "law (a one-class bed; the same law at 0.4 of the cost), else granular; granular forces the "
+                       "general style (docs/physics.md, Two engines)"),
     },
     "box": {
         "width": (1.0, "float", _within(1e-6, 1e3), "footprint along x, m"),

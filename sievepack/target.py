@@ -37,7 +37,7 @@ from sievepack.plan import deck_plan
 from sievepack.runner import check_free, keep_aside, run_dir_for, run_scene
 from sievepack.scene import REPO, load_scene
 from sievepack.sizes import size_classes
-from sievepack.study import run_or_reuse
+from sievepack.runner import run_or_reuse
 
 CALIBRATION_DEG = (0.0, 20.0, 45.0)  # mu_dep of the calibration runs, degrees
 CELL_MIN_DMEAN = 8.0   # the calibration cell: periodic, at least this many mean diameters wide

@@ -1,6 +1,6 @@
 """What the demo's trades measured in the accuracy study: docs/accuracy-trades.json, as the run report reads it.
 
-sievepack/accuracy.py writes the file from the graded specimen's points (the scale, the stiffness,
+sievepack/studies/accuracy.py writes the file from the graded specimen's points (the scale, the stiffness,
 the sides, each against the default); a run's report quotes it under "What this scene trades".
 """
 from __future__ import annotations

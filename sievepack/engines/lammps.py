@@ -78,8 +78,25 @@ class Lammps(Engine):
         def coeffs(i, j):
             x = tables.gammat[i, j] / tables.gamman[i, j] if tables.gamman[i, j] > 0 else 0.0
             return {"kn": f"{tables.kn[i, j]:.10g}", "gn": f"{tables.gamman[i, j]:.10g}", "kt": f"{tables.kt[i, j]:.10g}",
+                    "gt": f"{tables.gammat[i, j]:.10g}",
                     "xg": f"{x:.10g}", "mu": f"{mu[i, j]:.10g}", "mu_restore": f"{tables.mu[i, j]:.10g}"}
 
         pairs = [{"i": i + 1, "j": j + 1, **coeffs(i, j)} for i in range(k) for j in range(i, k)]
         walls = [{"type": i + 1, **coeffs(i, k)} for i in range(k)]
-        return {"pairs": pairs, "walls": walls}
+        return {"pairs": pairs, "walls": walls, "pair_style": pair_style_for(scene, pairs)}
+
+
+# Laws pair_style gran/hooke/history carries: one kn, kt, gamma_n, gamma_t and mu for every pair.
+# It computes the same linear spring-dashpot with Coulomb-capped tangential history as pair granular's
+# hooke + linear_history + damping mass_velocity, at 0.4 of its cost in Pair (docs/bench.md, "Pair styles").
+ONE_LAW_KEYS = ("kn", "gn", "kt", "gt", "mu", "mu_restore")
+
+
+def pair_style_for(scene, pairs: list[dict]) -> str:
+    """The cheapest LAMMPS pair style that carries the scene's law: ``gran/hooke/history`` when every
+    sphere pair has the same coefficients (a one-class bed, or classes the law gives one stiffness),
+    else ``granular``, whose pair_coeff is per class pair (kn = 2 E ri rj/(ri + rj) differs)."""
+    if scene["engine"].get("pair_style", "auto") == "granular":
+        return "granular"
+    one = all(all(p[key] == pairs[0][key] for key in ONE_LAW_KEYS) for p in pairs)
+    return "gran/hooke/history" if one else "granular"

@@ -14,7 +14,7 @@ import pytest
 
 from conftest import SMALL_SCENE
 from sievepack import cluster
-from sievepack import study as S
+from sievepack.studies import study as S
 from sievepack.cli import main
 from sievepack.runner import run_scene
 

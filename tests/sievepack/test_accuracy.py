@@ -1,7 +1,7 @@
 """The accuracy study's bookkeeping: the study file, means over seeds, spreads, errors against the reference."""
 import pytest
 
-from sievepack import accuracy
+from sievepack.studies import accuracy
 from sievepack.errors import SievepackError
 from sievepack.plan import deck_plan
 from sievepack.scene import load_scene, preset_overrides

@@ -27,9 +27,9 @@ SCENES = {
 }
 
 
-def deck_of(name):
+def deck_of(name, extra=()):
     path, overrides = SCENES[name]
-    return render_deck(deck_plan(load_scene(path, overrides)))
+    return render_deck(deck_plan(load_scene(path, overrides + list(extra))))
 
 
 @pytest.mark.parametrize("name", sorted(SCENES))
@@ -50,9 +50,13 @@ def commands(text):
 def test_periodic_deck_has_no_side_walls():
     for suffix in ("", "-liggghts"):
         walled, periodic = deck_of("small" + suffix), deck_of("small-periodic" + suffix)
-        for axis in ("xplane", "yplane"):
-            assert any(axis in c for c in commands(walled))
-        assert not any("xplane" in c or "yplane" in c for c in commands(periodic))
+        if suffix:  # LIGGGHTS: primitive planes
+            for axis in ("xplane", "yplane"):
+                assert any(axis in c for c in commands(walled))
+        else:  # LAMMPS: the faces of one block region, the footprint's own
+            assert any(re.match(r"region\s+walls block 0 0\.2 0 0\.2 0 \S+ side in units box", c) for c in commands(walled))
+            assert any("wall/gran/region" in c for c in commands(walled))
+        assert not any("xplane" in c or "yplane" in c or "wall/gran/region" in c for c in commands(periodic))
         assert any(c.startswith("boundary") and "p p" in c for c in commands(periodic))
 
 
@@ -96,8 +100,21 @@ def test_local_damping_is_native_in_lammps_and_an_extra_force_in_liggghts():
     # the damping fix must come after gravity and the walls, so it sees the whole force
     names = [c.split()[1] for c in lmp if c.startswith("fix")]
     assert names.index("local_damping") > max(names.index("gravity"), *(i for i, n in enumerate(names) if n.startswith("w_")))
-    dashpots = [c for c in lmp if c.startswith("pair_coeff")]
-    assert all(c.split()[5] == "0" for c in dashpots)  # no contact dashpot besides local damping (gamma_n = 0)
+    # no contact dashpot besides local damping: gamma_n = gamma_t = 0 on the one-law style, gamma_n = 0 per class pair
+    style = next(c.split() for c in lmp if c.startswith("pair_style"))
+    assert style[1] == "gran/hooke/history" and style[4:6] == ["0", "0"]
+    graded = [c for c in commands(deck_of("table2-demo")) if c.startswith("pair_coeff")]
+    assert len(graded) > 1 and all(c.split()[5] == "0" for c in graded)
+
+
+def test_the_pair_style_is_the_cheapest_that_carries_the_law():
+    """One law for every pair (mono): gran/hooke/history; per-pair stiffness (graded): granular; granular on request."""
+    def style(name, sets=()):
+        return next(c.split()[1] for c in commands(deck_of(name, list(sets))) if c.startswith("pair_style"))
+
+    assert style("small") == "gran/hooke/history" and style("base") == "gran/hooke/history"
+    assert style("table2-demo") == "granular"
+    assert style("small", ["engine.pair_style=granular"]) == "granular"
 
 
 def test_graded_beds_get_size_aware_neighbour_lists_on_lammps_alone():

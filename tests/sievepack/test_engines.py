@@ -72,7 +72,7 @@ def test_lammps_deck_runs_on_two_ranks(tmp_path):
 def test_lammps_deck_holds_pre_drawn_batches(tmp_path):
     out = render_scene(REPO / "scenes" / "small.toml", ["engine.name=lammps"], tmp_path / "deck")
     deck = (out / "in.deposit").read_text()
-    assert "pair_style      granular" in deck and "include         batches/batch_${batch}.lmp" in deck
+    assert "pair_style      gran/hooke/history" in deck and "include         batches/batch_${batch}.lmp" in deck
     files = sorted((out / "batches").glob("batch_*.lmp"))
     assert len(files) == 10
     assert sum(f.read_text().count("create_atoms") for f in files) == 300

@@ -3,8 +3,8 @@ import csv
 
 import pytest
 
-from sievepack import paper as P
-from sievepack import study as S
+from sievepack.studies import paper as P
+from sievepack.studies import study as S
 from sievepack.scene import REPO
 
 

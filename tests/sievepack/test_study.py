@@ -6,7 +6,7 @@ import pytest
 
 from sievepack.errors import SievepackError
 from sievepack.scene import REPO
-from sievepack import study as S
+from sievepack.studies import study as S
 
 
 @pytest.mark.solver

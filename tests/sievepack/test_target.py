@@ -149,16 +149,16 @@ def test_a_targeted_run_meets_its_void_ratio_and_an_unreachable_one_is_refused_a
 
 @pytest.mark.solver
 def test_a_target_looser_than_friction_gives_moves_to_a_gentler_arrival(tmp_path, monkeypatch, calibration_home):
-    # from the scene's 0.3 m drop, mu_dep 45 deg reaches 0.413; released on the bed, 0.421 (measured)
+    # from the scene's 0.3 m drop, mu_dep 45 deg reaches 0.421; released on the bed, 0.426 (measured)
     from sievepack import target as T
 
     monkeypatch.setattr(T, "REPO", calibration_home)
-    assert _targeted("lammps", ["target.arrival=free", "target.porosity=0.418"], tmp_path / "t") == 0
+    assert _targeted("lammps", ["target.arrival=free", "target.porosity=0.424"], tmp_path / "t") == 0
     t = json.loads((tmp_path / "t" / "metrics.json").read_text())["target"]
     assert t["met"] and t["controls"] == ["deposition friction", "arrival"]
     assert t["arrival"] == "released on the bed's top, gap 0 m" and len(t["calibration"]) >= 5
     scene_line, gentle = t["calibration"][:3], t["calibration"][3:]
-    assert max(p["porosity"] for p in scene_line) < 0.418 <= max(p["porosity"] for p in gentle)
+    assert max(p["porosity"] for p in scene_line) < 0.424 <= max(p["porosity"] for p in gentle)
     # the gentle line starts from its most friction (the looser side) and stops once it brackets the target
     assert [p["deposition_friction_deg"] for p in gentle][-2:] == [20, 45]
     assert load_scene(tmp_path / "t" / "scene.resolved.toml")["insertion"]["release"] == "above_bed"

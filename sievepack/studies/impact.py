@@ -20,7 +20,7 @@ from pathlib import Path
 from sievepack.plan import deck_plan
 from sievepack.errors import USER_ERRORS
 from sievepack.scene import REPO, load_scene, read_toml
-from sievepack.study import run_or_reuse
+from sievepack.runner import run_or_reuse
 
 STUDY = REPO / "studies" / "impact.toml"
 COLUMNS = ["case", "size_ratio", "youngs_Pa", "release", "fall_m", "speed_m_s", "predicted_peak",
@@ -113,7 +113,7 @@ def write_docs(study: dict, rows: list[dict], docs: Path) -> Path:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m sievepack.impact_study", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m sievepack.studies.impact", description=__doc__.splitlines()[0])
     ap.add_argument("--jobs", type=int, default=1)
     args = ap.parse_args(argv)
     try:

@@ -24,7 +24,7 @@ from postproc.metrics import rdf
 from sievepack.errors import USER_ERRORS, SievepackError
 from sievepack.runner import judge
 from sievepack.scene import REPO
-from sievepack.study import (PAPER_RESULTS, _row, load_study, paper_values, point_name, point_result, study_dir,
+from sievepack.studies.study import (PAPER_RESULTS, _row, load_study, paper_values, point_name, point_result, study_dir,
                              summarise, value_label)
 
 STUDY_FILES = ["batch", "count", "height", "ratio", "gsd"]

@@ -40,10 +40,10 @@ from tqdm import tqdm
 
 from sievepack.deck import write_deck
 from sievepack.engines import ENGINES
-from sievepack.errors import USER_ERRORS, SievepackError
+from sievepack.errors import SievepackError
 from sievepack.plan import THROUGHPUT_GUESS, deck_plan, plan_cost
 from sievepack import cluster
-from sievepack.runner import keep_aside, made_from, prepare_run_dir, run_scene
+from sievepack.runner import complete_point, keep_aside, made_from, prepare_run_dir, run_or_reuse
 from sievepack.scene import REPO, load_scene, read_toml
 
 PAPER_RESULTS = REPO.parent / "shared" / "paper" / "paper-results.json"
@@ -107,36 +107,12 @@ def study_dir(study: dict) -> Path:
     return REPO / "runs" / (study["name"] + ("-quick" if study["scale"] == "quick" else ""))
 
 
-def _complete(point_dir: Path) -> dict | None:
-    f = point_dir / "metrics.json"
-    if not f.exists():
-        return None
-    m = json.loads(f.read_text())
-    return m if m.get("stable") and "porosity_paper" in m else None
-
-
 def point_result(study: dict, v, s) -> dict | None:
     """The metrics of a finished point of the study, or None (not run, failed, or made from another scene)."""
 
     point = study_dir(study) / f"{point_name(v)}-s{s}"
-    done = _complete(point)
+    done = complete_point(point)
     return done if done and made_from(point, load_scene(study["scene"], _point_overrides(study, v, s))) else None
-
-
-def run_or_reuse(scene, overrides: list[str], out: Path, np_ranks: int = 1, reuse=_complete) -> dict:
-    """The metrics of one point: reused when ``reuse(out)`` finds them for the same scene, else run.
-
-    A failure is a result too. A finished run made from a different scene (a study or scene file
-    edited since) is redone, its directory kept aside.
-    """
-
-    done = reuse(out)
-    if done and made_from(out, load_scene(scene, overrides)):
-        return done
-    try:
-        return run_scene(scene, overrides, out=out, np_ranks=np_ranks, force=out.exists(), progress=False)
-    except USER_ERRORS as exc:  # a failed point is a result of the study, not the end of it
-        return {"stable": False, "failed": str(exc)}
 
 
 def estimate(study: dict) -> dict:

@@ -29,7 +29,8 @@ from sievepack.errors import USER_ERRORS, SievepackError
 from sievepack.plan import deck_plan
 from sievepack.runner import same_physics
 from sievepack.scene import REPO, load_scene, preset_overrides, read_toml
-from sievepack.study import metric_note, metric_value, run_or_reuse
+from sievepack.runner import run_or_reuse
+from sievepack.studies.study import metric_note, metric_value
 
 STUDY = REPO / "studies" / "accuracy.toml"
 LABELS = {"porosity_bulk": "core porosity", "voronoi.porosity_cells": "Voronoi porosity",
@@ -290,7 +291,7 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
              "each point's engine in its table: LAMMPS from PyPI, the default, or LIGGGHTS 3.8 from Debian), each run on 1 rank, "
              f"{'one' if jobs == 1 else jobs} at a time, so wall times are per run and comparable within this "
              "document only.", "",
-             f"`make study-accuracy{' SCALE=quick' if study['scale'] == 'quick' else ''}` (sievepack/accuracy.py, "
+             f"`make study-accuracy{' SCALE=quick' if study['scale'] == 'quick' else ''}` (sievepack/studies/accuracy.py, "
              f"points in studies/accuracy.toml). {done} of {planned} runs done; their solver time adds up to "
              f"{core_s / 60:.0f} core-minutes" + (f", this invocation took {study_s / 60:.1f} min" if study_s else "")
              + ". A point not yet run says so; running the study again runs only what is missing.", "",
@@ -416,7 +417,7 @@ def selected(study: dict, names: list[str] | None) -> list[dict]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m sievepack.accuracy", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m sievepack.studies.accuracy", description=__doc__.splitlines()[0])
     ap.add_argument("--scale", default="full", help="full or quick (a few minutes, not a measurement)")
     ap.add_argument("--jobs", type=int, default=1, help="runs at a time, one rank each (with --report: how they were run)")
     ap.add_argument("--report", action="store_true", help="write the documents from the runs already done")

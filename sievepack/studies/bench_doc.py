@@ -1,0 +1,169 @@
+"""docs/bench.md from the parts `make bench` measured (sievepack/studies/bench.py keeps them in
+docs/bench-parts.json): the tables and the prose around them, nothing measured here."""
+from __future__ import annotations
+
+import math
+import os
+import platform
+import time
+
+import numpy as np
+
+from sievepack.studies.bench import GROWTH_N, GROWTH_STEPS, NEIGHBOUR_BATCHES, SCALING_N, SCALING_RANKS
+
+
+def _scaling_lines(scaling: dict) -> list[str]:
+    lines = ["## Scaling", ""]
+    rows = scaling.get("rows") or []
+    if len(rows) < 2 or any(r["status"] != "0" for r in rows):
+        return lines + [scaling.get("note", "not measured: the Slurm runs failed"), ""]
+    one, two = rows
+    eff = one["wall_s"] / (2 * two["wall_s"])
+    steps = scaling["demo_steps"]
+    lines += ["Measured through Slurm on this machine (`sievepack run --emit slurm`, the Table 2 x20 cell's first "
+              f"{NEIGHBOUR_BATCHES} batches, LAMMPS, `sbatch` on the single-node cluster of tests/cluster):", "",
+              "| ranks | wall (s) | core-us per sphere-step | parallel efficiency | |", "|---|---|---|---|---|",
+              f"| 1 | {one['wall_s']:.1f} | {one['us_per_sphere_step']:.2f} | 1 | measured |",
+              f"| 2 | {two['wall_s']:.1f} | {two['us_per_sphere_step']:.2f} | {eff:.2f} | measured |", "",
+              f"Projected time of a Table 2 x20 specimen of the demo's protocol, {steps:.3g} steps (the demo's plan: "
+              "batches, landing and 20 checks; the step count is set by the fall and the time step, not by N), "
+              f"from {one['us_per_sphere_step']:.2f} core-us per sphere-step. Assumptions: cost per sphere-step flat "
+              "in N (measured O(N) above); parallel efficiency the measured 2-rank one compounded per doubling "
+              f"({eff:.2f}^log2(P), pessimistic) or ideal (1); nodes of the same cores; rows under 2000 spheres a rank "
+              "are marked: there the ghost shell of the coarse grains is most of a subdomain and neither holds.", "",
+              "| N | ranks | spheres a rank | hours, ideal | hours, compounded | |", "|---|---|---|---|---|---|"]
+    for n in SCALING_N:
+        for p in SCALING_RANKS:
+            core_h = one["us_per_sphere_step"] * 1e-6 * n * steps / 3600
+            lines.append(f"| {n:.0e} | {p} | {n // p} | {core_h / p:.2f} | {core_h / (p * eff ** math.log2(p)):.2f} | "
+                         f"projected{'; under 2000 a rank' if n / p < 2000 else ''} |")
+    return lines + [""]
+
+
+def _phase_table(label: str, phases: dict) -> list[str]:
+    rows = []
+    for name, p in phases.items():
+        if not p["steps"]:
+            continue
+        builds = p.get("neighbor_builds") or 0
+        rows.append(f"| {label} | {name} | {p['wall_s']:.2f} | {p['steps']} | {1e3 * p['wall_s'] / p['steps']:.4f} | "
+                    f"{builds} | {p['steps'] / builds if builds else float('nan'):.1f} | {p.get('dangerous_builds', 0)} | "
+                    f"{p.get('pair_s', 0):.2f} | {p.get('neigh_s', 0):.2f} |")
+    return rows
+
+
+def _mean(xs):
+    xs = [x for x in xs if x is not None]
+    return (float(np.mean(xs)), float((max(xs) - min(xs)) / 2)) if xs else (None, None)
+
+
+def _pm(xs, spec=".3f"):
+    m, s = _mean(xs)
+    if m is None:
+        return "n/a"
+    return f"{m:{spec}}" if len([x for x in xs if x is not None]) == 1 else f"{m:{spec}} +- {s:{spec}}"
+
+
+def document(cmp_small: dict, cmp_base: dict, cmp_lammps: dict, cmp_graded: dict, neighbour: list[dict],
+             scaling: dict, skins: list[dict], bins: list[dict], grow: list[dict], post: list[dict], took: float, dates: dict) -> str:
+    lines = [f"# sievepack benchmark ({time.strftime('%Y-%m-%d')}, {platform.node()}, {os.cpu_count()} cores)", "",
+             f"`make bench` (sievepack/studies/bench.py) took {took / 60:.1f} min (its parts' sum). Every number below is from "
+             "this machine; the machine is shared, so the ratios (measured minutes apart) hold better than the "
+             "absolute times. LIGGGHTS 3.8 (Debian) and LAMMPS (PyPI) as installed by `make setup`. The parts' results "
+             "are kept in docs/bench-parts.json; `python -m sievepack.studies.bench --part NAME` measures one part again. "
+             "Measured: " + ", ".join(f"{k} {v}" for k, v in sorted(dates.items())) + ".", "",
+             "## Ours against a plain hand-written deck", "",
+             "The plain deck (written by the benchmark from our rendered deck, sievepack/studies/bench.py): the same "
+             "contact law, gravity, walls, local damping and batches, for the same number of steps; a fixed domain "
+             "one largest diameter above the insertion region, a skin of one mean radius (LAMMPS' SI default of 1 mm "
+             "rebuilds the lists nearly every step at these impact speeds, most builds dangerous), no stability ratio, "
+             "no stop, one dump at the end. Ours adds the S_c computes, the checks, the contact dump, the "
+             "lid, the run statistics and the analysis of the specimen (included in its wall time).", ""]
+    lines += ["| protocol | ours: ranks | wall (s) | plain: ranks | wall (s) | ours / plain | target |", "|---|---|---|---|---|---|---|"]
+    compared = (cmp_small, cmp_base, cmp_lammps, cmp_graded)
+    for c, target in zip(compared, ("<= 0.65", "ours <= 60 s", "ours <= 60 s, ours / plain <= 1.0", "ours / plain <= 1.0")):
+        ow, _ = _mean([r["ours_wall_s"] for r in c["rows"]])
+        pw, _ = _mean([r["plain_wall_s"] for r in c["rows"]])
+        lines.append(f"| {c.get('protocol', 'base')}, N {c['n']}, {c.get('engine', 'liggghts')} ({len(c['rows'])} seed(s)) | "
+                     f"{c['ours_np']} | {ow:.1f} | {c['plain_np']} | {pw:.1f} | {ow / pw:.2f} | {target} |")
+    lines += ["", "### Per phase", "",
+              "| deck | phase | loop (s) | steps | ms/step | neighbour builds | steps/build | dangerous | pair (s) | "
+              "neighbour lists (s) |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for c in compared:
+        r, eng, what = c["rows"][0], c.get("engine", "liggghts"), c.get("protocol", "base")
+        lines += _phase_table(f"ours {eng} {what} N {c['n']}, {c['ours_np']} rank(s), seed {r['seed']}", r["ours_phases"])
+        lines += _phase_table(f"plain {eng} {what} N {c['n']}, {c['plain_np']} rank(s), seed {r['seed']}", r["plain_phases"])
+    lines += ["", "The plain deck has no stop: its landing row is our landing and settling together.", "",
+              "### The same specimen", "",
+              "Bulk measures of both specimens, by the same analysis (mean +- half the range over seeds). The deck "
+              "changes of this round (the lid and the lower top, the skin) move only the neighbour bins and lists, "
+              "which reorders force sums and so changes the realisation, not the physics. One seed each here; the "
+              "seed spread of this protocol is in docs/accuracy.md (base, default).", "",
+              "| protocol | deck | core porosity | coordination (from positions) | solid-like fraction (core) | solid-like fraction |",
+              "|---|---|---|---|---|---|"]
+    for c in (cmp_base, cmp_lammps, cmp_graded):  # the N 1000 bed is 2.5 diameters deep: no core box
+        for deck in ("ours", "plain"):
+            rs = [r[deck] for r in c["rows"]]
+            lines.append(f"| {c.get('protocol', 'base')}, N {c['n']}, {c.get('engine', 'liggghts')} | {deck} | {_pm([r['porosity_bulk'] for r in rs])} | "
+                         f"{_pm([r['coordination_mean'] for r in rs], '.2f')} | "
+                         f"{_pm([r['solid_fraction_core'] for r in rs])} | {_pm([r['solid_fraction'] for r in rs])} |")
+    lines += ["", "## Neighbour lists by grading", "",
+              f"LAMMPS on {neighbour[0]['np'] if neighbour else 2} ranks, periodic cells released on the bed, the first "
+              f"{NEIGHBOUR_BATCHES} batches of our deck (sievepack/studies/bench.py, NEIGHBOUR_GRADINGS): as rendered (`neighbor "
+              "multi` with collections of radius about 2.5x apart where the radii span more than that, else `bin`; "
+              "sievepack/plan.py, `neighbor_collections`), with one bin grid (`bin`), and with `multi` at one "
+              "collection per size class. Cost in core-microseconds per sphere-step of the batch phase.", "",
+              "| grading | r_max / r_min | deck | collections | wall (s) | us per sphere-step | pair (s) | neighbour "
+              "lists (s) | comm (s) | fixes (s) | vs as rendered |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    rendered = {g["grading"]: g["wall_s"] for g in neighbour if g["variant"] == "as rendered"}
+    for g in neighbour:
+        ph = g["phases"]
+        lines.append(f"| {g['grading']} | {g['radius_ratio']:.1f} | {g['variant']} | "
+                     f"{g['collections'] if g['variant'] == 'as rendered' else '-'} | {g['wall_s']:.1f} | "
+                     f"{g['us_per_sphere_step']:.2f} | {ph['pair_s']:.1f} | {ph['neigh_s']:.1f} | {ph['comm_s']:.1f} | "
+                     f"{ph['modify_s']:.1f} | {g['wall_s'] / rendered[g['grading']]:.2f} |")
+    lines += [""] + _scaling_lines(scaling)
+    lines += ["## Skin", "", "Our deck, base protocol at N 1000, 1 rank, the skin as a multiple of the smallest "
+              "radius (the default is `SKIN_RADII` in sievepack/plan.py). Bins are LAMMPS' default, half the "
+              "neighbour cutoff.", "",
+              "| skin (r_min) | skin (m) | wall (s) | batches: ms/step | builds | settling: ms/step | builds | dangerous |",
+              "|---|---|---|---|---|---|---|---|"]
+    for s in skins:
+        b, st = s["phases"]["batches"], s["phases"]["settling"]
+        dang = sum(p.get("dangerous_builds", 0) for p in s["phases"].values())
+        lines.append(f"| {s['skin_r_min']} | {s['skin_m']:.4g} | {s['wall_s']:.1f} | {1e3 * b['wall_s'] / b['steps']:.4f} | "
+                     f"{b['neighbor_builds']} | {1e3 * st['wall_s'] / max(st['steps'], 1):.4f} | {st['neighbor_builds']} | {dang} |")
+    lines += ["", "## Neighbour bins", "", "Our deck, base protocol at N 1000, 1 rank, skin 1 r_min, the bin size "
+              "(`neigh_modify binsize`) as a multiple of the solvers' default, half the neighbour cutoff "
+              "(d_max + skin)/2.", "",
+              "| bins (x default) | bin (m) | wall (s) | batches: ms/step | settling: ms/step |", "|---|---|---|---|---|"]
+    for b in bins:
+        ba, st = b["phases"]["batches"], b["phases"]["settling"]
+        lines.append(f"| {b['bin_default']} | {b['bin_m']:.4g} | {b['wall_s']:.1f} | {1e3 * ba['wall_s'] / ba['steps']:.4f} | "
+                     f"{1e3 * st['wall_s'] / max(st['steps'], 1):.4f} |")
+    lines += ["", "## Cost against N, ranks and damping", "",
+              f"Our deck cut after its first batch: all N spheres released on the floor at the batch solid fraction "
+              f"and run {GROWTH_STEPS} steps (they fall into a bed and touch). The footprint grows with N, so the bed "
+              "is equally deep at every N. Microseconds of loop time per sphere per step: flat means O(N).", "",
+              "| N | engine | ranks | local damping | loop (s) | us per sphere-step |", "|---|---|---|---|---|---|"]
+    for g in grow:
+        lines.append(f"| {g['n']} | {g['engine']} | {g['np']} | {'yes' if g['damped'] else 'no'} | {g['loop_s']:.2f} | "
+                     f"{g['us_per_particle_step']:.3f} |")
+    lines += [""] + _damping_lines(grow)
+    lines += ["", "## Post-processing", "", "| what | wall (s) | peak RSS (GB) | ok |", "|---|---|---|---|"]
+    for p in post:
+        lines.append(f"| {p['what']} | {p['wall_s']:.1f} | {p['peak_rss_gb']:.2f} | {'yes' if p['ok'] else 'NO ' + p['err']} |")
+    return "\n".join(lines) + "\n"
+
+
+def _damping_lines(grow: list[dict]) -> list[str]:
+    out = ["Local damping's share of a step, 1 rank (damped over undamped loop time, minus 1):", ""]
+    for engine in ("liggghts", "lammps"):
+        for n in GROWTH_N:
+            d = [g for g in grow if g["engine"] == engine and g["n"] == n and g["np"] == 1]
+            on = next((g["loop_s"] for g in d if g["damped"]), None)
+            off = next((g["loop_s"] for g in d if not g["damped"]), None)
+            if on and off:
+                out.append(f"- {engine}, N {n}: +{100 * (on / off - 1):.0f} %"
+                           + (" (`fix damping/cundall`)" if engine == "lammps" else " (`fix addforce` of atom-style variables)"))
+    return out
