@@ -253,6 +253,9 @@ def _target_section(metrics: dict) -> list[str]:
                   "friction restored after", "deg"),
              _row("arrival", "target.arrival", t.get("arrival", "the scene's"),
                   "how the batches arrive on the bed (docs/scenes.md, A specimen at the density you ask for)"),
+             _row("rolling resistance", "target.rolling_friction", t.get("rolling_friction", 0.0),
+                  "mu_r of the specimen (material.rolling_friction): chosen by the calibration when it is among the "
+                  "controls, else the scene's; it stays in the material"),
              _row("the cell's porosity at these controls", "target.cell_porosity", t.get("cell_porosity"),
                   "interpolated on the calibration line; the full scene differs from its small cell by an offset"),
              _row("full run", "target.attempt", t.get("attempt", 1),
@@ -262,10 +265,11 @@ def _target_section(metrics: dict) -> list[str]:
                   "what the calibration cells reached over the controls they tried"),
              _row("calibration time", "target.calibration_s", t["calibration_s"], "solver and analysis time of the "
                   "calibration runs this time (0 when all were reused)", "s"), "",
-             "| calibration arrival | mu_dep (deg) | bulk porosity | 95 % half-width | wall (s) | run |",
-             "|---|---|---|---|---|---|"]
-    lines += [f"| {p.get('arrival', 'as the scene')} | {p['deposition_friction_deg']:g} | {fmt(p['porosity'])} | "
-              f"{fmt(p['uncertainty'])} | {fmt(p['wall_s'])} | {p['run_dir']} |" for p in t["calibration"]]
+             "| calibration arrival | mu_dep (deg) | mu_r | bulk porosity | 95 % half-width | wall (s) | run |",
+             "|---|---|---|---|---|---|---|"]
+    lines += [f"| {p.get('arrival', 'as the scene')} | {p['deposition_friction_deg']:g} | {p.get('rolling_friction', 0.0):g} | "
+              f"{fmt(p['porosity'])} | {fmt(p['uncertainty'])} | {fmt(p['wall_s'])} | {p['run_dir']} |"
+              for p in t["calibration"]]
     if t.get("earlier_attempts"):
         lines += ["", "| earlier full run (kept) | mu_dep (deg) | arrival overrides | cell porosity | achieved | 95 % half-width | wall (s) |",
                   "|---|---|---|---|---|---|---|"]

@@ -84,6 +84,40 @@ def contact_tables(radii, density: float, youngs: float, poisson: float, wall_po
     return ContactTables(kn, kt, gamman, gammat, mu, e)
 
 
+@dataclass(frozen=True)
+class RollingTables:
+    """Rolling resistance per type pair (types as ContactTables), for LAMMPS' ``rolling sds``:
+    k_roll (N/m), gamma_roll (N s/m, not scaled by a mass), mu_roll, and the rolling mode's effective
+    mass I_eff / R_eff^2 (kg) its time scale and critical damping are taken from."""
+
+    k_roll: np.ndarray
+    gamma_roll: np.ndarray
+    mu_roll: np.ndarray
+    m_roll: np.ndarray
+
+
+def rolling_tables(radii, density: float, kt: np.ndarray, mu_r: float, stiffness: float,
+                   damping: float) -> RollingTables:
+    """Rolling resistance of K size classes and the walls: k_roll = ``stiffness`` kt, gamma_roll =
+    ``damping`` x 2 sqrt(k_roll m_roll), mu_roll = ``mu_r`` everywhere (pairs and walls).
+
+    The rolling displacement is R_eff times the relative rotation, and the torque R_eff times the
+    rolling force, so the mode's mass is I_eff / R_eff^2 with 1/I_eff = 1/I_i + 1/I_j (I = 2/5 m r^2;
+    a wall does not turn: I_i) and R_eff = ri rj/(ri + rj) (r at a wall).
+    """
+    r = np.asarray(radii, float)
+    k = len(r)
+    inertia = 0.4 * sphere_mass(r, density) * r ** 2
+    m_roll = np.zeros((k + 1, k + 1))
+    r_eff = np.outer(r, r) / np.add.outer(r, r)
+    i_eff = np.outer(inertia, inertia) / np.add.outer(inertia, inertia)
+    m_roll[:k, :k] = i_eff / r_eff ** 2
+    m_roll[:k, k] = m_roll[k, :k] = inertia / r ** 2
+    m_roll[k, k] = m_roll[:k, k].max()  # walls never touch each other; any valid number
+    k_roll = stiffness * kt
+    return RollingTables(k_roll, damping * 2.0 * np.sqrt(k_roll * m_roll), np.full_like(kt, mu_r), m_roll)
+
+
 def hooke_kn(r_eff, m_eff, y_eff, v_char):
     """Normal stiffness of LIGGGHTS' material-based ``model hooke`` (N/m).
 
@@ -103,12 +137,14 @@ def impact_speed(drop_height: float) -> float:
     return math.sqrt(2.0 * G * drop_height)
 
 
-def time_scales(radii, density: float, youngs: float, poisson: float, kn: np.ndarray, v_impact: float) -> dict:
+def time_scales(radii, density: float, youngs: float, poisson: float, kn: np.ndarray, v_impact: float,
+                rolling: RollingTables | None = None) -> dict:
     """The three limits the time step is a fraction of (seconds), each at its worst size class.
 
     rayleigh: pi r sqrt(rho/G) / (0.1631 nu + 0.8766), G = E / (2 (1 + nu)), smallest r;
     hertz: 2.87 (m*^2 / (r* Y*^2 v))^(1/5) at the impact speed v = sqrt(2 g h), smallest pair;
-    spring: pi sqrt(m_eff / kn), the duration of a linear contact, over all type pairs and walls.
+    spring: pi sqrt(m_eff / kn), the duration of a linear contact, over all type pairs and walls;
+    rolling (with ``rolling``): pi sqrt(m_roll / k_roll), the rolling spring's, likewise.
     """
     r = np.asarray(radii, float)
     k = len(r)
@@ -124,8 +160,11 @@ def time_scales(radii, density: float, youngs: float, poisson: float, kn: np.nda
     used = np.ones_like(meff, bool)
     used[k, k] = False  # walls never touch each other
     spring = float(np.min(math.pi * np.sqrt(meff[used] / kn[used])))
-    return {"rayleigh_s": rayleigh, "hertz_s": hertz, "spring_s": spring,
-            "critical_s": min(rayleigh, hertz, spring)}
+    out = {"rayleigh_s": rayleigh, "hertz_s": hertz, "spring_s": spring, "critical_s": min(rayleigh, hertz, spring)}
+    if rolling is not None:  # the rolling spring's own period, pi sqrt(m_roll / k_roll), at its shortest
+        out["rolling_s"] = float(np.min(math.pi * np.sqrt(rolling.m_roll[used] / rolling.k_roll[used])))
+        out["critical_s"] = min(out["critical_s"], out["rolling_s"])
+    return out
 
 
 @dataclass(frozen=True)

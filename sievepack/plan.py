@@ -22,8 +22,8 @@ from sievepack.batches import batch_clearance_time
 from sievepack.distribution import distribution_context
 from sievepack.engines import ENGINES
 from sievepack.errors import SievepackError
-from sievepack.physics import (G, ContactTables, contact_tables, effective_modulus, head_on_impact, hooke_kn,
-                               impact_speed, speed_for_overlap, sphere_mass, time_scales)
+from sievepack.physics import (G, ContactTables, RollingTables, contact_tables, effective_modulus, head_on_impact,
+                               hooke_kn, impact_speed, rolling_tables, speed_for_overlap, sphere_mass, time_scales)
 from sievepack.primes import prime_seeds
 from sievepack.scene import REPO, SAFE_DT_FRACTION, SCHEMA, Scene
 from sievepack.sizes import SizeClasses, size_classes
@@ -115,6 +115,13 @@ class Contact:
     # friction coefficients while the spheres are deposited (material.deposition_friction_deg between
     # spheres, the walls' own), restored to tables.mu before the final settling; None: tables.mu throughout
     mu_deposit: np.ndarray | None = None
+    rolling: RollingTables | None = None  # material.rolling_friction > 0
+
+
+# LIGGGHTS' rolling_friction epsd2 sets its rolling stiffness itself: k_r = 2.25 mu_r^2 R_eff^2 kn (a torque
+# per radian, Iwashita and Oda's form as LIGGGHTS has it), which is k_roll = 2.25 mu_r^2 kn per unit of
+# rolling displacement R_eff theta; it has no rolling dashpot.
+EPSD2_STIFFNESS = 2.25
 
 
 def contact_plan(scene: Scene, sizes: SizeClasses) -> Contact:
@@ -145,10 +152,17 @@ def contact_plan(scene: Scene, sizes: SizeClasses) -> Contact:
         k = len(r)
         mu_deposit = tables.mu.copy()
         mu_deposit[:k, :k] = math.tan(math.radians(dep))
+    rolling = None
+    mu_r = mat["rolling_friction"]
+    if mu_r > 0:
+        if scene["engine"]["name"] == "liggghts":
+            rolling = rolling_tables(r, mat["density"], EPSD2_STIFFNESS * mu_r ** 2 * kn, mu_r, 1.0, 0.0)
+        else:
+            rolling = rolling_tables(r, mat["density"], tables.kt, mu_r, mat["rolling_stiffness"], mat["rolling_damping"])
     return Contact(model=model, youngs=youngs, tables=tables, kn=kn, v_char=v_imp, y_wall=y_pw,
                    local_damping=mat["damping"] if mat["damping_model"] == "local" else 0.0,
-                   rotate=mat["friction_deg"] > 0 or mat["wall_friction_deg"] > 0 or bool(dep),
-                   mu_deposit=mu_deposit)
+                   rotate=mat["friction_deg"] > 0 or mat["wall_friction_deg"] > 0 or bool(dep) or mu_r > 0,
+                   mu_deposit=mu_deposit, rolling=rolling)
 
 
 @dataclass(frozen=True)
@@ -160,7 +174,8 @@ class TimeStep:
 
 def timestep_plan(scene: Scene, sizes: SizeClasses, contact: Contact) -> TimeStep:
     src, mat, time_ = scene.source, scene["material"], scene["time"]
-    scales = time_scales(sizes.radii, mat["density"], contact.youngs, mat["poisson"], contact.kn, contact.v_char)
+    scales = time_scales(sizes.radii, mat["density"], contact.youngs, mat["poisson"], contact.kn, contact.v_char,
+                         contact.rolling)
     safe = SAFE_DT_FRACTION * scales["critical_s"]
     if time_["dt"] is not None:
         dt = time_["dt"]
@@ -302,7 +317,8 @@ def serialise(scene: Scene, sizes: SizeClasses, bed: Bed, contact: Contact, step
         wall_force = f"{contact.youngs:.10g}*c_rad*v_wdel"
     return {
         "version": __version__, "name": scene.name, "source": display_path(scene.source), "engine": engine.name,
-        "periodic": bed.periodic, "engine_context": engine.deck_context(scene, t, contact.mu_deposit),
+        "periodic": bed.periodic,
+        "engine_context": engine.deck_context(scene, t, contact.mu_deposit, contact.rolling),
         "sc_pair_force": engine.sc_pair_force,
         "box": {"width": bed.width, "depth": bed.depth, "height": ins.release["height"]},
         "k": k, "ntypes": k + 1, "n": bed.n, "batch": ins.batch, "n_batches": ins.n_batches,
@@ -319,6 +335,9 @@ def serialise(scene: Scene, sizes: SizeClasses, bed: Bed, contact: Contact, step
             "youngs": [contact.youngs] * (k + 1), "poisson": [mat["poisson"]] * k + [mat["wall_poisson"]],
             "restitution_table": np.full((k + 1, k + 1), t.restitution).tolist(), "v_char": contact.v_char,
             "kn_matrix": contact.kn.tolist(),
+            "rolling": None if contact.rolling is None else {
+                "mu_r": mat["rolling_friction"], "k_roll": contact.rolling.k_roll.tolist(),
+                "gamma_roll": contact.rolling.gamma_roll.tolist(), "mu_roll": contact.rolling.mu_roll.tolist()},
         },
         "ins": {"xlo": xlo, "xhi": xhi, "ylo": ylo, "yhi": yhi, "zlo": zlo, "zhi": zhi, "seed": ins.seed,
                 "release": scene["insertion"]["release"], "gap": ins.release["gap"], "r_max": bed.r_max,

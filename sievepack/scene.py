@@ -128,6 +128,18 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
                           "dashpots with e = sqrt((1-alpha)/(1+alpha)) instead, cheaper but partly crystalline "
                           "on mono-sized spheres"),
         "stiffness_scale": (1.0, "float", _within(1e-6, 1e6), "multiply E (and so every stiffness) by this factor"),
+        "rolling_friction": (0.0, "float", _within(0.0, 10.0),
+                             "rolling resistance mu_r, dimensionless: a torque against the relative rolling of two "
+                             "spheres (and of a sphere on a wall), bounded by mu_r |F_n| R_eff, R_eff = ri rj/(ri + rj) "
+                             "(r at a wall); the usual DEM proxy for the interlocking of angular grains. 0 (default): "
+                             "none, the decks stay as they were. LAMMPS `rolling sds`, LIGGGHTS `rolling_friction "
+                             "epsd2` (docs/physics.md, Rolling resistance)"),
+        "rolling_stiffness": (1.0, "float", _within(1e-3, 1e3),
+                              "LAMMPS only: the rolling spring k_roll over the pair's tangential stiffness kt "
+                              "(the time step bound includes it)"),
+        "rolling_damping": (0.5, "float", _within(0.0, 1.0),
+                            "LAMMPS only: the rolling dashpot gamma_roll as a fraction of its critical value "
+                            "2 sqrt(k_roll I_eff / R_eff^2), so the rolling spring does not ring"),
         "e_min": (None, "float", _within(0.0, 10.0), "laboratory minimum void ratio, for the relative density D_r"),
         "e_max": (None, "float", _within(0.0, 10.0), "laboratory maximum void ratio, for the relative density D_r"),
     },
@@ -362,6 +374,16 @@ def _check_combinations(scene: Scene) -> None:
     if scene["insertion"]["gap"] is not None and scene["insertion"]["release"] != "above_bed":
         raise SievepackError(f"{src}: insertion.gap applies to insertion.release = 'above_bed' (the fixed release "
                              f"starts at insertion.drop_height)")
+    if m["rolling_friction"] > 0 and m["friction_deg"] == 0 and not m["deposition_friction_deg"]:
+        raise SievepackError(f"{src}: material.rolling_friction = {m['rolling_friction']:g} with material.friction_deg = 0: "
+                             f"with frictionless sliding nothing sets a sphere rolling, so rolling resistance would do "
+                             f"nothing; give material.friction_deg > 0 or drop material.rolling_friction")
+    if scene["engine"]["name"] == "liggghts":
+        lammps_only = [k for k in ("rolling_stiffness", "rolling_damping") if f"material.{k}" in scene.given]
+        if lammps_only:
+            raise SievepackError(f"{src}: material.{lammps_only[0]} sets LAMMPS' rolling spring-dashpot; LIGGGHTS' "
+                                 f"rolling_friction epsd2 derives its own stiffness (2.25 mu_r^2 R_eff^2 kn) and has no "
+                                 f"dashpot: drop it, or use engine.name = 'lammps'")
     t = scene["target"]
     aims = [k for k in ("porosity", "void_ratio", "relative_density") if t[k] is not None]
     if len(aims) > 1:

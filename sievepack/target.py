@@ -1,13 +1,17 @@
 """A specimen at the density asked for: `[target]` porosity, void ratio or relative density.
 
-Two controls, both within gravitational deposition:
+Two controls, both within gravitational deposition, and a third for targets beyond them:
 - the deposition friction mu_dep between spheres (material.deposition_friction_deg): the spheres are
   deposited and settled with it, then the material's own friction is restored and the bed settled
   again, so the specimen ends with the scene's material. Looser with more friction: grains that
   cannot slide stop in open arches;
 - the arrival of the batches (sievepack/arrival.py): gentler is looser, from a fixed drop of up to
   4 m down to a release on the bed's top.
-A control the scene fixed stays fixed (controls()); the reachable range then says what the other can do.
+- rolling resistance mu_r (material.rolling_friction), added at the loosest friction and arrival when
+  a target is looser than those two reach: spheres roll, angular grains do not, and mu_r stands for
+  that (it stays in the specimen's material).
+A control the scene fixed stays fixed (controls(), rolling_free()); the reachable range then says
+what the others can do.
 
 Calibration: a small periodic cell of the same grading, material and protocol, each run once and
 kept in runs/calibration/ for later runs of the same cell: the friction line (CALIBRATION_DEG) at
@@ -34,10 +38,9 @@ from sievepack import arrival
 from sievepack.cells import known_limits
 from sievepack.errors import SievepackError
 from sievepack.plan import deck_plan
-from sievepack.runner import check_free, keep_aside, run_dir_for, run_scene
+from sievepack.runner import check_free, keep_aside, run_dir_for, run_or_reuse, run_scene
 from sievepack.scene import REPO, load_scene
 from sievepack.sizes import size_classes
-from sievepack.runner import run_or_reuse
 
 CALIBRATION_DEG = (0.0, 20.0, 45.0)  # mu_dep of the calibration runs, degrees
 CELL_MIN_DMEAN = 8.0   # the calibration cell: periodic, at least this many mean diameters wide
@@ -99,6 +102,15 @@ def calibration_dir(scene_path, cell: list[str]) -> Path:
     return REPO / "runs" / "calibration" / f"{scene.name}-{digest}"
 
 
+ROLLING_LEVELS = (0.1, 0.3, 1.0)  # mu_r of the rolling line, added to the loosest friction and arrival
+
+
+def rolling_free(scene) -> bool:
+    """The third control: rolling resistance, which the calibration may add for a target looser than
+    friction and arrival reach, unless the scene gives material.rolling_friction (then it stays fixed)."""
+    return "material.rolling_friction" not in scene.given
+
+
 def controls(scene) -> tuple[bool, bool]:
     """(friction free, arrival free): which controls the calibration may choose. A control the scene (or
     --set) fixed stays fixed: the deposition friction when material.deposition_friction_deg is given, the
@@ -117,7 +129,8 @@ def _points(scene_path, cell: list[str], runs: list[tuple[list[str], float]], so
         m = run_or_reuse(scene_path, cell + sets + [f"material.deposition_friction_deg={deg:g}"], out)
         scene = load_scene(scene_path, cell + sets)
         return {"deposition_friction_deg": deg, "arrival": arrival.describe(scene), "arrival_set": sets,
-                "gap": scene["insertion"]["gap"], "porosity": m.get("porosity_bulk"),
+                "gap": scene["insertion"]["gap"], "rolling_friction": scene["material"]["rolling_friction"],
+                "porosity": m.get("porosity_bulk"),
                 "uncertainty": m.get("porosity_bulk_uncertainty"), "wall_s": m.get("wall_s"),
                 "stable": bool(m.get("stable")), "failed": m.get("failed") or m.get("porosity_bulk_note"),
                 "run_dir": str(out.relative_to(REPO)) if out.is_relative_to(REPO) else str(out)}
@@ -224,11 +237,34 @@ def calibrate(scene_path, overrides: list[str], scene, porosity: float) -> dict:
                              f"{line[0]['arrival']}: {reach(line)[0]:.4f}-{reach(line)[1]:.4f}); set an arrival "
                              f"between them in the scene (insertion.release = above_bed with a gap, or a lower "
                              f"drop_height) and run again")
+    if mu is None and porosity > reach(points)[1] and rolling_free(scene):
+        return rolling_line(scene_path, cell, scene, porosity, points, loosest=max(points, key=lambda p: p["porosity"]))
     if mu is None:
         raise SievepackError(_refusal(scene.source, porosity, points, "deposition friction and the arrival",
                                       "; no arrival the impact check accepts reaches it with mu_dep 0-45 deg"))
     return {"deposition_friction_deg": mu, "arrival_set": list(sets), "control": "deposition_friction_deg", "value": mu,
             "line": line, "reachable_porosity": reach(points), "calibration": points}
+
+
+def rolling_line(scene_path, cell: list[str], scene, porosity: float, points: list[dict], loosest: dict) -> dict:
+    """The third control, for a target looser than friction and arrival reach: rolling resistance mu_r
+    (ROLLING_LEVELS) added at the loosest calibration point's friction and arrival, read off the line it
+    makes from mu_r 0 (that point) up. The specimen keeps the mu_r chosen: it stands for grain shape, a
+    property of the material, where the deposition friction is restored after deposition."""
+    base, deg = list(loosest["arrival_set"]), loosest["deposition_friction_deg"]
+    line = [loosest]
+    for level in ROLLING_LEVELS:  # one at a time: most targets need only the first one or two
+        line += _points(scene_path, cell, [(base + [f"material.rolling_friction={level:g}"], deg)], scene.source)
+        if interpolate(line, porosity, "rolling_friction") is not None:
+            break
+    points = points + line[1:]
+    mu_r = interpolate(line, porosity, "rolling_friction")
+    if mu_r is None:
+        raise SievepackError(_refusal(scene.source, porosity, points, "deposition friction, the arrival and rolling "
+                                      "resistance", f"; even mu_r {ROLLING_LEVELS[-1]:g} does not make it this loose"))
+    return {"deposition_friction_deg": deg, "arrival_set": base + [f"material.rolling_friction={mu_r:.4g}"],
+            "base_set": base, "control": "rolling_friction", "value": mu_r, "line": line,
+            "reachable_porosity": reach(points), "calibration": points}
 
 
 def _gap_set(gap: float) -> list[str]:
@@ -288,7 +324,8 @@ def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_opti
     e_min, e_max = limits_of(scene) if quantity == "relative_density" else (None, None)
     asked = {"quantity": quantity, "value": value, "porosity": porosity, "tolerance": scene["target"]["tolerance"],
              "e_min": e_min, "e_max": e_max,
-             "controls": [c for c, free in (("deposition friction", friction_free), ("arrival", arrival_free)) if free],
+             "controls": [c for c, free in (("deposition friction", friction_free), ("arrival", arrival_free)) if free]
+                         + (["rolling resistance"] if chosen["control"] == "rolling_friction" else []),
              "reachable_porosity": list(chosen["reachable_porosity"]), "calibration": chosen["calibration"],
              "calibration_s": time.perf_counter() - t0}
     attempts, aim_cell = [], porosity
@@ -297,6 +334,7 @@ def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_opti
         request = {**asked, "deposition_friction_deg": chosen["deposition_friction_deg"],
                    "arrival": arrival.describe(load_scene(scene_path, final)), "arrival_set": chosen["arrival_set"],
                    "cell_porosity": cell_porosity(chosen["line"], chosen["control"], chosen["value"]),
+                   "rolling_friction": load_scene(scene_path, final)["material"]["rolling_friction"],
                    "attempt": k, "earlier_attempts": list(attempts)}
         result = run_scene(scene_path, final, out=run_dir, extra={"target": request}, **run_options)
         t = result["target"]
@@ -314,12 +352,16 @@ def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_opti
             return result  # the corrected aim lies beyond the calibrated line: the miss stands (exit 3)
         kept = keep_aside(run_dir, f"attempt-{k}")
         attempts.append({"run_dir": str(kept), "deposition_friction_deg": chosen["deposition_friction_deg"],
-                         "gap": chosen["value"] if chosen["control"] == "gap" else None, "arrival_set": chosen["arrival_set"], "cell_porosity": request["cell_porosity"],
+                         "gap": chosen["value"] if chosen["control"] == "gap" else None,
+                         "rolling_friction": request["rolling_friction"], "arrival_set": chosen["arrival_set"],
+                         "cell_porosity": request["cell_porosity"],
                          "achieved_porosity": t["achieved_porosity"], "uncertainty": t["uncertainty"],
                          "wall_s": result.get("wall_s")})
         chosen = {**chosen, "value": corrected}
         if chosen["control"] == "gap":
             chosen["arrival_set"] = _gap_set(corrected)
+        elif chosen["control"] == "rolling_friction":
+            chosen["arrival_set"] = chosen["base_set"] + [f"material.rolling_friction={corrected:.4g}"]
         else:
             chosen["deposition_friction_deg"] = corrected
     return result

@@ -69,7 +69,8 @@ class Engine:
     def version(self) -> str:
         raise NotImplementedError
 
-    def deck_context(self, scene, tables, mu_deposit=None) -> dict | None:
+    def deck_context(self, scene, tables, mu_deposit=None, rolling=None) -> dict | None:
         """The engine's own part of the deck context (plan["engine_context"]); raises on what it cannot do.
-        ``mu_deposit``: the friction table while depositing, when it is not tables.mu (restored after)."""
+        ``mu_deposit``: the friction table while depositing, when it is not tables.mu (restored after);
+        ``rolling``: physics.RollingTables when the scene has rolling resistance."""
         return None

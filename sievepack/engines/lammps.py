@@ -57,7 +57,7 @@ class Lammps(Engine):
         except PackageNotFoundError:
             return "LAMMPS (unknown version)"
 
-    def deck_context(self, scene, tables, mu_deposit=None) -> dict:
+    def deck_context(self, scene, tables, mu_deposit=None, rolling=None) -> dict:
         """pair_coeff and wall coefficients of the linear law for LAMMPS' granular styles; checks what LAMMPS cannot do.
 
         LAMMPS multiplies the hooke damping coefficient by m_eff (damping mass_velocity), as LIGGGHTS
@@ -77,13 +77,15 @@ class Lammps(Engine):
 
         def coeffs(i, j):
             x = tables.gammat[i, j] / tables.gamman[i, j] if tables.gamman[i, j] > 0 else 0.0
+            roll = "" if rolling is None else (f" rolling sds {rolling.k_roll[i, j]:.10g} {rolling.gamma_roll[i, j]:.10g} "
+                                               f"{rolling.mu_roll[i, j]:.10g}")
             return {"kn": f"{tables.kn[i, j]:.10g}", "gn": f"{tables.gamman[i, j]:.10g}", "kt": f"{tables.kt[i, j]:.10g}",
-                    "gt": f"{tables.gammat[i, j]:.10g}",
+                    "gt": f"{tables.gammat[i, j]:.10g}", "roll": roll,
                     "xg": f"{x:.10g}", "mu": f"{mu[i, j]:.10g}", "mu_restore": f"{tables.mu[i, j]:.10g}"}
 
         pairs = [{"i": i + 1, "j": j + 1, **coeffs(i, j)} for i in range(k) for j in range(i, k)]
         walls = [{"type": i + 1, **coeffs(i, k)} for i in range(k)]
-        return {"pairs": pairs, "walls": walls, "pair_style": pair_style_for(scene, pairs)}
+        return {"pairs": pairs, "walls": walls, "pair_style": pair_style_for(scene, pairs, rolling is not None)}
 
 
 # Laws pair_style gran/hooke/history carries: one kn, kt, gamma_n, gamma_t and mu for every pair.
@@ -92,11 +94,12 @@ class Lammps(Engine):
 ONE_LAW_KEYS = ("kn", "gn", "kt", "gt", "mu", "mu_restore")
 
 
-def pair_style_for(scene, pairs: list[dict]) -> str:
+def pair_style_for(scene, pairs: list[dict], rolling: bool = False) -> str:
     """The cheapest LAMMPS pair style that carries the scene's law: ``gran/hooke/history`` when every
-    sphere pair has the same coefficients (a one-class bed, or classes the law gives one stiffness),
-    else ``granular``, whose pair_coeff is per class pair (kn = 2 E ri rj/(ri + rj) differs)."""
-    if scene["engine"].get("pair_style", "auto") == "granular":
+    sphere pair has the same coefficients (a one-class bed, or classes the law gives one stiffness)
+    and no rolling resistance, else ``granular``, whose pair_coeff is per class pair (kn = 2 E ri rj/(ri + rj)
+    differs) and which alone has a rolling model."""
+    if scene["engine"].get("pair_style", "auto") == "granular" or rolling:
         return "granular"
     one = all(all(p[key] == pairs[0][key] for key in ONE_LAW_KEYS) for p in pairs)
     return "gran/hooke/history" if one else "granular"

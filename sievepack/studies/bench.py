@@ -91,11 +91,13 @@ def plain_deck(deck: str, plan: dict, total_steps: int) -> str:
     return "\n".join(head + body + batches) + "\n"
 
 
-def _solve(run_dir: Path, engine: str, np_ranks: int) -> tuple[float, dict]:
-    """Run a deck in place; wall time (s) and the phases of its log."""
+def _solve(run_dir: Path, engine: str, np_ranks: int, extra: list[str] | None = None) -> tuple[float, dict]:
+    """Run a deck in place (``extra``: more words for the solver's command line); wall time (s) and the
+    phases of its log."""
     eng = ENGINES[engine]
     t0 = time.perf_counter()
-    proc = subprocess.run(eng.command(np_ranks), cwd=run_dir, env=eng.env(), capture_output=True, text=True)
+    proc = subprocess.run(eng.command(np_ranks) + (extra or []), cwd=run_dir, env=eng.env(), capture_output=True,
+                          text=True)
     wall = time.perf_counter() - t0
     if proc.returncode != 0:
         raise RuntimeError(f"{run_dir}: {engine} failed: {proc.stdout[-500:]} {proc.stderr[-500:]}")
@@ -242,6 +244,157 @@ def neighbour_lists(tmp: Path, np_ranks: int = 2) -> list[dict]:
                         "us_per_sphere_step": 1e6 * b["wall_s"] * np_ranks / (spheres * plan["interval_steps"]),
                         "phases": b})
     return out
+
+
+# Round 3's LAMMPS deck against today's, side by side: the base protocol at STYLE_N on one core each,
+# the two decks of a seed running at the same time on the two cores, so both see the same machine.
+STYLE_N = 2000
+STYLE_SEEDS = (1, 2, 3)
+LEVER_STEPS = 20000
+LEVER_REPEATS = 3  # each lever's fastest of this many runs
+
+
+def round3_deck(deck: str) -> str:
+    """Round 3's LAMMPS deck from one rendered with engine.pair_style = granular: the walled box's region
+    walls back as three plane fixes per class (zplane with the lid, xplane, yplane), as it was."""
+    out = plane_walls(deck)
+    if "wall/gran/region" in out or "pair_style      granular" not in out:
+        raise RuntimeError("bench: the deck's walls or pair style have changed; update round3_deck")
+    return out
+
+
+def plane_walls(deck: str) -> str:
+    """A walled box's region walls as three plane fixes per class; a periodic cell's deck as it is."""
+    region = re.search(r"(?m)^region\s+walls block 0 (\S+) 0 (\S+) 0 (\S+) side in units box\n", deck)
+    if region is None:
+        return deck
+    width, depth, height = region.groups()
+    out = deck.replace(region.group(0), "")
+
+    def planes(m):
+        name, group, law = m.groups()
+        return "\n".join(f"fix             w_{axis[0]}{name} {group} wall/gran {law} {axis} 0.0 {top}"
+                         for axis, top in (("zplane", height), ("xplane", width), ("yplane", depth)))
+    return re.sub(r"(?m)^fix\s+w_box(\d+) (class\d+) wall/gran/region (.*) region walls$", planes, out)
+
+
+def _run_pair(jobs: list[tuple[Path, str, int, list[str] | None]]) -> list[tuple[float, dict]]:
+    """Solve decks two at a time (one per core); each job is (dir, engine, ranks, extra command-line words)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    def one(job):
+        d, engine, ranks, extra = job
+        return _solve(d, engine, ranks, extra)
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        return list(pool.map(one, jobs))
+
+
+def pair_styles(tmp: Path) -> dict:
+    """The base protocol at STYLE_N, 1 rank, per seed: round 3's deck (pair granular, plane walls) and
+    today's (gran/hooke/history, region walls), run side by side; wall, steps, phases, the specimens."""
+    rows = []
+    for seed in STYLE_SEEDS:
+        sets = [f"particles.count={STYLE_N}", f"insertion.seed={seed}"]
+        old, new = tmp / f"round3-s{seed}", tmp / f"today-s{seed}"
+        render_scene(None, sets + ["engine.pair_style=granular"], old)
+        (old / "in.deposit").write_text(round3_deck((old / "in.deposit").read_text()))
+        render_scene(None, sets, new)
+        (w_old, ph_old), (w_new, ph_new) = _run_pair([(old, "lammps", 1, None), (new, "lammps", 1, None)])
+        rows.append({"seed": seed, "round3_wall_s": w_old, "today_wall_s": w_new,
+                     "round3_steps": _steps(ph_old), "today_steps": _steps(ph_new),
+                     "round3_phases": ph_old, "today_phases": ph_new,
+                     "round3": _specimen(old), "today": _specimen(new)})
+    return {"n": STYLE_N, "rows": rows, "restart": str(tmp / "today-s1" / "specimen.restart")}
+
+
+def _steps(phases: dict) -> int:
+    return sum(p["steps"] for p in phases.values())
+
+
+def _settled_deck(restart: Path, deck: str) -> str:
+    """A rendered deck's physics blocks read onto a settled specimen, run for LEVER_STEPS steps."""
+    keep = [b for name, b in _blocks(deck).items() if name.startswith(KEEP_BLOCKS)]
+    body = "\n".join(keep)
+    return "\n".join([f"read_restart    {restart}", "comm_modify     vel yes",
+                      re.search(r"(?m)^neighbor .*$", deck).group(0), "neigh_modify    delay 0", body,
+                      "thermo          1000", f"run             {LEVER_STEPS}", ""])
+
+
+def _lever_variants(deck: str) -> dict[str, tuple[str, list[str] | None, int]]:
+    """The settled-bed deck as rendered and with one lever moved: (deck, extra lmp words, ranks)."""
+    granular = deck.replace("pair_style      gran/hooke/history 229500 114750 0 0 0.3249196962 1\npair_coeff      * *",
+                            "pair_style      granular\npair_coeff      1 1 hooke 229500 0 tangential linear_history "
+                            "114750 0 0.3249196962 damping mass_velocity")
+    if granular == deck:
+        raise RuntimeError("bench: the base scene's pair style line has changed; update _lever_variants")
+    run = re.compile(r"(?m)^run\s+\d+$")
+    return {
+        "as rendered (gran/hooke/history, region walls)": (deck, None, 1),
+        "pair granular (round 3)": (granular, None, 1),
+        "plane walls, three fixes (round 3)": (plane_walls(deck), None, 1),
+        "no local damping (its cost)": (deck.replace("fix             local_damping", "#fix local_damping"), None, 1),
+        "neigh_modify delay 10 every 1 check yes": (run.sub(lambda m: "neigh_modify    delay 10 every 1 check yes\n"
+                                                            + m.group(0), deck), None, 1),
+        "atom_modify sort 0 (no spatial sort)": (run.sub(lambda m: "atom_modify     sort 0 0.0\n" + m.group(0), deck),
+                                                 None, 1),
+        "2 MPI ranks": (deck, None, 2),
+        "1 rank, 2 OpenMP threads (gran/hooke/history/omp)": (deck, ["-sf", "omp", "-pk", "omp", "2"], 1),
+    }
+
+
+def levers(tmp: Path, restart: str) -> list[dict]:
+    """Per-step cost of each lever on the settled base specimen (STYLE_N spheres), LEVER_STEPS steps each."""
+    d = tmp / "render"
+    render_scene(None, [f"particles.count={STYLE_N}"], d)
+    deck = _settled_deck(Path(restart), (d / "in.deposit").read_text())
+    variants = _lever_variants(deck)
+    best: dict[str, dict] = {}
+    for rep in range(LEVER_REPEATS):  # round robin, so a slow spell of the machine touches every lever alike
+        for name, (text, extra, ranks) in variants.items():
+            run_dir = tmp / f"{re.sub(r'[^a-z0-9]+', '-', name.lower())[:40]}-{rep}"
+            run_dir.mkdir()
+            (run_dir / "in.deposit").write_text(text)
+            wall, phases = _solve(run_dir, "lammps", ranks, extra)
+            ph = next(iter(phases.values()))
+            row = {"lever": name, "ranks": ranks, "threads": 2 if extra else 1, "wall_s": wall, "loop_s": ph["wall_s"],
+                   "pair_s": ph.get("pair_s"), "neigh_s": ph.get("neigh_s"), "modify_s": ph.get("modify_s"),
+                   "comm_s": ph.get("comm_s"), "steps": ph["steps"],
+                   "us_per_sphere_step": 1e6 * ph["wall_s"] * ranks / (STYLE_N * ph["steps"])}
+            if name not in best or row["loop_s"] < best[name]["loop_s"]:
+                best[name] = row
+    return list(best.values())
+
+
+def graded_levers(tmp: Path) -> list[dict]:
+    """The same levers on the Table 2 x20 cell (periodic, released on the bed, pair granular): its first
+    NEIGHBOUR_BATCHES batches as rendered on 2 ranks, on 1, without the spatial sort, with a delayed list check."""
+    scene, sets = NEIGHBOUR_GRADINGS["Table 2 x20"]
+    d = tmp / "graded"
+    render_scene(REPO / scene, ["engine.name=lammps"] + sets, d)
+    plan = json.loads((d / "plan.json").read_text())
+    deck = _first_batches((d / "in.deposit").read_text(), NEIGHBOUR_BATCHES)
+    first_run = re.compile(r"(?m)^(variable\s+batch loop \d+)$")
+    variants = {"as rendered, 2 MPI ranks": (deck, 2), "1 rank": (deck, 1),
+                "atom_modify sort 0 (no spatial sort), 2 ranks": (first_run.sub(r"atom_modify     sort 0 0.0\n\1", deck), 2),
+                "neigh_modify delay 10 every 1 check yes, 2 ranks":
+                    (first_run.sub(r"neigh_modify    delay 10 every 1 check yes\n\1", deck), 2)}
+    spheres = plan["batch"] * sum(range(1, NEIGHBOUR_BATCHES + 1))
+    out = []
+    for name, (text, ranks) in variants.items():
+        (d / "in.deposit").write_text(text)
+        wall, phases = _solve(d, "lammps", ranks)
+        b = phases["batches"]
+        out.append({"lever": name, "ranks": ranks, "wall_s": wall, "loop_s": b["wall_s"], "pair_s": b.get("pair_s"),
+                    "neigh_s": b.get("neigh_s"), "modify_s": b.get("modify_s"), "comm_s": b.get("comm_s"),
+                    "steps": b["steps"], "us_per_sphere_step": 1e6 * b["wall_s"] * ranks / (spheres * plan["interval_steps"])})
+    return out
+
+
+def styles(tmp: Path) -> dict:
+    """Round 3's deck against today's on the base protocol, then each lever on its settled specimen and on
+    the graded cell."""
+    cmp = pair_styles(tmp)
+    return {**cmp, "levers": levers(tmp, cmp["restart"]), "graded_levers": graded_levers(tmp)}
 
 
 SCALING_RANKS = (16, 64, 128, 512)
@@ -393,7 +546,8 @@ def main(argv: list[str] | None = None) -> int:
              "scaling": lambda tmp: slurm_scaling(tmp),
              "skins": lambda tmp: skin_sweep(tmp),
              "bins": lambda tmp: bin_sweep(tmp),
-             "grow": lambda tmp: growth(tmp)}
+             "grow": lambda tmp: growth(tmp),
+             "styles": lambda tmp: styles(tmp)}
     ap.add_argument("--reuse", action="store_true", help="keep the parts already measured")
     ap.add_argument("--part", action="append", choices=sorted(parts), help="measure only this part again")
     args = ap.parse_args(argv)
@@ -420,7 +574,7 @@ def main(argv: list[str] | None = None) -> int:
 
     text = bench_doc.document(done["cmp_small"], done["cmp_base"], done["cmp_base_lammps"], done["cmp_graded_lammps"],
                     done["neighbour"], done["scaling"], done["skins"], done["bins"], done["grow"], done["post"],
-                    sum(done.get("took_s", {}).values()), done.get("measured", {}))
+                    sum(done.get("took_s", {}).values()), done.get("measured", {}), done.get("styles"))
     print(text)
     out = REPO / "docs" / "bench.md"
     out.write_text(text)

@@ -65,14 +65,17 @@ def _pm(xs, spec=".3f"):
 
 
 def document(cmp_small: dict, cmp_base: dict, cmp_lammps: dict, cmp_graded: dict, neighbour: list[dict],
-             scaling: dict, skins: list[dict], bins: list[dict], grow: list[dict], post: list[dict], took: float, dates: dict) -> str:
+             scaling: dict, skins: list[dict], bins: list[dict], grow: list[dict], post: list[dict], took: float, dates: dict,
+             styles: dict | None = None) -> str:
     lines = [f"# sievepack benchmark ({time.strftime('%Y-%m-%d')}, {platform.node()}, {os.cpu_count()} cores)", "",
              f"`make bench` (sievepack/studies/bench.py) took {took / 60:.1f} min (its parts' sum). Every number below is from "
              "this machine; the machine is shared, so the ratios (measured minutes apart) hold better than the "
              "absolute times. LIGGGHTS 3.8 (Debian) and LAMMPS (PyPI) as installed by `make setup`. The parts' results "
              "are kept in docs/bench-parts.json; `python -m sievepack.studies.bench --part NAME` measures one part again. "
-             "Measured: " + ", ".join(f"{k} {v}" for k, v in sorted(dates.items())) + ".", "",
-             "## Ours against a plain hand-written deck", "",
+             "Measured: " + ", ".join(f"{k} {v}" for k, v in sorted(dates.items())) + ".", ""]
+    if styles:
+        lines += styles_lines(styles)
+    lines += ["## Ours against a plain hand-written deck", "",
              "The plain deck (written by the benchmark from our rendered deck, sievepack/studies/bench.py): the same "
              "contact law, gravity, walls, local damping and batches, for the same number of steps; a fixed domain "
              "one largest diameter above the insertion region, a skin of one mean radius (LAMMPS' SI default of 1 mm "
@@ -154,6 +157,78 @@ def document(cmp_small: dict, cmp_base: dict, cmp_lammps: dict, cmp_graded: dict
     for p in post:
         lines.append(f"| {p['what']} | {p['wall_s']:.1f} | {p['peak_rss_gb']:.2f} | {'yes' if p['ok'] else 'NO ' + p['err']} |")
     return "\n".join(lines) + "\n"
+
+
+# the paper's own code (YADE 2023.02a, one thread) on the base protocol at N 2000, measured on a machine of
+# this kind (issue 32): 198 s for 264 501 steps
+YADE_N2000_S, YADE_N2000_STEPS = 198.0, 264501
+
+
+def styles_lines(st: dict) -> list[str]:
+    """The pair style and per-step levers: round 3's deck against today's, and each lever's cost."""
+    rows = st["rows"]
+    old = [r["round3_wall_s"] / r["round3_steps"] for r in rows]
+    new = [r["today_wall_s"] / r["today_steps"] for r in rows]
+    ratio = [n / o for n, o in zip(new, old)]
+    yade = YADE_N2000_S / YADE_N2000_STEPS
+    lines = ["## Pair styles and per-step levers", "",
+             f"The base protocol at N {st['n']} (mono r 0.0153 m, 2 % batches from 4 m, S_c <= 0.01), LAMMPS on one "
+             "rank each: round 3's deck (`pair_style granular` with `hooke`, `linear_history`, `damping mass_velocity`; "
+             "three plane walls per class) and today's (`pair_style gran/hooke/history` with the same constants; the "
+             "walled box as one `region` of `fix wall/gran/region`), the two decks of a seed run side by side on the "
+             "two cores. Time per step, so that equal steps compare (the stop ends each run on its own step).", "",
+             "| seed | round 3: wall (s) | steps | today: wall (s) | steps | today / round 3, per step |",
+             "|---|---|---|---|---|---|"]
+    for r, q in zip(rows, ratio):
+        lines.append(f"| {r['seed']} | {r['round3_wall_s']:.1f} | {r['round3_steps']} | {r['today_wall_s']:.1f} | "
+                     f"{r['today_steps']} | {q:.3f} |")
+    m_new = float(np.mean(new))
+    lines += ["", f"Today's deck takes **{np.mean(ratio):.2f}** of round 3's time per step (seeds {min(ratio):.2f}-"
+              f"{max(ratio):.2f}; target <= 0.6). Against the paper's own code (YADE 2023.02a, one thread, the same "
+              f"protocol at N 2000: {YADE_N2000_S:.0f} s for {YADE_N2000_STEPS} steps, measured on a machine of this kind, "
+              f"not in this run): **{m_new / yade:.2f}** of its time per step; per sphere-step "
+              f"{1e6 * m_new / st['n']:.3f} us against its {1e6 * yade / st['n']:.3f} us.", "",
+              "The same specimen (bulk measures by the same analysis; coordination from positions):", "",
+              "| seed | deck | core porosity | coordination | solid-like fraction (core) |", "|---|---|---|---|---|"]
+    for r in rows:
+        for deck in ("round3", "today"):
+            m = r[deck]
+            lines.append(f"| {r['seed']} | {'round 3' if deck == 'round3' else 'today'} | {_num(m['porosity_bulk'])} | "
+                         f"{_num(m['coordination_mean'], '.2f')} | {_num(m['solid_fraction_core'])} |")
+    for key, label in (("porosity_bulk", "core porosity"), ("coordination_mean", "coordination"),
+                       ("solid_fraction_core", "solid-like fraction (core)")):
+        a = [r["round3"][key] for r in rows if r["round3"][key] is not None]
+        b = [r["today"][key] for r in rows if r["today"][key] is not None]
+        if a and b:
+            lines.append(f"| mean +- seed std | {label} | round 3 {np.mean(a):.4f} +- {np.std(a, ddof=1) if len(a) > 1 else 0:.4f} | "
+                         f"today {np.mean(b):.4f} +- {np.std(b, ddof=1) if len(b) > 1 else 0:.4f} | |")
+    base = next(x for x in st["levers"] if x["lever"].startswith("as rendered"))
+    lines += ["", f"### Each lever on the settled specimen ({st['n']} spheres, {st['levers'][0]['steps']} steps, "
+              "the fastest of three runs each)", "",
+              "The specimen of seed 1 read back from its restart file with the deck's own physics blocks (contact "
+              "law, gravity, walls, damping, integration) and run on; one lever moved at a time. Section times are "
+              "LAMMPS' own (per rank, the slowest).", "",
+              "| lever | ranks x threads | loop (s) | over as rendered | Pair (s) | Modify (s) | Comm (s) | "
+              "us per sphere-step x cores |", "|---|---|---|---|---|---|---|---|"]
+    for x in st["levers"]:
+        lines.append(f"| {x['lever']} | {x['ranks']} x {x['threads']} | {x['loop_s']:.2f} | {x['loop_s'] / base['loop_s']:.2f} | "
+                     f"{_num(x['pair_s'], '.2f')} | {_num(x['modify_s'], '.2f')} | {_num(x['comm_s'], '.2f')} | "
+                     f"{x['us_per_sphere_step'] * x['threads']:.3f} |")
+    g0 = next(x for x in st["graded_levers"] if x["lever"].startswith("as rendered"))
+    lines += ["", f"### The same levers on the Table 2 x20 cell (its first {NEIGHBOUR_BATCHES} batches, periodic, "
+              "`pair_style granular`: per-pair stiffness)", "",
+              "| lever | ranks | loop (s) | over as rendered | Pair (s) | Neigh (s) | Modify (s) | Comm (s) |",
+              "|---|---|---|---|---|---|---|---|"]
+    for x in st["graded_levers"]:
+        lines.append(f"| {x['lever']} | {x['ranks']} | {x['loop_s']:.2f} | {x['loop_s'] / g0['loop_s']:.2f} | "
+                     f"{_num(x['pair_s'], '.2f')} | {_num(x['neigh_s'], '.2f')} | {_num(x['modify_s'], '.2f')} | "
+                     f"{_num(x['comm_s'], '.2f')} |")
+    lines.append("")
+    return lines
+
+
+def _num(x, spec=".4f"):
+    return "n/a" if x is None else f"{x:{spec}}"
 
 
 def _damping_lines(grow: list[dict]) -> list[str]:
