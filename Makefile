@@ -10,7 +10,7 @@ JOBS    ?= 1
 export MPLBACKEND := Agg
 
 .PHONY: setup solver test test-cluster demo bench clean-runs study-accuracy study-batch study-count study-height study-ratio \
-        study-gsd study-impact paper
+        study-gsd study-impact study-rolling paper
 SCALE   ?= full
 
 setup: $(STAMP) solver
@@ -49,6 +49,11 @@ clean-runs:
 # are reused, so an interrupted study resumes; SCALE=quick runs the whole pipeline in a few minutes.
 study-accuracy: setup
 	$(BIN)/python -m sievepack.studies.accuracy --scale $(SCALE) --jobs $(JOBS)
+
+# Rolling resistance against porosity, coordination and order, both engines: docs/rolling.md. Runs are
+# recorded in docs/rolling-runs.json as they finish, so a study cut short resumes, on any clone.
+study-rolling: setup
+	$(BIN)/python -m sievepack.studies.rolling --scale $(SCALE) --jobs $(JOBS)
 
 # The impact check against measured peak overlaps: docs/impact.md (README, Impact check).
 study-impact: setup

@@ -41,3 +41,25 @@ def known_limits(scene: Scene) -> dict | None:
         return None
     return {"e_min": data["e_min"], "e_max": data["e_max"],
             "source": str(f.relative_to(REPO)) if f.is_relative_to(REPO) else str(f)}
+
+
+def lab_match_file(scene):
+    """runs/limits/DIGEST/lab-match.json: the rolling resistance that makes this soil's loosest packing the
+    laboratory's e_max, where later runs of the soil with those laboratory limits find it (calibrated_rolling)."""
+    return limits_file(scene).parent / "lab-match.json"
+
+
+def calibrated_rolling(scene) -> dict | None:
+    """The lab-matched mu_r of this scene's soil (lab_match_file) when the scene gives the same laboratory
+    limits and no rolling resistance of its own, else None."""
+    m = scene["material"]
+    if m["e_min"] is None or "material.rolling_friction" in scene.given:
+        return None
+    f = lab_match_file(scene)
+    try:
+        data = json.loads(f.read_text())
+    except (OSError, ValueError):
+        return None
+    if (data.get("lab") or {}) != {"e_min": m["e_min"], "e_max": m["e_max"]}:
+        return None
+    return {**data, "source": str(f.relative_to(REPO)) if f.is_relative_to(REPO) else str(f)}

@@ -185,9 +185,13 @@ def _cmd_limits(args) -> int:
         scene, sets = None, [f"gsd.table={Path(source).resolve()}"] + args.set
     else:
         scene, sets = source, args.set
-    r = measure(scene, sets)
+    r = measure(scene, sets, match_lab=args.match_lab)
     lines = [f"{r['source']}: {r['note']}"]
-    for name, key in (("dense", "e_min"), ("loose", "e_max")):
+    for name, key in (("dense", "e_min"), ("loose", "e_max"), ("dense-rolling", "e_min"), ("loose-rolling", "e_max")):
+        if name not in r["runs"]:
+            continue
+        if name == "dense-rolling":
+            lines.append(f"  with rolling resistance mu_r {r['with_rolling']['rolling_friction']:g} (material.rolling_friction):")
         run = r["runs"][name]
         unc = f" +- {run['void_ratio_uncertainty']:.3f} (95 %)" if run["void_ratio_uncertainty"] is not None else ""
         solid = run["solid_fraction_core"]
@@ -196,6 +200,12 @@ def _cmd_limits(args) -> int:
                      f"{run['wall_s']:.0f} s of solver, this call {run['this_call_s']:.0f} s"
                      + (f"; {100 * solid:.1f} % of the core solid-like" if solid is not None else "")
                      + f" ({run['run_dir']})")
+    lab = r.get("lab_match")
+    if lab:
+        lines.append(f"  matched to the laboratory (e_min {lab['lab']['e_min']:g}, e_max {lab['lab']['e_max']:g}): "
+                     f"mu_r {lab['rolling_friction']:.3g} gives e_max {lab['method']['e_max']:.3f} and e_min "
+                     f"{lab['method']['e_min']:.3f}; kept for targeted runs of this soil with these limits. "
+                     f"{lab['note']}")
     print("\n".join(lines))
     return 0
 
@@ -289,6 +299,9 @@ def build_parser() -> argparse.ArgumentParser:
     li = sub.add_parser("limits", help="the densest and loosest packings this method makes of a soil: e_min, e_max")
     li.add_argument("scene_or_table", nargs="?", help="scene TOML, or a sieve-table CSV (the base scene's material)")
     li.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
+    li.add_argument("--match-lab", action="store_true",
+                    help="choose the rolling resistance whose loosest packing meets the laboratory's e_max "
+                         "(material.e_min and e_max), and keep it for targeted runs of the soil")
 
     pp = sub.add_parser("paper", help="gather every study's finished points into one report against the paper")
     pp.add_argument("--scale", choices=["full", "quick"], default="full")

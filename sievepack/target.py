@@ -35,7 +35,7 @@ import numpy as np
 
 from postproc.metrics import BLOCK_MIN_DMAX, BLOCK_MIN_DMEAN
 from sievepack import arrival
-from sievepack.cells import known_limits
+from sievepack.cells import calibrated_rolling, known_limits
 from sievepack.errors import SievepackError
 from sievepack.plan import deck_plan
 from sievepack.runner import check_free, keep_aside, run_dir_for, run_or_reuse, run_scene
@@ -301,6 +301,10 @@ def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_opti
     `target` section says all of it. A missed target is ``stable`` with ``target.met`` false."""
     overrides = list(overrides or [])
     scene = load_scene(scene_path, overrides)
+    lab_rolling = calibrated_rolling(scene)
+    if lab_rolling:  # `sievepack limits --match-lab` chose the mu_r that makes this soil's e_max the lab's
+        overrides.append(f"material.rolling_friction={lab_rolling['rolling_friction']:.4g}")
+        scene = load_scene(scene_path, overrides)
     aim = target_porosity(scene)
     if aim is None:
         raise SievepackError(f"{scene.source}: no [target] (porosity, void_ratio or relative_density)")
@@ -327,6 +331,9 @@ def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_opti
              "controls": [c for c, free in (("deposition friction", friction_free), ("arrival", arrival_free)) if free]
                          + (["rolling resistance"] if chosen["control"] == "rolling_friction" else []),
              "reachable_porosity": list(chosen["reachable_porosity"]), "calibration": chosen["calibration"],
+             "lab_matched_rolling": None if not lab_rolling else {
+                 "rolling_friction": lab_rolling["rolling_friction"], "source": lab_rolling["source"],
+                 "method_e_min": lab_rolling["method"]["e_min"], "method_e_max": lab_rolling["method"]["e_max"]},
              "calibration_s": time.perf_counter() - t0}
     attempts, aim_cell = [], porosity
     for k in range(1, scene["target"]["attempts"] + 1):

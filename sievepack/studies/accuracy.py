@@ -110,7 +110,8 @@ def _overrides(study: dict, point: dict, seed: int) -> list[str]:
 # record in the docs folder, its row with the resolved scene and a digest of the deck's commands, so
 # a fresh clone reuses it, and reruns it only when the scene or the deck it would render has changed.
 def records_path(study: dict) -> Path:
-    return REPO / "docs" / ("accuracy-runs.json" if study["scale"] == "full" else "accuracy-quick/accuracy-runs.json")
+    name = study["name"]
+    return REPO / "docs" / (f"{name}-runs.json" if study["scale"] == "full" else f"{name}-quick/{name}-runs.json")
 
 
 def read_records(study: dict) -> dict:

@@ -171,24 +171,26 @@ def _bin_edit(k: float):
     return edit
 
 
+def _sweep(tmp: Path, n: int, label: str, values, edit_for, describe) -> list[dict]:
+    """Our deck at N = n on 1 rank (LIGGGHTS), once per value, edited by ``edit_for(value)``; ``describe(value,
+    plan)`` gives the row's own keys."""
+    out = []
+    for k in values:
+        plan = _edited_deck(tmp / f"{label}-{k}", n, edit_for(k))
+        wall, phases = _solve(tmp / f"{label}-{k}", "liggghts", 1)
+        out.append({**describe(k, plan), "wall_s": wall, "phases": phases})
+    return out
+
+
 def skin_sweep(tmp: Path, n: int = 1000) -> list[dict]:
     """Our deck at N = n on 1 rank with the skin at several multiples of the smallest radius."""
-    out = []
-    for k in SKIN_SWEEP:
-        plan = _edited_deck(tmp / f"skin-{k}", n, _skin_edit(k))
-        wall, phases = _solve(tmp / f"skin-{k}", "liggghts", 1)
-        out.append({"skin_r_min": k, "skin_m": k * min(plan["sizes"]["radii"]), "wall_s": wall, "phases": phases})
-    return out
+    return _sweep(tmp, n, "skin", SKIN_SWEEP, _skin_edit,
+                  lambda k, plan: {"skin_r_min": k, "skin_m": k * min(plan["sizes"]["radii"])})
 
 
 def bin_sweep(tmp: Path, n: int = 1000) -> list[dict]:
     """Our deck at N = n on 1 rank with the neighbour bins at several multiples of the default size."""
-    out = []
-    for k in BIN_SWEEP:
-        plan = _edited_deck(tmp / f"bins-{k}", n, _bin_edit(k))
-        wall, phases = _solve(tmp / f"bins-{k}", "liggghts", 1)
-        out.append({"bin_default": k, "bin_m": k * _default_bin(plan), "wall_s": wall, "phases": phases})
-    return out
+    return _sweep(tmp, n, "bins", BIN_SWEEP, _bin_edit, lambda k, plan: {"bin_default": k, "bin_m": k * _default_bin(plan)})
 
 
 # The neighbour lists on three gradings (mono, Table 2, the wide sand), LAMMPS on 2 ranks, periodic

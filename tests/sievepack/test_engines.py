@@ -1,5 +1,6 @@
 """One scene, two engines: the LAMMPS deck against the LIGGGHTS one, run for real."""
 import json
+import os
 
 import numpy as np
 import pytest
@@ -105,8 +106,9 @@ def test_rendered_lammps_deck_runs_by_hand_to_the_same_specimen(tmp_path):
     run = run_scene(REPO / "scenes" / "small.toml", ["engine.name=lammps"], out=tmp_path / "run", progress=False)
     hand = render_scene(REPO / "scenes" / "small.toml", ["engine.name=lammps"], tmp_path / "hand")
     lmp = ENGINES["lammps"].executable()
-    proc = subprocess.run([lmp, "-in", "in.deposit"], cwd=hand, env=ENGINES["lammps"].env(), capture_output=True,
-                          text=True, timeout=300)
+    # as docs/command-line.md says: the venv's lmp as it is, with nothing on LD_LIBRARY_PATH
+    plain = {k: v for k, v in os.environ.items() if k != "LD_LIBRARY_PATH"}
+    proc = subprocess.run([lmp, "-in", "in.deposit"], cwd=hand, env=plain, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0 and "SIEVEPACK END" in proc.stdout
     a, b = last_frame(tmp_path / "run" / "atoms.dump"), last_frame(hand / "atoms.dump")
     assert len(a) == len(b) == run["n_particles"] == 300

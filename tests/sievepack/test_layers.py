@@ -44,3 +44,13 @@ def test_the_checker_sees_a_studies_import(tmp_path):
 def test_nothing_is_left_under_the_old_names():
     for old in ("study", "accuracy", "impact_study", "paper", "bench", "demo"):
         assert not (PACKAGE / f"{old}.py").exists(), f"sievepack/{old}.py moved to sievepack/studies/"
+
+
+def test_the_help_names_the_default_engine():
+    """`sievepack --help` once said render and run drive LIGGGHTS; LAMMPS is the default."""
+    from sievepack.cli import build_parser
+
+    help_text = build_parser().format_help()
+    for line in help_text.splitlines():
+        if line.strip().startswith(("render", "run ")):
+            assert "LAMMPS" in line and "the LIGGGHTS deck" not in line and "run LIGGGHTS" not in line, line

@@ -7,17 +7,24 @@ from conftest import SMALL_SCENE
 from sievepack import cells, limits
 from sievepack.cli import main
 from sievepack.runner import run_scene
+from sievepack.scene import load_scene
 
 pytestmark = pytest.mark.solver
 
 
-def test_the_limits_bracket_a_deposit_of_the_soil_and_later_runs_read_them(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(cells, "REPO", tmp_path)
-    monkeypatch.setattr(limits, "REPO", tmp_path)
+@pytest.fixture(scope="module")
+def limits_home(tmp_path_factory):
+    """One runs/limits/ for the module: the second test reuses the first's cells, as a later call would."""
+    return tmp_path_factory.mktemp("home")
+
+
+def test_the_limits_bracket_a_deposit_of_the_soil_and_later_runs_read_them(tmp_path, monkeypatch, capsys, limits_home):
+    monkeypatch.setattr(cells, "REPO", limits_home)
+    monkeypatch.setattr(limits, "REPO", limits_home)
     assert main(["limits", str(SMALL_SCENE)]) == 0
     out = capsys.readouterr().out
     assert "not the ASTM D4253/D4254 laboratory limits" in out and "e_min = " in out and "e_max = " in out
-    found = json.loads(next((tmp_path / "runs" / "limits").glob("*/limits.json")).read_text())
+    found = json.loads(next((limits_home / "runs" / "limits").glob("*/limits.json")).read_text())
     dense, loose = found["runs"]["dense"], found["runs"]["loose"]
     assert dense["void_ratio_uncertainty"] is not None and loose["void_ratio_uncertainty"] is not None
     assert found["e_min"] < found["e_max"]
@@ -29,3 +36,33 @@ def test_the_limits_bracket_a_deposit_of_the_soil_and_later_runs_read_them(tmp_p
     e = m["porosity_bulk"] / (1 - m["porosity_bulk"])
     assert found["e_min"] - dense["void_ratio_uncertainty"] <= e <= found["e_max"] + loose["void_ratio_uncertainty"]
     assert "sievepack limits" in (tmp_path / "r" / "report.md").read_text()
+
+
+def test_limits_with_rolling_resistance_and_matched_to_the_laboratory(monkeypatch, capsys, limits_home):
+    """Rolling resistance loosens the loosest packing; --match-lab finds the mu_r that makes it the lab's
+    e_max, keeps it where a targeted run of the same soil with the same lab limits finds it."""
+    tmp_path = limits_home
+    monkeypatch.setattr(cells, "REPO", tmp_path)
+    monkeypatch.setattr(limits, "REPO", tmp_path)
+    assert main(["limits", str(SMALL_SCENE)]) == 0
+    assert "with rolling resistance mu_r 1" in capsys.readouterr().out
+    found = json.loads(next((tmp_path / "runs" / "limits").glob("*/limits.json")).read_text())
+    plain, rolled = found["e_max"], found["with_rolling"]["e_max"]
+    assert rolled > plain + found["runs"]["loose"]["void_ratio_uncertainty"]  # a real loosening, not noise
+    lab = {"e_min": round(found["e_min"], 3), "e_max": round((plain + rolled) / 2, 3)}
+    sets = [f"material.e_min={lab['e_min']}", f"material.e_max={lab['e_max']}"]
+    assert main(["limits", str(SMALL_SCENE), "--match-lab"] + [a for x in sets for a in ("--set", x)]) == 0
+    assert "matched to the laboratory" in capsys.readouterr().out
+    match = json.loads(next((tmp_path / "runs" / "limits").glob("*/lab-match.json")).read_text())
+    assert 0 < match["rolling_friction"] < 1.0
+    assert abs(match["method"]["e_max"] - lab["e_max"]) < 0.03  # interpolated, then measured on its own cell
+    assert match["method"]["e_min"] >= found["e_min"] - found["runs"]["dense"]["void_ratio_uncertainty"]
+    kept = cells.calibrated_rolling(load_scene(SMALL_SCENE, sets))
+    assert kept["rolling_friction"] == match["rolling_friction"]
+    assert cells.calibrated_rolling(load_scene(SMALL_SCENE, [])) is None  # no lab limits: nothing to match
+
+
+def test_match_lab_without_laboratory_limits_is_refused(capsys):
+    assert main(["limits", str(SMALL_SCENE), "--match-lab"]) == 2
+    err = capsys.readouterr().err
+    assert "--match-lab needs the laboratory's limits" in err and len(err.strip().splitlines()) == 1

@@ -1,0 +1,188 @@
+"""`make study-rolling`: what rolling resistance mu_r does to a specimen, on both engines.
+
+Two cells, each the calibration cell of `[target]` for its soil (sievepack/target.py, cell_overrides):
+the base scene's soil and protocol (mono r 0.0153 m, a fixed 4 m release) in a periodic cell, and the
+Table 2 x20 specimen's (scenes/table2-rve.toml: released on the bed) at the fast preset, which is
+what makes it affordable here. Per engine, mu_r and seed: bulk porosity with its interval, coordination,
+the core's solid-like fraction, steps and solver time. Then the rolling spring's stiffness and dashpot
+(LAMMPS only) on the base cell, to choose the defaults: what settles fastest without moving the packing.
+
+Each finished run leaves a record in docs/rolling-runs.json (the accuracy study's records: the row,
+the resolved scene, a digest of the deck's commands), so a fresh clone reuses it and reruns it only
+when the deck it would render has changed. Results: docs/rolling.md and docs/rolling.png.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+from sievepack.scene import REPO, load_scene, preset_overrides
+from sievepack.studies import accuracy as A
+from sievepack.target import cell_overrides
+
+MU_R = (0.0, 0.05, 0.1, 0.2, 0.4, 1.0)
+TABLE2_MU_R = (0.0, 0.1, 0.4, 1.0)
+SEEDS = (1, 2, 3)
+SPRING = {"k_roll 0.3 k_t": ["material.rolling_stiffness=0.3"], "k_roll 3 k_t": ["material.rolling_stiffness=3"],
+          "k_roll 10 k_t": ["material.rolling_stiffness=10"],
+          "no rolling dashpot": ["material.rolling_damping=0"], "dashpot 0.2 of critical": ["material.rolling_damping=0.2"]}
+SPRING_MU_R = 0.4
+METRICS = ["porosity_bulk", "coordination_mean", "order.solid_fraction_core"]
+SHOWN = ["porosity_bulk_uncertainty"]
+
+
+def study(scale: str = "full") -> dict:
+    """The study as the accuracy study's machinery reads it: specimens, points in run order, seeds."""
+    base_cell = cell_overrides(load_scene(None, []))
+    t2 = str(REPO / "scenes" / "table2-rve.toml")
+    t2_cell = cell_overrides(load_scene(t2, []))
+    specimens, points = {}, []
+    seeds = list(SEEDS) if scale == "full" else [1]
+    for engine in ("lammps", "liggghts"):
+        specimens[f"base-{engine}"] = {"scene": None, "set": base_cell + [f"engine.name={engine}"],
+                                       "title": f"base soil, 4 m release, periodic cell ({engine})"}
+        specimens[f"table2-{engine}"] = {"scene": t2, "set": t2_cell + preset_overrides("fast") + [f"engine.name={engine}"],
+                                         "title": f"Table 2 x20, released on the bed, periodic cell, fast preset ({engine})"}
+    if scale == "quick":
+        for sp in specimens.values():
+            sp["set"] = [s for s in sp["set"] if not s.startswith("particles.count=")] + ["particles.count=300"]
+    for mu in (MU_R if scale == "full" else (0.0, 1.0)):
+        for engine in ("lammps", "liggghts"):
+            points.append(_point(f"base-{engine}", mu))
+    for mu in (TABLE2_MU_R if scale == "full" else (0.0,)):
+        points.append(_point("table2-lammps", mu))
+    for mu in ((0.0, 0.4) if scale == "full" else ()):
+        points.append(_point("table2-liggghts", mu))
+    for name, sets in (SPRING.items() if scale == "full" else ()):
+        points.append({"specimen": "base-lammps", "name": name.replace(" ", "_"), "knob": name, "mu_r": SPRING_MU_R,
+                       "set": [f"material.rolling_friction={SPRING_MU_R:g}"] + sets, "seeds": [1]})
+    return {"name": "rolling", "scale": scale, "seeds": seeds, "metrics": METRICS, "shown": SHOWN,
+            "specimens": specimens, "points": points}
+
+
+def _point(specimen: str, mu: float) -> dict:
+    return {"specimen": specimen, "name": f"mu_r-{mu:g}", "knob": f"mu_r {mu:g}", "mu_r": mu,
+            "set": [] if mu == 0 else [f"material.rolling_friction={mu:g}"]}
+
+
+def run(st: dict, jobs: int = 2) -> list[dict]:
+    """Every point and seed, reused from its directory or record where it can be; records written as runs finish."""
+    records = A.read_records(st)
+    todo = [(p, s) for p in st["points"] for s in p.get("seeds", st["seeds"])]
+    rows = []
+
+    def one(item):
+        p, s = item
+        return p, s, A.run_point(st, p, s, records)
+
+    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+        for p, s, (row, rec) in pool.map(one, todo):
+            rows.append({**row, "mu_r": p["mu_r"]})
+            if rec:
+                records[A.record_key(p, s)] = rec
+                A.write_records(st, records)
+            print(f"rolling: {p['specimen']} {p['knob']} seed {s}: porosity {row.get('porosity_bulk')}", file=sys.stderr)
+    return rows
+
+
+def _stats(rows: list[dict], key: str):
+    v = [r[key] for r in rows if r.get(key) is not None]
+    if not v:
+        return None, None
+    return float(np.mean(v)), (float(np.std(v, ddof=1)) if len(v) > 1 else None)
+
+
+def _f(x, spec=".4f"):
+    return "n/a" if x is None else f"{x:{spec}}"
+
+
+def report(st: dict, rows: list[dict], spent_s: float | None) -> str:
+    solver_h = sum(r.get("wall_s") or 0 for r in rows) / 3600
+    lines = ["# Rolling resistance: what mu_r does to a specimen", "",
+             f"`make study-rolling` (sievepack/studies/rolling.py) on {time.strftime('%Y-%m-%d')}: {len(rows)} runs, "
+             f"{solver_h:.2f} solver hours on one rank each" + (f", {spent_s / 60:.0f} min of wall time" if spent_s else "")
+             + ". Records: docs/rolling-runs.json (a fresh clone reuses them). Definitions: docs/metrics.md; "
+             "mu_r: docs/physics.md, Rolling resistance.", "",
+             "Bulk porosity is the core box's (2 d_max clear of floor and surface), mean over seeds, with the seed "
+             "standard deviation and the mean of the runs' own 95 % half-widths. Coordination counts sphere pairs "
+             "in contact; solid-like is the core's q6 fraction (docs/metrics.md, Order).", "",
+             "| cell | engine | mu_r | seeds | bulk porosity | seed std | run's 95 % half-width | coordination | "
+             "solid-like (core) | steps | solver (s) |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    mu_points = [p for p in st["points"] if p["name"].startswith("mu_r-")]
+    for p in mu_points:
+        rs = [r for r in rows if r["specimen"] == p["specimen"] and r["point"] == p["name"] and r["stable"]]
+        if not rs:
+            continue
+        n, sd = _stats(rs, "porosity_bulk")
+        hw, _ = _stats(rs, "porosity_bulk_uncertainty")
+        z, _ = _stats(rs, "coordination_mean")
+        q, _ = _stats(rs, "order.solid_fraction_core")
+        cell, engine = p["specimen"].split("-")
+        lines.append(f"| {cell} | {engine} | {p['mu_r']:g} | {len(rs)} | {_f(n)} | {_f(sd)} | {_f(hw)} | {_f(z, '.2f')} | "
+                     f"{_f(q, '.3f')} | {np.mean([r['steps'] for r in rs]):.0f} | {np.mean([r['wall_s'] for r in rs]):.0f} |")
+    spring = [p for p in st["points"] if not p["name"].startswith("mu_r-")]
+    if spring:
+        ref = [r for r in rows if r["specimen"] == "base-lammps" and r["point"] == f"mu_r-{SPRING_MU_R:g}" and r["seed"] == 1]
+        lines += ["", f"## The rolling spring and dashpot (LAMMPS, base cell, mu_r {SPRING_MU_R:g}, seed 1)", "",
+                  "Against the default (k_roll = k_t, dashpot 0.5 of critical) on the same seed:", "",
+                  "| rolling spring | bulk porosity | coordination | steps | solver (s) | stable |", "|---|---|---|---|---|---|"]
+        for r in ref:
+            lines.append(f"| default: k_roll k_t, dashpot 0.5 | {_f(r['porosity_bulk'])} | {_f(r['coordination_mean'], '.2f')} | "
+                         f"{r['steps']} | {r['wall_s']:.0f} | yes |")
+        for p in spring:
+            for r in (r for r in rows if r["specimen"] == "base-lammps" and r["point"] == p["name"]):
+                lines.append(f"| {p['knob']} | {_f(r['porosity_bulk'])} | {_f(r['coordination_mean'], '.2f')} | "
+                             f"{r['steps']} | {_f(r['wall_s'], '.0f')} | {'yes' if r['stable'] else 'no: ' + r['failed']} |")
+    lines += ["", "![bulk porosity against mu_r](rolling.png)", ""]
+    return "\n".join(lines)
+
+
+def plot(st: dict, rows: list[dict], path) -> None:
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    for specimen, style in (("base-lammps", "o-"), ("base-liggghts", "s--"), ("table2-lammps", "^-"),
+                            ("table2-liggghts", "v--")):
+        pts = [p for p in st["points"] if p["specimen"] == specimen and p["name"].startswith("mu_r-")]
+        xs, ys, es = [], [], []
+        for p in pts:
+            rs = [r for r in rows if r["specimen"] == specimen and r["point"] == p["name"] and r["stable"]]
+            n, sd = _stats(rs, "porosity_bulk")
+            if n is not None:
+                xs.append(max(p["mu_r"], 0.01))
+                ys.append(n)
+                es.append(sd or 0.0)
+        if xs:
+            ax.errorbar(xs, ys, yerr=es, fmt=style, capsize=3, label=st["specimens"][specimen]["title"])
+    ax.set_xscale("log")
+    ax.set_xlabel("rolling resistance mu_r (mu_r 0 drawn at 0.01)")
+    ax.set_ylabel("bulk porosity (core box)")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m sievepack.studies.rolling", description=__doc__.splitlines()[0])
+    ap.add_argument("--scale", choices=["full", "quick"], default="full")
+    ap.add_argument("--jobs", type=int, default=2)
+    args = ap.parse_args(argv)
+    st = study(args.scale)
+    t0 = time.perf_counter()
+    rows = run(st, args.jobs)
+    docs = REPO / "docs" if args.scale == "full" else REPO / "docs" / "rolling-quick"
+    docs.mkdir(parents=True, exist_ok=True)
+    plot(st, rows, docs / "rolling.png")
+    (docs / "rolling.md").write_text(report(st, rows, time.perf_counter() - t0))
+    print(f"wrote {(docs / 'rolling.md').relative_to(REPO)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
