@@ -14,7 +14,8 @@ from gsd.classify import classify, specimen_grading, table_grading
 from gsd.grading import grading_metrics
 from gsd.table import table_from_records
 from postproc import metrics as M
-from postproc.order import order_metrics
+from postproc.order import NEIGHBOUR_FACTOR, order_metrics
+from postproc.pairs import pairs_within
 from postproc.dumps import DumpError, Frame, check_spheres, last_frame, read_contacts, read_spheres_csv
 from postproc.vtk import write_specimen_vtk
 from postproc.errors import PostprocError
@@ -113,13 +114,15 @@ def _structure_metrics(out, arrays, frame, footprint, z0, periodic, contacts, pl
     (x0, x1), (y0, y1) = footprint
     lengths = (x1 - x0, y1 - y0) if periodic else None
     core = out.get("core_box_m")
-    out["order"] = order_metrics(pos, r, core, lengths, no_core_reason=out.get("core_box_note"))
+    # one neighbour search serves both: the bond order's 1.2 (r_i + r_j) holds every geometric contact
+    near = pairs_within(pos, r, NEIGHBOUR_FACTOR, lengths)
+    out["order"] = order_metrics(pos, r, core, lengths, no_core_reason=out.get("core_box_note"), pairs=near)
     zc, prof = M.porosity_profile(z, r, footprint, z0, z0 + float(np.max(z + r)), d_mean / 2)
     arrays.update({"profile_z": zc, "profile_porosity": prof, "diameters": 2 * r})
     out["porosity_profile"] = {"z_m": zc.tolist(), "porosity": prof.tolist(), "dz_m": float(zc[1] - zc[0]) if len(zc) > 1 else d_mean / 2}
 
     wall_n, wall_delta = M.wall_contacts(x, y, z, r, footprint, z0, periodic, tolerance)
-    geo_pairs = M.geometric_contacts(pos, r, tolerance, lengths)
+    geo_pairs = M.contacts_among(near, r, tolerance)
     geo, _ = M.coordination(n, geo_pairs, wall_n)
     out["coordination_geometric"] = {**geo, "tolerance": tolerance}
     if contacts is not None and "id" in frame.columns:

@@ -63,8 +63,12 @@ def surface_height(x, y, z, r, footprint, z0=0.0, surface="tops", cell=None) -> 
     cut = float(reach.max()) - SURFACE_LAYER_DMAX * 2.0 * float(r.max())
     upper = reach >= cut
     height = _column_heights(cols, x[upper], y[upper], z[upper], r[upper], z0, surface)
-    if height.min() < cut:
-        height = _column_heights(cols, x, y, z, r, z0, surface)
+    low = height < cut
+    if np.any(low):  # those columns again, with every sphere that can cover one of them
+        gap = cKDTree(cols[low]).query(np.column_stack([x, y]), distance_upper_bound=float(r.max()))[0]
+        near = np.isfinite(gap)
+        if np.any(near):
+            height[low] = _column_heights(cols[low], x[near], y[near], z[near], r[near], z0, surface)
     return float(np.mean(height) - z0)
 
 
@@ -224,7 +228,18 @@ def porosity_uncertainty(x, y, z, r, box, d_mean: float, d_max: float) -> dict:
         return {"half_width": None, "blocks": len(blocks), "block_m": size,
                 "note": f"the core box holds {len(blocks)} block(s) {side:.3g} m (max(1 d_max, 3 d_mean)) wide, "
                         f"under the {BLOCKS_MIN} an interval needs"}
-    p = np.array([porosity_in_box(x, y, z, r, b) for b in blocks])
+    # each block sees only the spheres that can reach into it: sorted along x once, a slice per block
+    order = np.argsort(x)
+    xs, ys, zs, rs = (np.asarray(a, float)[order] for a in (x, y, z, r))
+    reach = float(rs.max()) if len(rs) else 0.0
+    p = []
+    for b in blocks:
+        lo, hi = np.searchsorted(xs, [b[0][0] - reach, b[0][1] + reach])
+        sub = slice(lo, hi)
+        near = ((ys[sub] + rs[sub] > b[1][0]) & (ys[sub] - rs[sub] < b[1][1]) &
+                (zs[sub] + rs[sub] > b[2][0]) & (zs[sub] - rs[sub] < b[2][1]))
+        p.append(porosity_in_box(xs[sub][near], ys[sub][near], zs[sub][near], rs[sub][near], b))
+    p = np.array(p)
     m = len(p)
     half = float(student_t.ppf(0.975, m - 1) * p.std(ddof=1) / math.sqrt(m))
     return {"half_width": half, "blocks": m, "block_m": size, "note": None}
@@ -283,6 +298,15 @@ def geometric_contacts(pos, r, tolerance=0.0, periodic_lengths=None):
     """
     i, j, _ = pairs_within(pos, r, 1.0 + tolerance, periodic_lengths)
     return np.column_stack([i, j])
+
+
+def contacts_among(pairs, r, tolerance=0.0):
+    """geometric_contacts from a wider search already made: the (i, j, vector) pairs of pairs_within at a
+    factor of at least 1 + tolerance, kept where |vector| <= (r_i + r_j)(1 + tolerance)."""
+    i, j, vec = pairs
+    r = np.asarray(r, float)
+    keep = np.einsum("ij,ij->i", vec, vec) <= ((r[i] + r[j]) * (1.0 + tolerance)) ** 2
+    return np.column_stack([i[keep], j[keep]])
 
 
 def coordination(n_atoms, pairs, wall_count=None) -> dict:

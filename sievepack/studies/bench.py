@@ -377,6 +377,7 @@ def graded_levers(tmp: Path) -> list[dict]:
     deck = _first_batches((d / "in.deposit").read_text(), NEIGHBOUR_BATCHES)
     first_run = re.compile(r"(?m)^(variable\s+batch loop \d+)$")
     variants = {"as rendered, 2 MPI ranks": (deck, 2), "1 rank": (deck, 1),
+                "pair_style hybrid, a gran/hooke/history per class pair, 2 ranks": (hybrid_deck(deck), 2),
                 "atom_modify sort 0 (no spatial sort), 2 ranks": (first_run.sub(r"atom_modify     sort 0 0.0\n\1", deck), 2),
                 "neigh_modify delay 10 every 1 check yes, 2 ranks":
                     (first_run.sub(r"neigh_modify    delay 10 every 1 check yes\n\1", deck), 2)}
@@ -390,6 +391,24 @@ def graded_levers(tmp: Path) -> list[dict]:
                     "neigh_s": b.get("neigh_s"), "modify_s": b.get("modify_s"), "comm_s": b.get("comm_s"),
                     "steps": b["steps"], "us_per_sphere_step": 1e6 * b["wall_s"] * ranks / (spheres * plan["interval_steps"])})
     return out
+
+
+def hybrid_deck(deck: str) -> str:
+    """A graded deck's law as `pair_style hybrid` of one gran/hooke/history per class pair (the specialised
+    style, per-pair stiffness by instance) in place of pair granular's pair_coeff per class pair."""
+    law = re.compile(r"(?m)^pair_coeff\s+(\d+) (\d+) hooke (\S+) (\S+) tangential linear_history (\S+) (\S+) (\S+) "
+                     r"damping mass_velocity$")
+    coeffs = law.findall(deck)
+    if not coeffs:
+        raise RuntimeError("bench: the deck's pair_coeff lines have changed; update hybrid_deck")
+    styles = " ".join(f"gran/hooke/history {kn} {kt} {gn} {float(gn) * float(xg):.10g} {mu} 1"
+                      for _, _, kn, gn, kt, xg, mu in coeffs)
+    out = re.sub(r"(?m)^pair_style\s+granular$", f"pair_style      hybrid {styles}", deck)
+    out = law.sub("", out)
+    lines = "\n".join(f"pair_coeff      {i} {j} gran/hooke/history {k + 1}" for k, (i, j, *_) in enumerate(coeffs))
+    # the substyles' single() lacks p1-p3 under hybrid's numbering: the tangential columns repeat x1 - x2
+    out = out.replace(" p1 p2 p3 dx dy dz dist", " dx dy dz dx dy dz dist")
+    return out.replace("timestep", lines + "\ntimestep", 1)
 
 
 def styles(tmp: Path) -> dict:

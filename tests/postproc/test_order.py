@@ -100,7 +100,8 @@ def test_solid_bond_counts_are_freuds_solid_liquid_counts(noise, periodic):
     pos = (cells[:, None, :] + basis[None]).reshape(-1, 3) + rng.normal(0, noise, (len(cells) * 4, 3))
     r = 0.5 * (1 + rng.uniform(-0.1, 0.1, len(pos)))
     lengths = (6 * a, 6 * a) if periodic else None
-    ours = bond_order(pos, r, lengths)["bonds"]
+    mine = bond_order(pos, r, lengths)
+    ours = mine["bonds"]
     i, j, vec = pairs_within(pos, r, NEIGHBOUR_FACTOR, lengths)
     qi, qj = np.concatenate([i, j]), np.concatenate([j, i])
     o = np.argsort(qi, kind="stable")
@@ -111,3 +112,7 @@ def test_solid_bond_counts_are_freuds_solid_liquid_counts(noise, periodic):
     sl = freud.order.SolidLiquid(l=6, q_threshold=Q_THRESHOLD, solid_threshold=SOLID_BONDS, normalize_q=True)
     sl.compute((box, centred.astype(np.float32)), neighbors=nlist)
     assert np.array_equal(ours, np.asarray(sl.num_connections))
+    # our closed-form q6m against freud's Steinhardt: the same q6 per sphere (freud works in single precision, on positions it wraps itself)
+    st = freud.order.Steinhardt(l=6)
+    st.compute((box, centred.astype(np.float32)), neighbors=nlist)
+    assert np.allclose(mine["q6"], np.asarray(st.particle_order, float), atol=1e-4, equal_nan=True)
