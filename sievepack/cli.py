@@ -185,7 +185,7 @@ def _cmd_limits(args) -> int:
         scene, sets = None, [f"gsd.table={Path(source).resolve()}"] + args.set
     else:
         scene, sets = source, args.set
-    r = measure(scene, sets, match_lab=args.match_lab)
+    r = measure(scene, sets, match_lab=args.match_lab, progress=not args.quiet)
     lines = [f"{r['source']}: {r['note']}"]
     for name, key in (("dense", "e_min"), ("loose", "e_max"), ("dense-rolling", "e_min"), ("loose-rolling", "e_max")):
         if name not in r["runs"]:
@@ -302,6 +302,7 @@ def build_parser() -> argparse.ArgumentParser:
     li.add_argument("--match-lab", action="store_true",
                     help="choose the rolling resistance whose loosest packing meets the laboratory's e_max "
                          "(material.e_min and e_max), and keep it for targeted runs of the soil")
+    li.add_argument("--quiet", action="store_true", help="no progress lines from the cells")
 
     pp = sub.add_parser("paper", help="gather every study's finished points into one report against the paper")
     pp.add_argument("--scale", choices=["full", "quick"], default="full")

@@ -46,7 +46,7 @@ def _settings(scene_path, cell: list[str], mu_r: float | None = None) -> dict[st
             "loose": cell + arrival.GENTLE + [f"material.deposition_friction_deg={LOOSE_FRICTION_DEG:g}"] + roll}
 
 
-def measure(scene_path=None, overrides: list[str] | None = None, match_lab: bool = False) -> dict:
+def measure(scene_path=None, overrides: list[str] | None = None, match_lab: bool = False, progress: bool = True) -> dict:
     """Run (or reuse) the densest and loosest cells of the scene's soil, and, where the scene gives no
     rolling resistance, the same two with mu_r ROLLING_MU_R; write and return limits.json. ``match_lab``:
     also choose the mu_r whose loosest packing meets the scene's laboratory e_max (lab_match)."""
@@ -77,7 +77,9 @@ def measure(scene_path=None, overrides: list[str] | None = None, match_lab: bool
     def one(item):
         name, sets = item
         t0 = time.perf_counter()
-        return name, run_or_reuse(scene_path, sets, out.parent / name), time.perf_counter() - t0
+        shown = "lines" if progress else False
+        return name, run_or_reuse(scene_path, sets, out.parent / name, progress=shown, label=f"{name} cell"), \
+            time.perf_counter() - t0
 
     with ThreadPoolExecutor(max_workers=2) as pool:
         done = list(pool.map(one, settings.items()))
@@ -91,7 +93,7 @@ def measure(scene_path=None, overrides: list[str] | None = None, match_lab: bool
     result["note"] = ("the density limits of this DEM method (deposition friction and arrival, on a small periodic "
                       "cell), not the ASTM D4253/D4254 laboratory limits")
     if match_lab:
-        result["lab_match"] = lab_match(scene_path, scene, cell, out, result["runs"]["loose"], dense_arrival)
+        result["lab_match"] = lab_match(scene_path, scene, cell, out, result["runs"]["loose"], dense_arrival, progress)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=2))
     if match_lab:
@@ -122,7 +124,7 @@ def _mu_r_of(run_dir) -> float:
         return 0.0
 
 
-def lab_match(scene_path, scene, cell: list[str], out, loose: dict, dense_arrival: str) -> dict:
+def lab_match(scene_path, scene, cell: list[str], out, loose: dict, dense_arrival: str, progress: bool = True) -> dict:
     """mu_r for which the loosest cell (mu_dep LOOSE_FRICTION_DEG, released on the bed) meets the laboratory
     e_max: loose cells at MATCH_LEVELS in turn until two bracket it, mu_r interpolated in void ratio, then
     both cells run at that mu_r: the e_max it gives (against the lab's) and the e_min (against the lab's)."""
@@ -132,7 +134,8 @@ def lab_match(scene_path, scene, cell: list[str], out, loose: dict, dense_arriva
         if line[-1][1] >= e_max_lab:
             break
         sets = _settings(scene_path, cell, level)["loose"]
-        m = run_or_reuse(scene_path, sets, out.parent / f"loose-mu_r{level:g}")
+        m = run_or_reuse(scene_path, sets, out.parent / f"loose-mu_r{level:g}", progress="lines" if progress else False,
+                         label=f"loose cell, mu_r {level:g}")
         line.append((level, _run_record(scene, f"loose at mu_r {level:g}", m, 0.0, out.parent / f"loose-mu_r{level:g}",
                                         dense_arrival)["void_ratio"]))
     if not line[0][1] <= e_max_lab <= line[-1][1]:
@@ -145,9 +148,12 @@ def lab_match(scene_path, scene, cell: list[str], out, loose: dict, dense_arriva
     mu_r = float(np.interp(e_max_lab, [e[i] for i in order], [mu[i] for i in order]))
     settings = _settings(scene_path, cell, mu_r)
     runs = {}
+
+    def matched(kv):
+        return run_or_reuse(scene_path, kv[1], out.parent / f"{kv[0]}-matched", progress="lines" if progress else False,
+                            label=f"{kv[0]} cell at mu_r {mu_r:.3g}")
     with ThreadPoolExecutor(max_workers=2) as pool:
-        for name, m in zip(settings, pool.map(lambda kv: run_or_reuse(scene_path, kv[1], out.parent / f"{kv[0]}-matched"),
-                                              settings.items())):
+        for name, m in zip(settings, pool.map(matched, settings.items())):
             runs[name] = _run_record(scene, name, m, 0.0, out.parent / f"{name}-matched", dense_arrival)
     return {"rolling_friction": mu_r, "lab": {"e_min": e_min_lab, "e_max": e_max_lab},
             "method": {"e_min": runs["dense"]["void_ratio"], "e_max": runs["loose"]["void_ratio"]},

@@ -87,9 +87,11 @@ class RunProgress:
             if b == self.n_batches:
                 self._next_phase("landing", self.fall_steps)
         elif m := CHECK_RE.match(text):
-            self.step, sc = int(m.group(1)), float(m.group(2))
-            if self.phase != "settling":
+            step, sc = int(m.group(1)), float(m.group(2))
+            if self.phase == "landing":  # the first check comes one check interval into the settling
+                self.step = step - self.check_every
                 self._next_phase("settling", None, unit="check")
+            self.step = step
             self.checks.append((self.step, sc))
             left = settling_estimate(self.checks, self.threshold)
             rate = self._rate()
@@ -102,7 +104,7 @@ class RunProgress:
                 self._say(f"settling: {status}")
         elif text.startswith(DEPOSITED):
             self.checks = []
-            self._next_phase("settling with the material's friction", None, unit="check")
+            self._next_phase("settling with its own friction", None, unit="check")
         elif text.startswith(STABLE):
             self._say(f"{self.phase}: S_c at or below {self.threshold:g} at step {self.step}")
         elif self.phase == "landing":

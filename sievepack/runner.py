@@ -104,10 +104,12 @@ def prepare_run_dir(out: Path, force: bool) -> Path:
 
 
 def run_scene(scene_path=None, overrides=None, out=None, np_ranks: int = 1, force: bool = False,
-              launcher: str | None = None, progress: bool = True, analyze: bool = True,
-              extra: dict | None = None) -> dict:
+              launcher: str | None = None, progress=True, analyze: bool = True,
+              extra: dict | None = None, label: str = "") -> dict:
     """Render, run, judge and measure one scene; returns the contents of metrics.json (``extra``, what
-    the caller knows of the run, e.g. its `target` request, merged in before the analysis)."""
+    the caller knows of the run, e.g. its `target` request, merged in before the analysis).
+    ``progress``: True (bars on a terminal, else a line per phase), False (nothing) or a RunProgress
+    mode; ``label`` heads each progress line (a calibration cell among others)."""
     scene = load_scene(scene_path, overrides)
     plan = deck_plan(scene)
     engine = ENGINES[plan["engine"]]
@@ -136,7 +138,7 @@ def run_scene(scene_path=None, overrides=None, out=None, np_ranks: int = 1, forc
     if limits:  # the method's own limits of this soil, for D_r when the scene gives no laboratory ones
         extra = {**(extra or {}), "dem_limits": limits}
     t0 = time.perf_counter()
-    summary = _launch(cmd, run_dir, plan, progress, engine.env())
+    summary = _launch(cmd, run_dir, plan, progress, engine.env(), label)
     wall = time.perf_counter() - t0
     manifest.update({"finished": datetime.now(timezone.utc).isoformat(timespec="seconds"), "wall_s": wall})
     (run_dir / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))
@@ -264,7 +266,8 @@ def complete_point(run_dir: Path) -> dict | None:
     return m if m.get("stable") and "porosity_paper" in m else None
 
 
-def run_or_reuse(scene, overrides: list[str], out: Path, np_ranks: int = 1, reuse=complete_point) -> dict:
+def run_or_reuse(scene, overrides: list[str], out: Path, np_ranks: int = 1, reuse=complete_point,
+                 progress=False, label: str = "") -> dict:
     """The metrics of one run: reused when ``reuse(out)`` finds them for the same scene, else run.
 
     A failure is a result too (a study's point, a calibration cell). A finished run made from a
@@ -274,6 +277,7 @@ def run_or_reuse(scene, overrides: list[str], out: Path, np_ranks: int = 1, reus
     if done and made_from(out, load_scene(scene, overrides)):
         return done
     try:
-        return run_scene(scene, overrides, out=out, np_ranks=np_ranks, force=out.exists(), progress=False)
+        return run_scene(scene, overrides, out=out, np_ranks=np_ranks, force=out.exists(), progress=progress,
+                         label=label)
     except USER_ERRORS as exc:
         return {"stable": False, "failed": str(exc)}

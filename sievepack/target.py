@@ -120,13 +120,16 @@ def controls(scene) -> tuple[bool, bool]:
     return scene["material"]["deposition_friction_deg"] is None, arrival_free
 
 
-def _points(scene_path, cell: list[str], runs: list[tuple[list[str], float]], source: str) -> list[dict]:
+def _points(scene_path, cell: list[str], runs: list[tuple[list[str], float]], source: str,
+            progress=False) -> list[dict]:
     """Run (or reuse) the calibration cell at each (arrival overrides, mu_dep), two at a time on a 2-core
     machine (each is one rank), and return the points in the order asked; refused when one gave no value."""
     def one(run):
         sets, deg = run
         out = calibration_dir(scene_path, cell + sets) / f"dep{deg:g}"
-        m = run_or_reuse(scene_path, cell + sets + [f"material.deposition_friction_deg={deg:g}"], out)
+        label = f"calibration cell, mu_dep {deg:g} deg, {' '.join(sets) or 'the scene arrival'}"
+        m = run_or_reuse(scene_path, cell + sets + [f"material.deposition_friction_deg={deg:g}"], out,
+                         progress="lines" if progress else False, label=label)
         scene = load_scene(scene_path, cell + sets)
         return {"deposition_friction_deg": deg, "arrival": arrival.describe(scene), "arrival_set": sets,
                 "gap": scene["insertion"]["gap"], "rolling_friction": scene["material"]["rolling_friction"],
@@ -192,7 +195,7 @@ def _same_arrival(scene_path, cell: list[str], sets: list[str]) -> bool:
     return load_scene(scene_path, cell + sets)["insertion"] == load_scene(scene_path, cell)["insertion"]
 
 
-def calibrate(scene_path, overrides: list[str], scene, porosity: float) -> dict:
+def calibrate(scene_path, overrides: list[str], scene, porosity: float, progress=False) -> dict:
     """Choose the controls for the target porosity: deposition_friction_deg and arrival_set (the overrides of
     the arrival chosen), the control interpolated and its value on its calibration line, the reachable
     range and every calibration point.
@@ -206,14 +209,14 @@ def calibrate(scene_path, overrides: list[str], scene, porosity: float) -> dict:
     if not friction_free:
         mu = scene["material"]["deposition_friction_deg"]
         points = _points(scene_path, cell, [(_gap_set(g), mu) for g in arrival.gap_levels(scene_path, cell)],
-                         scene.source)
+                         scene.source, progress)
         gap = interpolate(points, porosity, "gap")
         if gap is None:
             raise SievepackError(_refusal(scene.source, porosity, points, "the arrival (above-bed gap)",
                                          "; with material.deposition_friction_deg left out, the friction is chosen too"))
         return {"deposition_friction_deg": mu, "arrival_set": _gap_set(gap), "control": "gap", "value": gap,
                 "line": points, "reachable_porosity": reach(points), "calibration": points}
-    points = _points(scene_path, cell, [([], d) for d in CALIBRATION_DEG], scene.source)
+    points = _points(scene_path, cell, [([], d) for d in CALIBRATION_DEG], scene.source, progress)
     if not arrival_free:
         mu, _ = choose(points, porosity, scene.source)
         return {"deposition_friction_deg": mu, "arrival_set": [], "control": "deposition_friction_deg", "value": mu,
@@ -225,9 +228,9 @@ def calibrate(scene_path, overrides: list[str], scene, porosity: float) -> dict:
             # the two frictions on the target's side first (the most friction for a looser target, the least for
             # a denser), the third only when those two do not bracket it
             degs = sorted(CALIBRATION_DEG, reverse=porosity > reach(line)[1])
-            line = _points(scene_path, cell, [(sets, d) for d in degs[:2]], scene.source)
+            line = _points(scene_path, cell, [(sets, d) for d in degs[:2]], scene.source, progress)
             if interpolate(line, porosity, "deposition_friction_deg") is None:
-                line += _points(scene_path, cell, [(sets, d) for d in degs[2:]], scene.source)
+                line += _points(scene_path, cell, [(sets, d) for d in degs[2:]], scene.source, progress)
             line.sort(key=lambda p: p["deposition_friction_deg"])
             points = points + line
     mu = interpolate(line, porosity, "deposition_friction_deg")
@@ -238,7 +241,8 @@ def calibrate(scene_path, overrides: list[str], scene, porosity: float) -> dict:
                              f"between them in the scene (insertion.release = above_bed with a gap, or a lower "
                              f"drop_height) and run again")
     if mu is None and porosity > reach(points)[1] and rolling_free(scene):
-        return rolling_line(scene_path, cell, scene, porosity, points, loosest=max(points, key=lambda p: p["porosity"]))
+        return rolling_line(scene_path, cell, scene, porosity, points, loosest=max(points, key=lambda p: p["porosity"]),
+                            progress=progress)
     if mu is None:
         raise SievepackError(_refusal(scene.source, porosity, points, "deposition friction and the arrival",
                                       "; no arrival the impact check accepts reaches it with mu_dep 0-45 deg"))
@@ -246,7 +250,8 @@ def calibrate(scene_path, overrides: list[str], scene, porosity: float) -> dict:
             "line": line, "reachable_porosity": reach(points), "calibration": points}
 
 
-def rolling_line(scene_path, cell: list[str], scene, porosity: float, points: list[dict], loosest: dict) -> dict:
+def rolling_line(scene_path, cell: list[str], scene, porosity: float, points: list[dict], loosest: dict,
+                 progress=False) -> dict:
     """The third control, for a target looser than friction and arrival reach: rolling resistance mu_r
     (ROLLING_LEVELS) added at the loosest calibration point's friction and arrival, read off the line it
     makes from mu_r 0 (that point) up. The specimen keeps the mu_r chosen: it stands for grain shape, a
@@ -254,7 +259,7 @@ def rolling_line(scene_path, cell: list[str], scene, porosity: float, points: li
     base, deg = list(loosest["arrival_set"]), loosest["deposition_friction_deg"]
     line = [loosest]
     for level in ROLLING_LEVELS:  # one at a time: most targets need only the first one or two
-        line += _points(scene_path, cell, [(base + [f"material.rolling_friction={level:g}"], deg)], scene.source)
+        line += _points(scene_path, cell, [(base + [f"material.rolling_friction={level:g}"], deg)], scene.source, progress)
         if interpolate(line, porosity, "rolling_friction") is not None:
             break
     points = points + line[1:]
@@ -324,7 +329,7 @@ def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_opti
     run_dir = run_dir_for(scene, run_options.pop("out", None))
     check_free(run_dir, run_options.get("force", False))  # before the calibration, not after it
     t0 = time.perf_counter()
-    chosen = calibrate(scene_path, overrides, scene, porosity)
+    chosen = calibrate(scene_path, overrides, scene, porosity, progress=run_options.get("progress", True))
     e_min, e_max = limits_of(scene) if quantity == "relative_density" else (None, None)
     asked = {"quantity": quantity, "value": value, "porosity": porosity, "tolerance": scene["target"]["tolerance"],
              "e_min": e_min, "e_max": e_max,

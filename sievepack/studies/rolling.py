@@ -1,9 +1,10 @@
 """`make study-rolling`: what rolling resistance mu_r does to a specimen, on both engines.
 
-Two cells, each the calibration cell of `[target]` for its soil (sievepack/target.py, cell_overrides):
-the base scene's soil and protocol (mono r 0.0153 m, a fixed 4 m release) in a periodic cell, and the
-Table 2 x20 specimen's (scenes/table2-rve.toml: released on the bed) at the fast preset, which is
-what makes it affordable here. Per engine, mu_r and seed: bulk porosity with its interval, coordination,
+Cells, each the calibration cell of `[target]` for its soil (sievepack/target.py, cell_overrides):
+the base scene's soil and protocol (mono r 0.0153 m, a fixed 4 m release) in a periodic cell; the
+same soil released on the bed's top (the arrival where rolling, not impact, sets the packing); and
+the Table 2 x20 specimen's (scenes/table2-rve.toml: released on the bed) at the fast preset, which
+is what makes it affordable here. Per engine, mu_r and seed: bulk porosity with its interval, coordination,
 the core's solid-like fraction, steps and solver time. Then the rolling spring's stiffness and dashpot
 (LAMMPS only) on the base cell, to choose the defaults: what settles fastest without moving the packing.
 
@@ -25,8 +26,11 @@ from sievepack.studies import accuracy as A
 from sievepack.target import cell_overrides
 
 MU_R = (0.0, 0.05, 0.1, 0.2, 0.4, 1.0)
-TABLE2_MU_R = (0.0, 0.1, 0.4, 1.0)
+TABLE2_MU_R = (0.0, 0.4, 1.0)
+TABLE2_SEEDS = (1, 2)
 SEEDS = (1, 2, 3)
+GENTLE_SEEDS = (1, 2)
+GENTLE = ["insertion.release=above_bed", "insertion.gap=0"]
 SPRING = {"k_roll 0.3 k_t": ["material.rolling_stiffness=0.3"], "k_roll 3 k_t": ["material.rolling_stiffness=3"],
           "k_roll 10 k_t": ["material.rolling_stiffness=10"],
           "no rolling dashpot": ["material.rolling_damping=0"], "dashpot 0.2 of critical": ["material.rolling_damping=0.2"]}
@@ -47,19 +51,25 @@ def study(scale: str = "full") -> dict:
                                        "title": f"base soil, 4 m release, periodic cell ({engine})"}
         specimens[f"table2-{engine}"] = {"scene": t2, "set": t2_cell + preset_overrides("fast") + [f"engine.name={engine}"],
                                          "title": f"Table 2 x20, released on the bed, periodic cell, fast preset ({engine})"}
+    # the base soil released on the bed's top with no gap: the arrival where rolling, not impact, decides
+    specimens["gentle-lammps"] = {"scene": None, "set": base_cell + GENTLE + ["engine.name=lammps"],
+                                  "title": "base soil released on the bed, periodic cell (lammps)"}
     if scale == "quick":
         for sp in specimens.values():
             sp["set"] = [s for s in sp["set"] if not s.startswith("particles.count=")] + ["particles.count=300"]
     for mu in (MU_R if scale == "full" else (0.0, 1.0)):
         for engine in ("lammps", "liggghts"):
             points.append(_point(f"base-{engine}", mu))
-    for mu in (TABLE2_MU_R if scale == "full" else (0.0,)):
-        points.append(_point("table2-lammps", mu))
-    for mu in ((0.0, 0.4) if scale == "full" else ()):
-        points.append(_point("table2-liggghts", mu))
+    for mu in (MU_R if scale == "full" else ()):
+        points.append({**_point("gentle-lammps", mu), "seeds": list(GENTLE_SEEDS)})
     for name, sets in (SPRING.items() if scale == "full" else ()):
         points.append({"specimen": "base-lammps", "name": name.replace(" ", "_"), "knob": name, "mu_r": SPRING_MU_R,
                        "set": [f"material.rolling_friction={SPRING_MU_R:g}"] + sets, "seeds": [1]})
+    # the graded cell last: a run costs 4-5 min of one core, 8x the mono cell's
+    for mu in (TABLE2_MU_R if scale == "full" else (0.0,)):
+        points.append({**_point("table2-lammps", mu), "seeds": list(TABLE2_SEEDS) if scale == "full" else seeds})
+    for mu in ((0.0, 1.0) if scale == "full" else ()):
+        points.append({**_point("table2-liggghts", mu), "seeds": [1]})
     return {"name": "rolling", "scale": scale, "seeds": seeds, "metrics": METRICS, "shown": SHOWN,
             "specimens": specimens, "points": points}
 
@@ -145,8 +155,8 @@ def plot(st: dict, rows: list[dict], path) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
-    for specimen, style in (("base-lammps", "o-"), ("base-liggghts", "s--"), ("table2-lammps", "^-"),
-                            ("table2-liggghts", "v--")):
+    for specimen, style in (("base-lammps", "o-"), ("base-liggghts", "s--"), ("gentle-lammps", "D-"),
+                            ("table2-lammps", "^-"), ("table2-liggghts", "v--")):
         pts = [p for p in st["points"] if p["specimen"] == specimen and p["name"].startswith("mu_r-")]
         xs, ys, es = [], [], []
         for p in pts:

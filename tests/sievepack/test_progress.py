@@ -34,7 +34,7 @@ def test_off_a_terminal_each_phase_is_one_line():
     shown.close()
     lines = out.getvalue().splitlines()
     assert lines[0].startswith("cell: batches done at step 2000")
-    assert lines[1].startswith("cell: landing done at step 2600")
+    assert lines[1].startswith("cell: landing done at step 2500")  # one check interval before the first check
     assert any("settling: step 2600, S_c 0.16 (stop at 0.01)" in ln for ln in lines)
     assert lines[-1] == "cell: settling: S_c at or below 0.01 at step 2800"
 
