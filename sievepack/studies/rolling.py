@@ -99,6 +99,16 @@ def run(st: dict, jobs: int = 2) -> list[dict]:
     return rows
 
 
+# What happened to a point that has no record, as measured (kept here so the report says it, not "not run")
+FINDINGS = {("table2-lammps", "mu_r-0.4"): "did not settle on 2 seeds: S_c flat at 0.035 and 0.043 from 110k to "
+                                           "200k steps, kinetic energy 3e-8 J (stopped by hand, 2026-12-18; "
+                                           "docs/physics.md, Rolling resistance)"}
+
+
+def _mu_r_of_row(st: dict, row: dict) -> float:
+    return next(p["mu_r"] for p in st["points"] if p["specimen"] == row["specimen"] and p["name"] == row["point"])
+
+
 def _stats(rows: list[dict], key: str):
     v = [r[key] for r in rows if r.get(key) is not None]
     if not v:
@@ -124,14 +134,16 @@ def report(st: dict, rows: list[dict], spent_s: float | None) -> str:
              "solid-like (core) | steps | solver (s) |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     mu_points = [p for p in st["points"] if p["name"].startswith("mu_r-")]
     for p in mu_points:
+        cell, engine = p["specimen"].split("-")
         rs = [r for r in rows if r["specimen"] == p["specimen"] and r["point"] == p["name"] and r["stable"]]
         if not rs:
+            why = FINDINGS.get((p["specimen"], p["name"]), "not measured: `make study-rolling` runs it")
+            lines.append(f"| {cell} | {engine} | {p['mu_r']:g} | 0 | {why} | | | | | | |")
             continue
         n, sd = _stats(rs, "porosity_bulk")
         hw, _ = _stats(rs, "porosity_bulk_uncertainty")
         z, _ = _stats(rs, "coordination_mean")
         q, _ = _stats(rs, "order.solid_fraction_core")
-        cell, engine = p["specimen"].split("-")
         lines.append(f"| {cell} | {engine} | {p['mu_r']:g} | {len(rs)} | {_f(n)} | {_f(sd)} | {_f(hw)} | {_f(z, '.2f')} | "
                      f"{_f(q, '.3f')} | {np.mean([r['steps'] for r in rs]):.0f} | {np.mean([r['wall_s'] for r in rs]):.0f} |")
     spring = [p for p in st["points"] if not p["name"].startswith("mu_r-")]
@@ -182,14 +194,18 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m sievepack.studies.rolling", description=__doc__.splitlines()[0])
     ap.add_argument("--scale", choices=["full", "quick"], default="full")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--report", action="store_true", help="write the documents from the records and runs there are; run nothing")
     args = ap.parse_args(argv)
     st = study(args.scale)
     t0 = time.perf_counter()
-    rows = run(st, args.jobs)
+    if args.report:
+        rows = [{**row, "mu_r": _mu_r_of_row(st, row)} for row in A.collect(st, A.read_records(st))[0]]
+    else:
+        rows = run(st, args.jobs)
     docs = REPO / "docs" if args.scale == "full" else REPO / "docs" / "rolling-quick"
     docs.mkdir(parents=True, exist_ok=True)
     plot(st, rows, docs / "rolling.png")
-    (docs / "rolling.md").write_text(report(st, rows, time.perf_counter() - t0))
+    (docs / "rolling.md").write_text(report(st, rows, None if args.report else time.perf_counter() - t0))
     print(f"wrote {(docs / 'rolling.md').relative_to(REPO)}")
     return 0
 
