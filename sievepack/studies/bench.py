@@ -412,10 +412,9 @@ def hybrid_deck(deck: str) -> str:
 
 
 def styles(tmp: Path) -> dict:
-    """Round 3's deck against today's on the base protocol, then each lever on its settled specimen and on
-    the graded cell."""
+    """Round 3's deck against today's on the base protocol, then each lever on its settled specimen."""
     cmp = pair_styles(tmp)
-    return {**cmp, "levers": levers(tmp, cmp["restart"]), "graded_levers": graded_levers(tmp)}
+    return {**cmp, "levers": levers(tmp, cmp["restart"])}
 
 
 SCALING_RANKS = (16, 64, 128, 512)
@@ -568,7 +567,8 @@ def main(argv: list[str] | None = None) -> int:
              "skins": lambda tmp: skin_sweep(tmp),
              "bins": lambda tmp: bin_sweep(tmp),
              "grow": lambda tmp: growth(tmp),
-             "styles": lambda tmp: styles(tmp)}
+             "styles": lambda tmp: styles(tmp),
+             "graded_levers": lambda tmp: graded_levers(tmp)}
     ap.add_argument("--reuse", action="store_true", help="keep the parts already measured")
     ap.add_argument("--part", action="append", choices=sorted(parts), help="measure only this part again")
     args = ap.parse_args(argv)
@@ -595,7 +595,8 @@ def main(argv: list[str] | None = None) -> int:
 
     text = bench_doc.document(done["cmp_small"], done["cmp_base"], done["cmp_base_lammps"], done["cmp_graded_lammps"],
                     done["neighbour"], done["scaling"], done["skins"], done["bins"], done["grow"], done["post"],
-                    sum(done.get("took_s", {}).values()), done.get("measured", {}), done.get("styles"))
+                    sum(done.get("took_s", {}).values()), done.get("measured", {}),
+                    {**done["styles"], "graded_levers": done["graded_levers"]} if "styles" in done else None)
     print(text)
     out = REPO / "docs" / "bench.md"
     out.write_text(text)
