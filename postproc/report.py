@@ -255,7 +255,14 @@ def _target_section(metrics: dict) -> list[str]:
                   "how the batches arrive on the bed (docs/scenes.md, A specimen at the density you ask for)"),
              _row("rolling resistance", "target.rolling_friction", t.get("rolling_friction", 0.0),
                   "mu_r of the specimen (material.rolling_friction): chosen by the calibration when it is among the "
-                  "controls, else the scene's; it stays in the material"),
+                  "controls, matched to the lab's e_max when the next row says so, else the scene's; it stays in the "
+                  "material"),
+             _row("mu_r matched to the laboratory", "target.lab_matched_rolling",
+                  "no" if not t.get("lab_matched_rolling") else
+                  f"{t['lab_matched_rolling']['rolling_friction']:.4g} (method's e_min "
+                  f"{t['lab_matched_rolling']['method_e_min']:.3f}, e_max {t['lab_matched_rolling']['method_e_max']:.3f}; "
+                  f"{t['lab_matched_rolling']['source']})",
+                  "`sievepack limits --match-lab`: the mu_r whose loosest packing of this soil has the lab's e_max"),
              _row("the cell's porosity at these controls", "target.cell_porosity", t.get("cell_porosity"),
                   "interpolated on the calibration line; the full scene differs from its small cell by an offset"),
              _row("full run", "target.attempt", t.get("attempt", 1),

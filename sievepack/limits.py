@@ -71,7 +71,7 @@ def measure(scene_path=None, overrides: list[str] | None = None, match_lab: bool
     guess = max(plan_cost(deck_plan(load_scene(scene_path, sets))) for sets in settings.values()) / THROUGHPUT_GUESS
     rounds = (len(settings) + 1) // 2
     print(f"sievepack: {scene.source}: {len(settings)} cells of {load_scene(scene_path, cell)['particles']['count']} "
-          f"spheres, two at a time, one rank each: about {rounds * guess / 60:.0f} min unless kept from before "
+          f"spheres, two at a time, one rank each: about {_duration(rounds * guess)} unless kept from before "
           f"({out.parent})" + (", then the cells --match-lab needs" if match_lab else ""), file=sys.stderr)
 
     def one(item):
@@ -99,6 +99,10 @@ def measure(scene_path=None, overrides: list[str] | None = None, match_lab: bool
     if match_lab:
         lab_match_file(scene).write_text(json.dumps(result["lab_match"], indent=2))
     return result
+
+
+def _duration(seconds: float) -> str:
+    return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.0f} min"
 
 
 def _run_record(scene, name: str, m: dict, spent: float, run_dir, dense_arrival: str) -> dict:
