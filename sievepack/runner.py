@@ -165,7 +165,7 @@ def _launch(cmd: list[str], run_dir: Path, plan: dict, progress, env: dict, labe
     the solver, notes where in manifest.json and raises Interrupted."""
     shown = RunProgress(plan, mode={True: "auto", False: "off"}.get(progress, progress), label=label)
     lines = []
-    with open(run_dir / "stdout.txt", "w") as sink:
+    with open(run_dir / "stdout.txt", "w", buffering=1) as sink:  # line by line, so a user can follow it
         try:
             proc = subprocess.Popen(cmd, cwd=run_dir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                     stdin=subprocess.DEVNULL, text=True, errors="replace", bufsize=1, env=env)
