@@ -296,8 +296,7 @@ def geometric_contacts(pos, r, tolerance=0.0, periodic_lengths=None):
 
     ``periodic_lengths`` (Lx, Ly) wraps x and y for periodic sides. Returns an (M, 2) index array.
     """
-    i, j, _ = pairs_within(pos, r, 1.0 + tolerance, periodic_lengths)
-    return np.column_stack([i, j])
+    return contacts_among(pairs_within(pos, r, 1.0 + tolerance, periodic_lengths), r, tolerance)
 
 
 def contacts_among(pairs, r, tolerance=0.0):

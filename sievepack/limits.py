@@ -84,7 +84,8 @@ def measure(scene_path=None, overrides: list[str] | None = None, match_lab: bool
     with ThreadPoolExecutor(max_workers=2) as pool:
         done = list(pool.map(one, settings.items()))
     for name, m, spent in done:
-        result["runs"][name] = _run_record(scene, name, m, spent, out.parent / name, dense_arrival)
+        mu_r = ROLLING_MU_R if name.endswith("-rolling") else scene["material"]["rolling_friction"]
+        result["runs"][name] = _run_record(scene, name, m, spent, out.parent / name, dense_arrival, mu_r)
     result["e_min"], result["e_max"] = result["runs"]["dense"]["void_ratio"], result["runs"]["loose"]["void_ratio"]
     result["rolling_friction"] = scene["material"]["rolling_friction"]
     if with_rolling:
@@ -105,7 +106,7 @@ def _duration(seconds: float) -> str:
     return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.0f} min"
 
 
-def _run_record(scene, name: str, m: dict, spent: float, run_dir, dense_arrival: str) -> dict:
+def _run_record(scene, name: str, m: dict, spent: float, run_dir, dense_arrival: str, mu_r: float) -> dict:
     n, dn = m.get("porosity_bulk"), m.get("porosity_bulk_uncertainty")
     if n is None:
         raise SievepackError(f"{scene.source}: the {name} cell gave no bulk porosity "
@@ -115,17 +116,10 @@ def _run_record(scene, name: str, m: dict, spent: float, run_dir, dense_arrival:
             "void_ratio_uncertainty": None if dn is None else dn / (1 - n) ** 2,
             "solid_fraction_core": (m.get("order") or {}).get("solid_fraction_core"),
             "deposition_friction_deg": DENSE_FRICTION_DEG if dense else LOOSE_FRICTION_DEG,
-            "rolling_friction": m.get("rolling_friction", _mu_r_of(run_dir)),
+            "rolling_friction": mu_r,
             "arrival": dense_arrival if dense else "released on the bed, no gap",
             "wall_s": m.get("wall_s"), "this_call_s": spent, "n": m.get("n_particles"),
             "run_dir": str(run_dir.relative_to(REPO)) if run_dir.is_relative_to(REPO) else str(run_dir)}
-
-
-def _mu_r_of(run_dir) -> float:
-    try:
-        return float(load_scene(run_dir / "scene.resolved.toml")["material"]["rolling_friction"])
-    except Exception:  # noqa: BLE001 - a record without its scene still has its porosity
-        return 0.0
 
 
 def lab_match(scene_path, scene, cell: list[str], out, loose: dict, dense_arrival: str, progress: bool = True) -> dict:
@@ -141,7 +135,7 @@ def lab_match(scene_path, scene, cell: list[str], out, loose: dict, dense_arriva
         m = run_or_reuse(scene_path, sets, out.parent / f"loose-mu_r{level:g}", progress="lines" if progress else False,
                          label=f"loose cell, mu_r {level:g}")
         line.append((level, _run_record(scene, f"loose at mu_r {level:g}", m, 0.0, out.parent / f"loose-mu_r{level:g}",
-                                        dense_arrival)["void_ratio"]))
+                                        dense_arrival, level)["void_ratio"]))
     if not line[0][1] <= e_max_lab <= line[-1][1]:
         raise SievepackError(f"{scene.source}: the laboratory e_max {e_max_lab:g} is outside what rolling resistance "
                              f"reaches on this soil's loosest packing: e {line[0][1]:.3f} (mu_r 0) to {line[-1][1]:.3f} "
@@ -158,7 +152,7 @@ def lab_match(scene_path, scene, cell: list[str], out, loose: dict, dense_arriva
                             label=f"{kv[0]} cell at mu_r {mu_r:.3g}")
     with ThreadPoolExecutor(max_workers=2) as pool:
         for name, m in zip(settings, pool.map(matched, settings.items())):
-            runs[name] = _run_record(scene, name, m, 0.0, out.parent / f"{name}-matched", dense_arrival)
+            runs[name] = _run_record(scene, name, m, 0.0, out.parent / f"{name}-matched", dense_arrival, mu_r)
     return {"rolling_friction": mu_r, "lab": {"e_min": e_min_lab, "e_max": e_max_lab},
             "method": {"e_min": runs["dense"]["void_ratio"], "e_max": runs["loose"]["void_ratio"]},
             "line": [{"rolling_friction": a, "e_max": b} for a, b in line], "runs": runs,
