@@ -80,6 +80,7 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
         out["porosity_bulk_source"] = "core box"
         unc = M.porosity_uncertainty(*spheres, core, d_mean, d_max)
         out["porosity_bulk_uncertainty"] = unc["half_width"]
+        out["porosity_bulk_standard_error"] = unc["standard_error"]
         out["porosity_bulk_blocks"] = unc["blocks"]
         if unc["note"]:
             out["porosity_bulk_uncertainty_note"] = unc["note"]

@@ -225,7 +225,7 @@ def porosity_uncertainty(x, y, z, r, box, d_mean: float, d_max: float) -> dict:
     blocks = sub_blocks(box, side)
     size = [float(b[1] - b[0]) for b in blocks[0]]
     if len(blocks) < BLOCKS_MIN:
-        return {"half_width": None, "blocks": len(blocks), "block_m": size,
+        return {"half_width": None, "standard_error": None, "blocks": len(blocks), "block_m": size,
                 "note": f"the core box holds {len(blocks)} block(s) {side:.3g} m (max(1 d_max, 3 d_mean)) wide, "
                         f"under the {BLOCKS_MIN} an interval needs"}
     # each block sees only the spheres that can reach into it: sorted along x once, a slice per block
@@ -241,8 +241,9 @@ def porosity_uncertainty(x, y, z, r, box, d_mean: float, d_max: float) -> dict:
         p.append(porosity_in_box(xs[sub][near], ys[sub][near], zs[sub][near], rs[sub][near], b))
     p = np.array(p)
     m = len(p)
-    half = float(student_t.ppf(0.975, m - 1) * p.std(ddof=1) / math.sqrt(m))
-    return {"half_width": half, "blocks": m, "block_m": size, "note": None}
+    se = float(p.std(ddof=1) / math.sqrt(m))
+    return {"half_width": float(student_t.ppf(0.975, m - 1) * se), "standard_error": se, "blocks": m, "block_m": size,
+            "note": None}
 
 
 def porosity_profile(z, r, footprint, z0, top, dz):

@@ -216,15 +216,14 @@ def rdf_overlay_plot(out, curves: dict[str, tuple[np.ndarray, np.ndarray]]) -> P
 
 
 @serialised
-def grading_overlay_plot(out, soils: dict[str, tuple[SieveTable, list[np.ndarray]]]) -> Path:
-    """Percent passing by mass, target (sieves) against every seed's specimen, one panel per soil."""
+def grading_overlay_plot(out, soils: dict[str, tuple[SieveTable, list[tuple[np.ndarray, np.ndarray]]]]) -> Path:
+    """Percent passing by mass, target (sieves) against every seed's specimen curve (sizes m, percent), one
+    panel per soil."""
     fig, axes = plt.subplots(1, len(soils), figsize=(4.2 * len(soils), 3.8), squeeze=False, sharey=True)
     for ax, (label, (table, specimens)) in zip(axes[0], soils.items()):
-        d = np.geomspace(table.d_min * 0.8, table.d_max * 1.25, 300)
         ax.plot(table.sizes_m * 1e3, table.passing_mass, "ks-", lw=1.0, label="target (sieves)")
-        for k, diam in enumerate(specimens):
-            pm, _ = passing_curve(diam, d)
-            ax.plot(d * 1e3, pm, color="C3", alpha=0.7, lw=0.9, label="specimens (one per seed)" if k == 0 else None)
+        for k, (d, pm) in enumerate(specimens):
+            ax.plot(np.asarray(d) * 1e3, pm, color="C3", alpha=0.7, lw=0.9, label="specimens (one per seed)" if k == 0 else None)
         ax.set_xscale("log")
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())  # narrow ranges crowd minor labels
         ax.set_xlabel("diameter at the table's scale (mm)")

@@ -56,3 +56,14 @@ def small_run_liggghts(tmp_path_factory):
     out = tmp_path_factory.mktemp("runs") / "small-liggghts"
     result = run_scene(SMALL_SCENE, ["engine.name=liggghts"], out=out, progress=False)
     return out, result
+
+
+@pytest.fixture(autouse=True)
+def study_records_in_tmp(tmp_path_factory, monkeypatch):
+    """Study records go to a directory of the test's own: the working tree's docs/ hold the real ones,
+    and one test's points must not stand for another's."""
+    from sievepack.studies import study
+
+    where = tmp_path_factory.mktemp("records")
+    monkeypatch.setattr(study, "records_path", lambda st: where / f"{st['name']}.json")
+    return where

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import hashlib
 import json
 import math
 import os
@@ -24,12 +23,10 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from sievepack.deck import render_deck
 from sievepack.errors import USER_ERRORS, SievepackError
-from sievepack.plan import deck_plan
-from sievepack.runner import same_physics
 from sievepack.scene import REPO, load_scene, preset_overrides, read_toml
 from sievepack.runner import run_or_reuse
+from sievepack.studies.records import new_record, read as read_record_file, still_valid, write as write_record_file
 from sievepack.studies.study import metric_note, metric_value
 
 STUDY = REPO / "studies" / "accuracy.toml"
@@ -107,46 +104,25 @@ def _overrides(study: dict, point: dict, seed: int) -> list[str]:
 
 
 # The study's runs outlive their directories (runs/ is not committed): each finished run leaves a
-# record in the docs folder, its row with the resolved scene and a digest of the deck's commands, so
-# a fresh clone reuses it, and reruns it only when the scene or the deck it would render has changed.
+# record (sievepack/studies/records.py) with its row, so a fresh clone reuses it.
 def records_path(study: dict) -> Path:
     name = study["name"]
     return REPO / "docs" / (f"{name}-runs.json" if study["scale"] == "full" else f"{name}-quick/{name}-runs.json")
 
 
 def read_records(study: dict) -> dict:
-    path = records_path(study)
-    return json.loads(path.read_text()) if path.exists() else {}
+    return read_record_file(records_path(study))
 
 
 def record_key(point: dict, seed: int) -> str:
     return f"{point['specimen']}/{point['name']}-s{seed}"
 
 
-def deck_digest(deck: str) -> str:
-    """SHA-256 of a deck's commands (comment and blank lines left out: they change no physics)."""
-    lines = [ln.rstrip() for ln in deck.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
-    return hashlib.sha256("\n".join(lines).encode()).hexdigest()
-
-
 def _still_valid(study: dict, point: dict, seed: int, rec: dict | None) -> bool:
-    """A record stands for the run the study would make now: same resolved scene, same deck commands."""
+    """A record stands for the run the study would make now (records.still_valid)."""
     if not rec:
         return False
-    scene = load_scene(study["specimens"][point["specimen"]]["scene"], _overrides(study, point, seed))
-    return same_physics(rec["scene"], scene) and rec.get("deck_sha256") == deck_digest(render_deck(deck_plan(scene)))
-
-
-def _new_record(out: Path, row: dict) -> dict | None:
-    """The record of the run in ``out`` (None when it left no resolved scene, as a refused scene does)."""
-    scene, deck = out / "scene.resolved.toml", out / "in.deposit"
-    if not scene.exists() or not deck.exists():
-        return None
-    finished = (out / "metrics.json").stat().st_mtime if (out / "metrics.json").exists() else time.time()
-    # comment lines left out: they name the machine's path of the scene file and carry no value
-    text = "".join(ln for ln in scene.read_text().splitlines(keepends=True) if not ln.lstrip().startswith("#"))
-    return {"row": row, "scene": text, "deck_sha256": deck_digest(deck.read_text()),
-            "recorded": time.strftime("%Y-%m-%d", time.localtime(finished))}
+    return still_valid(rec, load_scene(study["specimens"][point["specimen"]]["scene"], _overrides(study, point, seed)))
 
 
 def run_point(study: dict, point: dict, seed: int, records: dict) -> tuple[dict, dict | None]:
@@ -158,7 +134,7 @@ def run_point(study: dict, point: dict, seed: int, records: dict) -> tuple[dict,
     spec = study["specimens"][point["specimen"]]
     m = run_or_reuse(spec["scene"], _overrides(study, point, seed), out, 1, reuse=_metrics_if_done)
     row = _row(study, point, seed, m)
-    return row, _new_record(out, row)
+    return row, new_record(out, row=row)
 
 
 def collect(study: dict, records: dict) -> tuple[list[dict], dict]:
@@ -170,7 +146,7 @@ def collect(study: dict, records: dict) -> tuple[list[dict], dict]:
             m = _metrics_if_done(out)
             if m is not None:
                 rows.append(_row(study, p, s, m))
-                rec = _new_record(out, rows[-1])
+                rec = new_record(out, row=rows[-1])
             elif _still_valid(study, p, s, rec):
                 rows.append(rec["row"])
             else:
@@ -180,11 +156,8 @@ def collect(study: dict, records: dict) -> tuple[list[dict], dict]:
     return rows, kept
 
 
-def write_records(study: dict, records: dict) -> Path:
-    path = records_path(study)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(dict(sorted(records.items())), indent=1) + "\n")
-    return path
+def write_records(study: dict, kept: dict) -> Path:
+    return write_record_file(records_path(study), kept)
 
 
 def point_engine(study: dict, point: dict) -> str:

@@ -18,14 +18,12 @@ from pathlib import Path
 import numpy as np
 
 from gsd.table import load_table
-from postproc.dumps import last_frame
 from postproc.logparse import parse_log
-from postproc.metrics import rdf
 from sievepack.errors import USER_ERRORS, SievepackError
 from sievepack.runner import judge
 from sievepack.scene import REPO
-from sievepack.studies.study import (PAPER_RESULTS, _row, load_study, paper_values, point_name, point_result, study_dir,
-                             summarise, value_label)
+from sievepack.studies.study import (PAPER_RESULTS, _row, load_study, paper_values, point_name, point_record_of,
+                                     read_records, record_key, study_dir, summarise, value_label, write_records)
 
 STUDY_FILES = ["batch", "count", "height", "ratio", "gsd"]
 
@@ -43,26 +41,30 @@ def _trend(study: dict, summary: list[dict]) -> str:
 COMMON_NOTES = REPO / "studies" / "common-notes.md"  # causes shared by every study, measured; kept as prose
 
 
-def _gather(study: dict) -> tuple[list[dict], dict]:
-    """Rows of every point (missing ones marked) and the study's time bookkeeping."""
+def _gather(study: dict) -> tuple[list[dict], dict, dict]:
+    """Rows of every point (missing ones marked), the study's time bookkeeping, and the records of its
+    finished points (from the run directories there are, else from git)."""
     out = study_dir(study)
-    rows, wall, starts, ends = [], 0.0, [], []
+    kept = read_records(study)
+    rows, found, wall, starts, ends, ranks = [], {}, 0.0, [], [], set()
     for v in study["values"]:
         for s in study["seeds"]:
-            point = out / f"{point_name(v)}-s{s}"
-            m = point_result(study, v, s) or {"stable": False, "failed": _why_missing(point)}
+            rec = point_record_of(study, v, s, kept)
+            m = rec["metrics"] if rec else {"stable": False, "failed": _why_missing(out / record_key(v, s))}
             rows.append(_row(study, v, s, m))
+            if not rec:
+                continue
+            found[record_key(v, s)] = rec
             wall += m.get("wall_s") or 0.0
-            man = point / "manifest.json"
-            if m.get("stable") and man.exists():
-                info = json.loads(man.read_text())
-                if info.get("started") and info.get("finished"):
-                    starts.append(datetime.fromisoformat(info["started"]))
-                    ends.append(datetime.fromisoformat(info["finished"]))
+            ranks.add(rec.get("np_ranks", 1))
+            if rec.get("started") and rec.get("finished"):
+                starts.append(datetime.fromisoformat(rec["started"]))
+                ends.append(datetime.fromisoformat(rec["finished"]))
     for r in rows:
         r["value"] = value_label(r["value"])
     span = (max(ends) - min(starts)).total_seconds() if starts else 0.0
-    return rows, {"solver_s": wall, "span_s": span, "done": sum(bool(r["stable"]) for r in rows), "total": len(rows)}
+    return rows, {"solver_s": wall, "span_s": span, "done": len(found), "total": len(rows),
+                  "ranks": sorted(ranks)}, found
 
 
 def _why_missing(point: Path) -> str:
@@ -91,36 +93,29 @@ def _ours(mean, std, done: int, note: str | None = None) -> str:
     return f"{_fmt(mean, '.4g')} +- {_fmt(std, '.2g')}" if std is not None else f"{_fmt(mean, '.4g')}"
 
 
-def _rdf_curves(study: dict) -> dict:
+def _rdf_curves(study: dict, found: dict) -> dict:
+    """g(r) per swept value, the mean over its seeds' recorded curves (they share their bins)."""
     curves = {}
     for v in study["values"]:
-        for s in study["seeds"]:
-            point = study_dir(study) / f"{point_name(v)}-s{s}"
-            m = point_result(study, v, s)
-            if not m:
-                continue
-            fr = last_frame(point / "atoms.dump")
-            pos = np.column_stack([fr["x"], fr["y"], fr["z"]])
-            (x0, x1), (y0, y1) = m["footprint_m"]
-            g = rdf(pos, fr["radius"], ((x0, x1), (y0, y1)), m["floor_z_m"], m["floor_z_m"] + m["h_ave_m"])
-            curves[f"N = {v}, seed {s}"] = (g["r_over_d"], g["g"])
-            break
+        gs = [found[k]["rdf_curve"] for s in study["seeds"] if (k := record_key(v, s)) in found
+              and found[k].get("rdf_curve")]
+        n = min((len(g["g"]) for g in gs), default=0)
+        if n:
+            curves[f"N = {value_label(v)} ({len(gs)} seeds)"] = (
+                np.asarray(gs[0]["r_over_d"][:n]), np.mean([g["g"][:n] for g in gs], axis=0))
     return curves
 
 
-def _grading_sets(study: dict) -> dict:
+def _grading_sets(study: dict, found: dict) -> dict:
+    """Per soil: its sieve table and each seed's recorded grading curve."""
     soils = {}
     for v in study["values"]:
-        table, specimens = None, []
-        for s in study["seeds"]:
-            point = study_dir(study) / f"{point_name(v)}-s{s}"
-            m = point_result(study, v, s)
-            if not m or "table" not in m.get("gsd", {}):
-                continue
-            table = table or load_table(m["gsd"]["table"])
-            specimens.append(2 * last_frame(point / "atoms.dump")["radius"] / m["gsd"].get("size_scale", 1.0))
-        if table is not None:
-            soils[point_name(v)] = (table, specimens)
+        recs = [found[k] for s in study["seeds"] if (k := record_key(v, s)) in found
+                and found[k].get("grading_curve")]
+        if recs:
+            table = load_table(REPO / recs[0]["metrics"]["gsd"]["table"])
+            soils[point_name(v)] = (table, [(np.asarray(r["grading_curve"]["d_m"]),
+                                             np.asarray(r["grading_curve"]["passing_mass"])) for r in recs])
     return soils
 
 
@@ -134,7 +129,9 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
     all_rows, sections, comparison, bookkeeping = [], [], [], {}
     for name in STUDY_FILES:
         study = load_study(REPO / "studies" / f"{name}.toml", scale)
-        rows, book = _gather(study)
+        rows, book, found = _gather(study)
+        if found != read_records(study):  # points this machine ran that git does not hold yet
+            write_records(study, {**read_records(study), **found})
         bookkeeping[study["name"]] = book
         summary = summarise(study, rows)
         paper = paper_values(study)
@@ -164,9 +161,9 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
                                        r.get(metric + "_note")))
         if study["overlay"] and book["done"]:
             if study["overlay"] == "rdf":
-                png = rdf_overlay_plot(out / f"{study['name']}-rdf.png", _rdf_curves(study))
+                png = rdf_overlay_plot(out / f"{study['name']}-rdf.png", _rdf_curves(study, found))
             else:
-                png = grading_overlay_plot(out / f"{study['name']}-grading.png", _grading_sets(study))
+                png = grading_overlay_plot(out / f"{study['name']}-grading.png", _grading_sets(study, found))
             lines += ["", f"![{study['overlay']} over every value of {study['key']}]({png.name})"]
             lines += ["", study["overlay_note"]] if study["overlay_note"] else []
         failed = [r for r in rows if not r["stable"]]
@@ -188,11 +185,20 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
     done = sum(b["done"] for b in bookkeeping.values())
     total = sum(b["total"] for b in bookkeeping.values())
     head = [f"# sievepack against Dang & Meguid, Section 4 ({scale} scale)", "",
-            f"Built {time.strftime('%Y-%m-%d %H:%M')} on {platform.node()}. {done} of {total} points complete; "
-            f"solver time summed over runs {solver / 3600:.2f} h "
-            f"(runs went two at a time on 2 cores, so the wall-clock time was about half). "
+            f"Built {time.strftime('%Y-%m-%d %H:%M')} on {platform.node()} from the study records in git "
+            f"(docs/{out.name}/records/, no solver run by the build). {done} of {total} points complete; "
+            f"solver time summed over their runs {solver / 3600:.2f} h. "
             f"Paper values: {PAPER_RESULTS.name if PAPER_RESULTS.exists() else 'not found'} "
             "(only the numbers printed in the paper's text; Figures 2-10 are not given as data).", "",
+            "| study | points complete | solver time (h, summed over runs) | ranks per run |", "|---|---|---|---|",
+            *[f"| {name} | {b['done']} of {b['total']} | {b['solver_s'] / 3600:.2f} | "
+              f"{', '.join(map(str, b['ranks'])) or 'n/a: none run'} |" for name, b in bookkeeping.items()],
+            "",
+            f"Run with `make paper SCALE={scale} JOBS=2` (each study's points two at a time, one rank each, on 2 cores: "
+            "the wall-clock time is about half the summed solver time). Every point is recorded in "
+            f"docs/{out.name}/records/STUDY.json as it finishes; commit those files and the next session, on any "
+            "machine, runs only the points still missing (`make study-count`, one study at a time, spreads it "
+            "further). `sievepack paper` alone rebuilds this report from the records.", "",
             *(["**Quick scale:** every scene is shrunk (a few hundred spheres, a small box), so these numbers "
                "check the pipeline and are not comparable with the paper's.", ""] if scale == "quick" else []),
             "## Ours against the paper's printed values", "",

@@ -2,7 +2,9 @@
 
 `sievepack study FILE [--scale quick|full] [--jobs J]` runs every (value, seed) point into
 runs/STUDY[-quick]/VALUE-sSEED/, reusing points already complete (a metrics.json of a stable
-run) and redoing failed or partial ones (the old directory is kept aside, never deleted).
+run, or a record in docs/paper/records/STUDY.json that still stands for the point) and redoing
+failed or partial ones (the old directory is kept aside, never deleted). Each finished point is
+recorded in git as it ends (sievepack/studies/records.py), so a study spans sessions and machines.
 It prints the cost before starting and a progress bar while it goes, then writes summary.csv
 (one row per point and seed) and report.md (mean +- std per value, set against the paper).
 
@@ -43,7 +45,8 @@ from sievepack.engines import ENGINES
 from sievepack.errors import SievepackError
 from sievepack.plan import THROUGHPUT_GUESS, deck_plan, plan_cost
 from sievepack import cluster
-from sievepack.runner import complete_point, keep_aside, made_from, prepare_run_dir, run_or_reuse
+from sievepack.studies import records
+from sievepack.runner import complete_point, keep_aside, made_from, prepare_run_dir, run_or_reuse, same_physics
 from sievepack.scene import REPO, load_scene, read_toml
 
 PAPER_RESULTS = REPO.parent / "shared" / "paper" / "paper-results.json"
@@ -107,12 +110,102 @@ def study_dir(study: dict) -> Path:
     return REPO / "runs" / (study["name"] + ("-quick" if study["scale"] == "quick" else ""))
 
 
-def point_result(study: dict, v, s) -> dict | None:
-    """The metrics of a finished point of the study, or None (not run, failed, or made from another scene)."""
+def records_path(study: dict) -> Path:
+    """The study's records in git: docs/paper/records/NAME.json (docs/paper-quick/... at the quick scale)."""
+    return REPO / "docs" / ("paper" if study["scale"] == "full" else "paper-quick") / "records" / f"{study['name']}.json"
 
-    point = study_dir(study) / f"{point_name(v)}-s{s}"
+
+def record_key(v, s) -> str:
+    return f"{point_name(v)}-s{s}"
+
+
+def point_record(point_dir: Path, metrics: dict) -> dict | None:
+    """The record of a finished point (sievepack/studies/records.py): its metrics without this machine's
+    paths, when it ran, and what the report's overlays draw (g(r), and the grading by mass)."""
+    kept = records.portable_metrics(metrics)
+    extra = {}
+    man = point_dir / "manifest.json"
+    if man.exists():
+        info = json.loads(man.read_text())
+        extra = {k: info[k] for k in ("started", "finished", "np_ranks") if info.get(k) is not None}
+    if (point_dir / "atoms.dump").exists() and (point_dir / "plan.json").exists():
+        periodic = bool(json.loads((point_dir / "plan.json").read_text()).get("periodic"))
+        extra.update(overlay_curves(point_dir / "atoms.dump", metrics, periodic))
+    return records.new_record(point_dir, metrics=kept, **extra)
+
+
+def overlay_curves(dump: Path, m: dict, periodic: bool = False) -> dict:
+    """g(r) out to 3 mean diameters, and percent passing by mass at the table's scale where the point has a table."""
+    from gsd.grading import passing_curve
+    from postproc.dumps import last_frame
+    from postproc.metrics import rdf
+
+    fr = last_frame(dump)
+    pos = np.column_stack([fr["x"], fr["y"], fr["z"]])
+    (x0, x1), (y0, y1) = m["footprint_m"]
+    out = {}
+    if m.get("h_ave_m"):
+        g = rdf(pos, fr["radius"], ((x0, x1), (y0, y1)), m["floor_z_m"], m["floor_z_m"] + m["h_ave_m"],
+                periodic=periodic)
+        x, y = np.asarray(g["r_over_d"], float), np.asarray(g["g"], float)
+        keep = x <= 3.0
+        out["rdf_curve"] = {"r_over_d": np.round(x[keep], 4).tolist(), "g": np.round(y[keep], 4).tolist()}
+    gsd = m.get("gsd", {})
+    if gsd.get("table"):
+        diam = 2 * fr["radius"] / gsd.get("size_scale", 1.0)
+        d = grading_grid(gsd["target"]["d_min_m"], gsd["target"]["d_max_m"])
+        pm, _ = passing_curve(diam, d)
+        out["grading_curve"] = {"d_m": np.round(d, 8).tolist(), "passing_mass": np.round(pm, 3).tolist()}
+    return out
+
+
+def grading_grid(d_min: float, d_max: float) -> np.ndarray:
+    """The sizes a grading overlay is drawn at (m, at the table's scale)."""
+    return np.geomspace(d_min * 0.8, d_max * 1.25, 300)
+
+
+def point_scene(study: dict, v, s):
+    return load_scene(study["scene"], _point_overrides(study, v, s))
+
+
+def point_result(study: dict, v, s, kept: dict | None = None) -> dict | None:
+    """The metrics of a finished point of the study, or None (not run, failed, or made from another scene).
+
+    From its run directory when that holds a finished run of the scene, else from a record that still
+    stands for it (``kept``: the study's records, read when not given). A run of the same physics
+    recorded by another study counts too (the count study's N = 5000 is the batch study's 2 %)."""
+    rec = point_record_of(study, v, s, kept)
+    return rec["metrics"] if rec else None
+
+
+def point_record_of(study: dict, v, s, kept: dict | None = None) -> dict | None:
+    """The record of a finished point (made now from its run directory, or one already kept), or None."""
+    point = study_dir(study) / record_key(v, s)
+    scene = point_scene(study, v, s)
     done = complete_point(point)
-    return done if done and made_from(point, load_scene(study["scene"], _point_overrides(study, v, s))) else None
+    if done and made_from(point, scene):
+        return point_record(point, done) or {"metrics": done}
+    kept = read_records(study) if kept is None else kept
+    digest = records.scene_digest(scene)
+    own = kept.get(record_key(v, s))
+    candidates = [own] if own else []
+    candidates += [r for r in other_records(study) if r.get("deck_sha256") == digest]
+    return next((r for r in candidates if r.get("deck_sha256") == digest and same_physics(r["scene"], scene)),
+                None)
+
+
+def read_records(study: dict) -> dict:
+    return records.read(records_path(study))
+
+
+def write_records(study: dict, kept: dict) -> Path:
+    return records.write(records_path(study), kept)
+
+
+def other_records(study: dict) -> list[dict]:
+    """The records of the other studies kept beside this one's."""
+    mine = records_path(study)
+    return [r for f in sorted(mine.parent.glob("*.json")) if f != mine for r in records.read(f).values()]
 
 
 def estimate(study: dict) -> dict:
@@ -189,14 +282,20 @@ def collect(path, scale: str = "full") -> dict:
 
     study = load_study(path, scale)
     out = study_dir(study)
-    rows = []
+    rows, kept = [], read_records(study)
     for v in study["values"]:
         for s in study["seeds"]:
             point_dir = out / f"{point_name(v)}-s{s}"
-            m = point_result(study, v, s) or cluster.conclude_cluster_run(point_dir)
+            rec = point_record_of(study, v, s, kept)
+            m = rec["metrics"] if rec else cluster.conclude_cluster_run(point_dir)
             if m is None:
                 m = {"stable": False, "failed": f"{point_dir}: not run yet (no {cluster.MARKER})"}
+            elif rec is None and complete_point(point_dir):
+                rec = point_record(point_dir, m)
+            if rec:
+                kept[record_key(v, s)] = rec
             rows.append(_row(study, v, s, m))
+    write_records(study, kept)
     return _finish(study, rows, out)
 
 
@@ -254,9 +353,16 @@ def run_study(path, scale: str = "full", jobs: int = 1, progress: bool = True) -
     out = study_dir(study)
     out.mkdir(parents=True, exist_ok=True)
     points = [(v, s) for v in study["values"] for s in study["seeds"]]
+    kept = read_records(study)
 
     def one(v, s):
-        return v, s, run_or_reuse(study["scene"], _point_overrides(study, v, s), out / f"{point_name(v)}-s{s}")
+        rec = point_record_of(study, v, s, kept)
+        if rec:
+            return v, s, rec["metrics"], rec
+        point = out / record_key(v, s)
+        m = run_or_reuse(study["scene"], _point_overrides(study, v, s), point)
+        done = complete_point(point)
+        return v, s, m, (point_record(point, done) if done else None)
 
     rows = []
     bar = None
@@ -264,8 +370,11 @@ def run_study(path, scale: str = "full", jobs: int = 1, progress: bool = True) -
         bar = tqdm(total=len(points), unit="run", desc=study["name"])
     with ThreadPoolExecutor(max_workers=jobs) as pool:
         for fut in as_completed([pool.submit(one, v, s) for v, s in points]):
-            v, s, m = fut.result()
+            v, s, m, rec = fut.result()
             rows.append(_row(study, v, s, m))
+            if rec and kept.get(record_key(v, s)) != rec:
+                kept[record_key(v, s)] = rec
+                write_records(study, kept)  # as each point ends, so a study cut short keeps it
             if bar is not None:
                 bar.update()
     if bar is not None:

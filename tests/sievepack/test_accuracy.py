@@ -1,7 +1,7 @@
 """The accuracy study's bookkeeping: the study file, means over seeds, spreads, errors against the reference."""
 import pytest
 
-from sievepack.studies import accuracy
+from sievepack.studies import accuracy, records
 from sievepack.errors import SievepackError
 from sievepack.plan import deck_plan
 from sievepack.scene import load_scene, preset_overrides
@@ -109,7 +109,7 @@ def test_a_run_record_stands_for_a_run_only_while_its_scene_and_deck_are_unchang
     study = accuracy.load(accuracy.STUDY, "quick")
     point = next(p for p in study["points"] if p["specimen"] == "base" and p["name"] == "default")
     out = render_scene(None, accuracy._overrides(study, point, 1), out=tmp_path / "run")
-    rec = accuracy._new_record(out, {"point": "default"})
+    rec = records.new_record(out, row={"point": "default"})
     assert str(tmp_path) not in rec["scene"]  # no machine's path in a committed record
     assert accuracy._still_valid(study, point, 1, rec)
     assert not accuracy._still_valid(study, point, 2, rec)  # another seed is another run
@@ -118,8 +118,8 @@ def test_a_run_record_stands_for_a_run_only_while_its_scene_and_deck_are_unchang
     assert not accuracy._still_valid(study, point, 1, {**rec, "deck_sha256": "0" * 64})  # the deck changed
     # a comment in the deck changes no physics
     deck = (out / "in.deposit").read_text()
-    assert accuracy.deck_digest(deck) == accuracy.deck_digest("# a new comment\n" + deck.replace("\n", "\n\n", 3))
-    assert accuracy.deck_digest(deck) != accuracy.deck_digest(deck.replace("run", "run ", 1) + "run 1\n")
+    assert records.deck_digest(deck) == records.deck_digest("# a new comment\n" + deck.replace("\n", "\n\n", 3))
+    assert records.deck_digest(deck) != records.deck_digest(deck.replace("run", "run ", 1) + "run 1\n")
 
 
 def test_a_trade_is_the_point_that_makes_it_against_the_point_that_undoes_it():

@@ -1,17 +1,19 @@
 """The combined report: built from whatever points are finished, missing ones named, every point in the CSV."""
 import csv
+import json
+import shutil
 
 import pytest
 
 from sievepack.studies import paper as P
 from sievepack.studies import study as S
+from sievepack import runner
 from sievepack.scene import REPO
 
 
 @pytest.mark.solver
 def test_paper_report_from_a_quick_study(tmp_path, monkeypatch):
-    monkeypatch.setattr(S, "study_dir", lambda st: tmp_path / "runs" / st["name"])
-    monkeypatch.setattr(P, "study_dir", lambda st: tmp_path / "runs" / st["name"])
+    _isolate(tmp_path, monkeypatch)
     S.run_study(REPO / "studies" / "batch.toml", scale="quick", jobs=2, progress=False)
     report = P.build_paper("quick", out=tmp_path / "paper")
     text = report.read_text()
@@ -28,11 +30,37 @@ def test_paper_report_from_a_quick_study(tmp_path, monkeypatch):
         solid = next(line for line in text.splitlines() if line.startswith("| study-batch | `order.solid_fraction_core` | 20 |"))
         assert "| n/a |" in solid and "about 1 %" in solid  # the paper prints no order value; the row says so
 
+    # A fresh clone has the records in git and no run directories: the report is the same, and no solver runs.
+    kept = json.loads(S.records_path({"name": "study-batch"}).read_text())
+    assert sorted(kept) == ["2-s1", "2-s2", "20-s1", "20-s2"]
+    assert all(str(tmp_path) not in json.dumps(r) for r in kept.values())  # no machine's path in git
+    shutil.rmtree(tmp_path / "runs")
+    monkeypatch.setattr(runner, "run_scene", _no_solver)
+    again = P.build_paper("quick", out=tmp_path / "paper-again").read_text()
+    assert "4 of 4 points complete" in again
+    table = lambda t: [ln for ln in t.splitlines() if ln.startswith("| study-batch | `porosity_paper`")]  # noqa: E731
+    assert table(again) == table(text)
+    # and a study run again reuses its records rather than the solver
+    assert len(S.run_study(REPO / "studies" / "batch.toml", scale="quick", jobs=1, progress=False)["rows"]) == 4
+    # a record whose deck no longer matches what the scene renders is not used
+    stale = {k: {**r, "deck_sha256": "0" * 64} for k, r in kept.items()}
+    S.records_path({"name": "study-batch"}).write_text(json.dumps(stale))
+    assert S.point_result(S.load_study(REPO / "studies" / "batch.toml", "quick"), 2, 1) is None
+
+
+def _no_solver(*args, **kwargs):
+    raise AssertionError("a solver was started")
+
+
+def _isolate(tmp_path, monkeypatch):
+    """Runs in tmp_path, not in the working tree's runs/ (records: conftest.study_records_in_tmp)."""
+    monkeypatch.setattr(S, "study_dir", lambda st: tmp_path / "runs" / st["name"])
+    monkeypatch.setattr(P, "study_dir", lambda st: tmp_path / "runs" / st["name"])
+
 
 def test_paper_report_with_nothing_run_says_so(tmp_path, monkeypatch):
     from sievepack.errors import SievepackError
 
-    monkeypatch.setattr(S, "study_dir", lambda st: tmp_path / "runs" / st["name"])
-    monkeypatch.setattr(P, "study_dir", lambda st: tmp_path / "runs" / st["name"])
+    _isolate(tmp_path, monkeypatch)
     with pytest.raises(SievepackError, match="no study has a finished point yet"):
         P.build_paper("quick", out=tmp_path / "paper")

@@ -1,0 +1,201 @@
+"""Is one run's core-porosity interval honest? Replicate seeds against the interval each run claims.
+
+A user has one specimen, so the interval on its core porosity (``porosity_bulk_uncertainty``, a
+95 % half-width) must come from that run alone. This study checks it against what it claims to
+describe: for each specimen of studies/interval.toml, eight seeds of the same scene; the seed
+standard deviation of ``porosity_bulk`` against the mean standard error the runs claim
+(``porosity_bulk_standard_error``). A ratio near 1 is an honest interval; under 1 the interval is
+too wide, over 1 too narrow. With n seeds the ratio itself scatters by about 1/sqrt(2 (n - 1))
+(27 % at n = 8), so 0.67-1.5 is the band asked of it.
+
+Every finished run leaves a record in docs/interval-runs.json (sievepack/studies/records.py), so
+the study resumes on any clone. ``--reanalyze`` measures the runs there are on this machine again
+with the current postproc (an estimator changed, no solver run) and records them anew.
+
+    python -m sievepack.studies.interval [--scale quick] [--jobs J] [--report] [--reanalyze]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from pathlib import Path
+
+import numpy as np
+
+from sievepack.errors import USER_ERRORS, SievepackError
+from sievepack.runner import complete_point, made_from, run_or_reuse
+from sievepack.scene import REPO, load_scene, read_toml
+from sievepack.studies import records
+
+STUDY = REPO / "studies" / "interval.toml"
+BAND = (0.67, 1.5)
+
+
+def load(path: Path = STUDY, scale: str = "full") -> dict:
+    raw = read_toml(path, "study")
+    if scale not in ("full", "quick"):
+        raise SievepackError(f"--scale must be full or quick, got {scale!r}")
+    st, quick = raw.get("study", {}), raw.get("quick", {})
+    specimens = {}
+    for name, spec in raw.get("specimens", {}).items():
+        scene = str((path.parent / spec["scene"]).resolve()) if spec.get("scene") else None
+        overrides = list(quick.get(name, spec.get("set", []))) if scale == "quick" else list(spec.get("set", []))
+        specimens[name] = {"scene": scene, "title": spec.get("title", name), "set": overrides}
+    seeds = list(quick.get("seeds", [1, 2])) if scale == "quick" else list(st.get("seeds", []))
+    if len(seeds) < 2 or not specimens:
+        raise SievepackError(f"{path}: needs [specimens.*] and at least two seeds")
+    return {"name": st.get("name", "interval"), "scale": scale, "seeds": seeds, "specimens": specimens}
+
+
+def records_path(study: dict) -> Path:
+    return REPO / "docs" / ("interval-runs.json" if study["scale"] == "full" else "interval-quick/interval-runs.json")
+
+
+def run_dir(study: dict, specimen: str, seed: int) -> Path:
+    return REPO / "runs" / (study["name"] + ("-quick" if study["scale"] == "quick" else "")) / specimen / f"s{seed}"
+
+
+def scene_of(study: dict, specimen: str, seed: int):
+    spec = study["specimens"][specimen]
+    return load_scene(spec["scene"], spec["set"] + [f"insertion.seed={seed}"])
+
+
+def _from_dir(study: dict, specimen: str, seed: int) -> dict | None:
+    out = run_dir(study, specimen, seed)
+    m = complete_point(out)
+    if m and made_from(out, scene_of(study, specimen, seed)):
+        return records.new_record(out, metrics=records.portable_metrics(m))
+    return None
+
+
+def point(study: dict, specimen: str, seed: int, kept: dict) -> dict | None:
+    """The record of a finished run: made now from its directory, else one kept that still stands, else None."""
+    rec = _from_dir(study, specimen, seed)
+    if rec:
+        return rec
+    old = kept.get(f"{specimen}/s{seed}")
+    return old if records.still_valid(old, scene_of(study, specimen, seed)) else None
+
+
+def run_one(study: dict, specimen: str, seed: int, kept: dict) -> dict | None:
+    rec = point(study, specimen, seed, kept)
+    if rec:
+        return rec
+    spec = study["specimens"][specimen]
+    run_or_reuse(spec["scene"], spec["set"] + [f"insertion.seed={seed}"], run_dir(study, specimen, seed),
+                 progress=False, label=f"{specimen} s{seed}")
+    return _from_dir(study, specimen, seed)
+
+
+def reanalyze(study: dict) -> int:
+    """Measure every finished run on this machine again with the current postproc; how many were."""
+    from postproc.analyze import analyze_run
+
+    n = 0
+    for specimen in study["specimens"]:
+        for seed in study["seeds"]:
+            out = run_dir(study, specimen, seed)
+            if not (out / "metrics.json").exists():
+                continue
+            old = json.loads((out / "metrics.json").read_text())
+            base = {k: v for k, v in old.items() if k in ("n_requested", "steps", "wall_s", "stable", "stability_ratio",
+                                                           "stability_ratio_at_stop", "stability_threshold",
+                                                           "stability_definition", "dt", "dt_critical", "time_scales",
+                                                           "timestep_warnings", "batches", "phases",
+                                                           "particle_steps_per_s", "dem_limits")}
+            (out / "metrics.json").rename(out / "metrics.json.before-reanalysis")
+            analyze_run(out, plots=False, base=base)
+            n += 1
+    return n
+
+
+def table(study: dict, kept: dict) -> list[dict]:
+    """Per specimen: seeds, mean porosity, seed standard deviation, mean claimed standard error, ratio."""
+    rows = []
+    for specimen, spec in study["specimens"].items():
+        ms = [kept[k]["metrics"] for s in study["seeds"] if (k := f"{specimen}/s{s}") in kept]
+        p = [m["porosity_bulk"] for m in ms if m.get("porosity_bulk") is not None]
+        se = [m["porosity_bulk_standard_error"] for m in ms if m.get("porosity_bulk_standard_error") is not None]
+        blocks = [m.get("porosity_bulk_blocks") for m in ms if m.get("porosity_bulk_blocks")]
+        std = float(np.std(p, ddof=1)) if len(p) > 1 else None
+        mean_se = float(np.mean(se)) if se else None
+        ratio = std / mean_se if std is not None and mean_se else None
+        rows.append({"specimen": specimen, "title": spec["title"], "seeds": len(p), "mean": float(np.mean(p)) if p else None,
+                     "seed_std": std, "claimed_se": mean_se, "ratio": ratio,
+                     "ratio_band": None if len(p) < 2 else 1.0 / math.sqrt(2 * (len(p) - 1)),
+                     "honest": None if ratio is None else BAND[0] <= ratio <= BAND[1],
+                     "method": ms[0].get("porosity_bulk_method") if ms else None,
+                     "blocks": int(np.median(blocks)) if blocks else None,
+                     "solver_s": float(sum(m.get("wall_s") or 0 for m in ms))})
+    return rows
+
+
+def write_report(study: dict, rows: list[dict], docs: Path) -> Path:
+    fmt = lambda x, f=".4f": "n/a" if x is None else format(x, f)  # noqa: E731
+    lines = ["# The core porosity's interval against replicate seeds", "",
+             "Written by `python -m sievepack.studies.interval` (sievepack/studies/interval.py) from the records in "
+             f"{records_path(study).relative_to(REPO)}. Per specimen: the seed standard deviation of the core "
+             "porosity (`porosity_bulk`) against the mean of the standard errors the runs claim "
+             "(`porosity_bulk_standard_error`; the 95 % half-width `porosity_bulk_uncertainty` is 1.96 of it). "
+             f"Honest when the ratio lies in {BAND[0]}-{BAND[1]} (with n seeds the ratio scatters by about "
+             "1/sqrt(2 (n - 1)) of itself).", "",
+             "| specimen | seeds | mean porosity | seed std | mean claimed s.e. | ratio | honest | estimator | solver time (min) |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        honest = "n/a" if r["honest"] is None else ("yes" if r["honest"] else "no")
+        lines.append(f"| {r['title']} | {r['seeds']} | {fmt(r['mean'])} | {fmt(r['seed_std'])} | {fmt(r['claimed_se'])} | "
+                     f"{fmt(r['ratio'], '.2f')} | {honest} | {r['method'] or 'n/a'} | {r['solver_s'] / 60:.0f} |")
+    docs.mkdir(parents=True, exist_ok=True)
+    out = docs / "interval.md"
+    out.write_text("\n".join(lines) + "\n")
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m sievepack.studies.interval", description=__doc__.splitlines()[0])
+    ap.add_argument("--scale", default="full", help="full or quick (a few minutes, not a measurement)")
+    ap.add_argument("--jobs", type=int, default=1, help="runs at a time, one rank each")
+    ap.add_argument("--report", action="store_true", help="write docs/interval.md from the records; run nothing")
+    ap.add_argument("--reanalyze", action="store_true", help="measure this machine's runs again (no solver), then report")
+    ap.add_argument("--specimen", action="append", help="run only this specimen (repeatable)")
+    args = ap.parse_args(argv)
+    try:
+        study = load(STUDY, args.scale)
+        if args.jobs < 1:
+            raise SievepackError(f"--jobs must be at least 1, got {args.jobs}")
+        unknown = set(args.specimen or []) - set(study["specimens"])
+        if unknown:
+            raise SievepackError(f"--specimen {sorted(unknown)[0]}: no such specimen in {STUDY.relative_to(REPO)} "
+                                 f"({', '.join(study['specimens'])})")
+        kept = records.read(records_path(study))
+        if args.reanalyze:
+            print(f"reanalysed {reanalyze(study)} runs", file=sys.stderr)
+        names = args.specimen or list(study["specimens"])
+        # seed by seed, so a study cut short has every specimen's first seeds
+        todo = [(sp, s) for s in study["seeds"] for sp in names]
+        work = (lambda sp, s: point(study, sp, s, kept)) if args.report or args.reanalyze else \
+            (lambda sp, s: run_one(study, sp, s, kept))
+        with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+            futures = {pool.submit(work, sp, s): (sp, s) for sp, s in todo}
+            for f in as_completed(futures):
+                sp, s = futures[f]
+                rec = f.result()
+                if rec:
+                    kept[f"{sp}/s{s}"] = rec
+                    records.write(records_path(study), kept)  # as each run ends
+                    print(f"{sp} s{s}: porosity {rec['metrics'].get('porosity_bulk')}", file=sys.stderr)
+                elif not (args.report or args.reanalyze):
+                    print(f"{sp} s{s}: no stable run (see {run_dir(study, sp, s)})", file=sys.stderr)
+    except USER_ERRORS as exc:
+        print(f"sievepack: error: {exc}", file=sys.stderr)
+        return 2
+    docs = REPO / "docs" / ("" if args.scale == "full" else "interval-quick")
+    print(f"wrote {write_report(study, table(study, kept), docs)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

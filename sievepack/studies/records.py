@@ -1,0 +1,79 @@
+"""Study records: what a finished run leaves in git, so a study outlives the machine it ran on.
+
+runs/ is not committed. Each finished run of a study therefore leaves a record in a JSON file under
+docs/: what the study reads of it (a row, or the run's metrics), the resolved scene, and a digest of
+the deck's commands. A fresh clone reuses a record while the scene and the deck it would render now
+are the same, and reruns the point otherwise. Records are written as runs finish, so a study cut
+short keeps what it did and the next session, on any machine, goes on from there.
+
+One record file holds a mapping KEY -> record; each record has ``scene`` (the resolved scene as
+TOML, comment lines left out), ``deck_sha256``, ``recorded`` (the date the run finished) and what
+the study keeps (``row`` for the accuracy study, ``metrics`` and overlays for the paper's studies).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from pathlib import Path
+
+from sievepack.deck import render_deck
+from sievepack.plan import deck_plan
+from sievepack.runner import same_physics
+from sievepack.scene import REPO
+
+# what a record keeps of metrics.json: everything but this machine's paths to the run's own files
+MACHINE_KEYS = ("run_dir", "vtk", "plots", "report")
+
+
+def read(path: Path) -> dict:
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
+def write(path: Path, records: dict) -> Path:
+    """Write every record, sorted by key (one file, rewritten whole: a run's record is never half there)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(dict(sorted(records.items())), indent=1) + "\n")
+    tmp.replace(path)
+    return path
+
+
+def deck_digest(deck: str) -> str:
+    """SHA-256 of a deck's commands (comment and blank lines left out: they change no physics)."""
+    lines = [ln.rstrip() for ln in deck.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    return hashlib.sha256("\n".join(lines).encode()).hexdigest()
+
+
+def scene_digest(scene) -> str:
+    """The digest of the deck the scene renders now."""
+    return deck_digest(render_deck(deck_plan(scene)))
+
+
+def still_valid(rec: dict | None, scene) -> bool:
+    """A record stands for the run a study would make now: the same resolved scene and deck commands."""
+    return bool(rec) and same_physics(rec["scene"], scene) and rec.get("deck_sha256") == scene_digest(scene)
+
+
+def new_record(run_dir: Path, **kept) -> dict | None:
+    """The record of the finished run in ``run_dir`` with what the study keeps of it (``kept``); None when
+    the run left no resolved scene or deck (a scene refused before it ran)."""
+    scene, deck = run_dir / "scene.resolved.toml", run_dir / "in.deposit"
+    if not scene.exists() or not deck.exists():
+        return None
+    finished = (run_dir / "metrics.json").stat().st_mtime if (run_dir / "metrics.json").exists() else time.time()
+    # comment lines left out: they name the machine's path of the scene file and carry no value
+    text = "".join(ln for ln in scene.read_text().splitlines(keepends=True) if not ln.lstrip().startswith("#"))
+    return {**kept, "scene": text, "deck_sha256": deck_digest(deck.read_text()),
+            "recorded": time.strftime("%Y-%m-%d", time.localtime(finished))}
+
+
+def portable_metrics(metrics: dict) -> dict:
+    """A run's metrics.json as a record keeps it: no path of this machine (the sieve table's relative to
+    the repository)."""
+    kept = {k: v for k, v in metrics.items() if k not in MACHINE_KEYS}
+    gsd = kept.get("gsd")
+    if isinstance(gsd, dict) and gsd.get("table"):
+        table = Path(gsd["table"]).resolve()
+        kept["gsd"] = {**gsd, "table": str(table.relative_to(REPO)) if table.is_relative_to(REPO) else str(table)}
+    return kept
