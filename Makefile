@@ -29,7 +29,7 @@ solver:
 	@command -v liggghts >/dev/null 2>&1 || { echo "liggghts is still missing after apt-get" >&2; exit 1; }
 
 test: setup
-	$(BIN)/python -m pytest -q -n 2
+	$(BIN)/python -m pytest -q -n 2 --dist loadgroup
 
 # The Slurm path on a real single-node Slurm (tests/cluster/slurm-up.sh installs and starts it; the
 # tests skip, saying why, where it cannot start). `make test` runs these too.

@@ -118,10 +118,19 @@ def loose_classes(metrics: dict) -> str | None:
 PAPER_YOUNGS = 15e6  # Table 1
 
 
-def _measured(effect: dict | None, source: str) -> str:
-    """One trade's effect on the specimen as the accuracy study measured it, or why there is none."""
+ENGINE_NAMES = {"liggghts": "LIGGGHTS", "lammps": "LAMMPS"}
+MEASURE_TRADES = "`make study-accuracy` measures it"
+
+
+def _measured(effect: dict | None, source: str, engine: str = "lammps") -> str:
+    """One trade's effect on the specimen as the accuracy study measured it on the scene's own engine,
+    or why there is none (a trade measured on the other engine is not quoted: its baseline is another law)."""
+    name = ENGINE_NAMES.get(engine, engine)
     if not effect:
-        return "its effect on the packing is not yet measured (make study-accuracy)"
+        return f"its effect on the packing is not yet measured on {name}, this scene's engine ({MEASURE_TRADES})"
+    if effect.get("engine") and effect["engine"] != engine:
+        return (f"its effect on the packing is measured only on {ENGINE_NAMES.get(effect['engine'], effect['engine'])}, "
+                f"not on {name}, this scene's engine ({MEASURE_TRADES}; docs/accuracy.md has the other engine's rows)")
     parts = []
     for key, label, digits in (("porosity_bulk", "core porosity", 3), ("order.solid_fraction_core", "solid-like "
                                "fraction", 3), ("coordination_mean", "coordination", 2)):
@@ -129,13 +138,13 @@ def _measured(effect: dict | None, source: str) -> str:
         if e:
             spreads = [x for x in (e["spread_default"], e["spread_point"]) if x is not None]
             spread = f"seed spread {max(spreads):.{digits}f}" if spreads else "one seed, no spread yet"
-            parts.append(f"{label} {e['difference']:+.{digits}f} ({spread})")
+            interval = f" +- {e['interval_95']:.{digits}f} (95 %)" if e.get("interval_95") is not None else ""
+            parts.append(f"{label} {e['difference']:+.{digits}f}{interval} ({spread})")
         elif key == "porosity_bulk":
-            parts.append("core porosity not comparable (the point's specimen has no bulk value, docs/accuracy.md)")
+            parts.append(f"core porosity not yet measured (the point's specimen has no bulk value; {MEASURE_TRADES})")
     ratio = effect.get("time_ratio")
     against = f"`{effect['set']}`" if effect.get("set") else "the default scene"
-    engine = {"liggghts": "on LIGGGHTS, ", "lammps": "on LAMMPS, "}.get(effect.get("engine"), "")
-    return (f"measured against {against} ({effect['seeds']} seed{'s' if effect['seeds'] != 1 else ''}, {engine}"
+    return (f"measured against {against} ({effect['seeds']} seed{'s' if effect['seeds'] != 1 else ''}, on {name}, "
             f"{source}): " + ", ".join(parts)
             + (f", for {ratio:.2f}x its wall time" if ratio else ""))
 
@@ -147,18 +156,19 @@ def trades(scene: dict, measured: dict | None = None) -> list[str]:
     effects = (measured or {}).get("trades", {})
     source = f"{(measured or {}).get('specimen', 'the graded specimen')}, docs/accuracy.md"
     g, mat, ins, box = (scene.get(k, {}) for k in ("gsd", "material", "insertion", "box"))
+    engine = (scene.get("engine") or {}).get("name") or "lammps"
     scale = g.get("scale") or 1.0
     if scale != 1.0:
         out.append(f"sizes x{scale:g} (`gsd.scale`): the time step grows as the size and a fall's duration as its "
                    f"square root, so about {scale ** 0.5:.1f}x fewer steps than the real sizes. Under the linear law "
                    "overlaps at a given speed and the packing's geometry do not depend on size; gravity's share of "
-                   "the contact force does: " + _measured(effects.get("gsd.scale"), source))
+                   "the contact force does: " + _measured(effects.get("gsd.scale"), source, engine))
     youngs = (mat.get("youngs_modulus") or PAPER_YOUNGS) * (mat.get("stiffness_scale") or 1.0)
     if abs(youngs / PAPER_YOUNGS - 1.0) > 1e-9:
         f = youngs / PAPER_YOUNGS
         out.append(f"E = {youngs:.3g} Pa, {f:.3g}x the paper's 15 MPa: {f ** 0.5:.2f}x "
                    f"{'more' if f > 1 else 'fewer'} steps (the time step goes as 1/sqrt(E)); stiffer still: "
-                   + _measured(effects.get("stiffness"), source))
+                   + _measured(effects.get("stiffness"), source, engine))
     if ins.get("release") == "above_bed":
         out.append("released on the bed (`insertion.release = above_bed`), not from the paper's fixed height: on "
                    "the base scene 25 % less wall time at the same steps, core porosity +0.023 and solid-like "
@@ -168,11 +178,11 @@ def trades(scene: dict, measured: dict | None = None) -> list[str]:
         out.append("local damping on forces only: LIGGGHTS 3.8 has no fix that damps a sphere's moment, where the "
                    "paper's YADE (and LAMMPS' `damping/cundall`) damps both, so grains roll more freely and a wide "
                    "grading packs denser (docs/physics.md, Two engines); the full law on LAMMPS: "
-                   + _measured(effects.get("engine"), source))
+                   + _measured(effects.get("engine"), source, "lammps"))  # the trade is the engine itself
     if box.get("sides") == "periodic":
         out.append("periodic sides, where the paper has frictionless walls: no wall layers, so the whole footprint "
                    "is bulk, and a walled box must be 4 d_max wide where a periodic cell may be 2, so the same depth "
-                   "takes 4x the spheres at 2 d_max; walls: " + _measured(effects.get("sides"), source))
+                   "takes 4x the spheres at 2 d_max; walls: " + _measured(effects.get("sides"), source, engine))
     return out
 
 

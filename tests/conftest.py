@@ -67,3 +67,19 @@ def study_records_in_tmp(tmp_path_factory, monkeypatch):
     where = tmp_path_factory.mktemp("records")
     monkeypatch.setattr(study, "records_path", lambda st: where / f"{st['name']}.json")
     return where
+
+
+@pytest.fixture(scope="session")
+def quick_batch(tmp_path_factory):
+    """The quick batch study run once by the real solver (runs and records in a directory of its own);
+    tests that change what is there work on a copy. Returns (runs directory, the study's result)."""
+    if not shutil.which("liggghts"):
+        pytest.skip("liggghts is not installed")
+    from sievepack.studies import study
+
+    home = tmp_path_factory.mktemp("quick-batch")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(study, "study_dir", lambda st: home / "runs" / st["name"])
+        mp.setattr(study, "records_path", lambda st: home / "records" / f"{st['name']}.json")
+        result = study.run_study(REPO / "studies" / "batch.toml", scale="quick", jobs=2, progress=False)
+    return home / "runs", result

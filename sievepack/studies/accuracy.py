@@ -196,6 +196,8 @@ def summarise(study: dict, rows: list[dict]) -> list[dict]:
             mean, spread = stats(pts, k)
             ref_mean = stats(ref, k)[0]
             row[k], row[k + "_spread"] = mean, spread
+            xs = [r[k] for r in pts if r.get(k) is not None and not r.get("failed")]
+            row[k + "_std"], row[k + "_n"] = (float(np.std(xs, ddof=1)) if len(xs) > 1 else None), len(xs)
             row[k + "_error"] = abs(mean - ref_mean) if mean is not None and ref_mean is not None else None
         row["not_applicable"] = {k: notes.get(k, "no reason recorded") for k in keys
                                  if row[k] is None and row["seeds_done"]}
@@ -223,6 +225,20 @@ TRADE_POINTS = {"gsd.scale": "scale5", "stiffness": "E4.5e8", "sides": "walls", 
 TRADE_MADE_BY = {"engine": "liggghts"}  # the point that makes the trade, where it is not the point's baseline
 
 
+def difference_interval(s_a, n_a: int, s_b, n_b: int) -> float | None:
+    """95 % half-width of a difference of two means over seeds (Welch: unequal variances), or None
+    under two seeds on either side."""
+    from scipy.stats import t as student_t  # deferred: scipy.stats is slow to import
+
+    if s_a is None or s_b is None or n_a < 2 or n_b < 2:
+        return None
+    va, vb = s_a ** 2 / n_a, s_b ** 2 / n_b
+    if va + vb == 0:
+        return 0.0
+    df = (va + vb) ** 2 / (va ** 2 / (n_a - 1) + vb ** 2 / (n_b - 1))
+    return float(student_t.ppf(0.975, df) * math.sqrt(va + vb))
+
+
 def trade_effects(summary: list[dict], specimen: str = "graded") -> dict:
     """For each trade a scene can make, what undoing it changes: the mean of the point that makes it
     (the undoing point's baseline) minus the undoing point's (per bulk metric, with both seed spreads),
@@ -240,7 +256,9 @@ def trade_effects(summary: list[dict], specimen: str = "graded") -> dict:
         for k in ("porosity_bulk", "order.solid_fraction_core", "coordination_mean"):
             if default[k] is not None and r[k] is not None:
                 effect[k] = {"difference": default[k] - r[k], "spread_default": default[k + "_spread"],
-                             "spread_point": r[k + "_spread"]}
+                             "spread_point": r[k + "_spread"],
+                             "interval_95": difference_interval(default.get(k + "_std"), default.get(k + "_n", 0),
+                                                                r.get(k + "_std"), r.get(k + "_n", 0))}
         out[trade] = effect
     return out
 

@@ -18,7 +18,8 @@ from sievepack.studies import study as S
 from sievepack.cli import main
 from sievepack.runner import run_scene
 
-pytestmark = [pytest.mark.solver, pytest.mark.cluster]
+# one worker for the module under pytest-xdist: one Slurm started once, its 2 CPUs not shared by two workers
+pytestmark = [pytest.mark.solver, pytest.mark.cluster, pytest.mark.xdist_group("slurm")]
 UP = Path(__file__).with_name("slurm-up.sh")
 WAIT_S = 300
 # spheres enough for a stable bed in seconds; a study of two points (batch 25 and 50 %), one seed

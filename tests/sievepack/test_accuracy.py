@@ -138,3 +138,12 @@ def test_a_trade_is_the_point_that_makes_it_against_the_point_that_undoes_it():
     assert t["stiffness"]["porosity_bulk"]["difference"] == pytest.approx(-0.003)
     assert t["stiffness"]["time_ratio"] == pytest.approx(560 / 900)
     assert "gsd.scale" not in t  # not run: no effect claimed
+
+
+def test_a_trades_interval_is_welchs_and_absent_under_two_seeds():
+    # equal spreads and seeds: t(0.975, 2 n - 2) sqrt(2 s^2 / n)
+    assert accuracy.difference_interval(0.004, 3, 0.004, 3) == pytest.approx(2.776 * (2 * 0.004 ** 2 / 3) ** 0.5, rel=1e-3)
+    assert accuracy.difference_interval(0.004, 1, 0.004, 3) is None
+    assert accuracy.difference_interval(None, 3, 0.004, 3) is None
+    wide = accuracy.difference_interval(0.01, 3, 0.001, 8)
+    assert wide > accuracy.difference_interval(0.001, 8, 0.001, 8)

@@ -27,6 +27,7 @@ def both_engines(tmp_path_factory):
 
 
 @pytest.mark.solver
+@pytest.mark.xdist_group("engines")  # one run of both_engines for all its readers
 def test_same_scene_same_specimen_in_both_engines(both_engines):
     lig, lmp = both_engines["liggghts"], both_engines["lammps"]
     assert all(m["stable"] and m["n_particles"] == 800 for m in lig + lmp)
@@ -37,6 +38,7 @@ def test_same_scene_same_specimen_in_both_engines(both_engines):
 
 
 @pytest.mark.solver
+@pytest.mark.xdist_group("engines")  # one run of both_engines for all its readers
 def test_both_engines_stop_on_the_same_ratio(both_engines):
     for engine, runs in both_engines.items():
         for m in runs:
@@ -47,6 +49,7 @@ def test_both_engines_stop_on_the_same_ratio(both_engines):
 
 
 @pytest.mark.solver
+@pytest.mark.xdist_group("engines")  # one run of both_engines for all its readers
 def test_lammps_pair_force_is_the_elastic_force_at_the_stop(both_engines):
     """LAMMPS sums the pair style's normal force (spring and dashpot); at the stop it is the spring's."""
     run_dir = both_engines["lammps"][0]["run_dir"]

@@ -9,7 +9,8 @@ from sievepack.cli import main
 from sievepack.runner import run_scene
 from sievepack.scene import load_scene
 
-pytestmark = pytest.mark.solver
+# one worker for the module under pytest-xdist: the second test reuses the first's cells (limits_home)
+pytestmark = [pytest.mark.solver, pytest.mark.xdist_group("limits")]
 
 
 @pytest.fixture(scope="module")

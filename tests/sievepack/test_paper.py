@@ -12,9 +12,11 @@ from sievepack.scene import REPO
 
 
 @pytest.mark.solver
-def test_paper_report_from_a_quick_study(tmp_path, monkeypatch):
+@pytest.mark.xdist_group("quick-batch")  # with test_study: one run of the quick study for both
+def test_paper_report_from_a_quick_study(quick_batch, tmp_path, monkeypatch):
+    shutil.copytree(quick_batch[0], tmp_path / "runs")  # this test removes them, as a fresh clone has none
     _isolate(tmp_path, monkeypatch)
-    S.run_study(REPO / "studies" / "batch.toml", scale="quick", jobs=2, progress=False)
+    S.run_study(REPO / "studies" / "batch.toml", scale="quick", jobs=2, progress=False)  # reused: records them
     report = P.build_paper("quick", out=tmp_path / "paper")
     text = report.read_text()
     assert "4 of 4 points complete" in text  # the batch study

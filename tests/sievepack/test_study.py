@@ -10,10 +10,11 @@ from sievepack.studies import study as S
 
 
 @pytest.mark.solver
-def test_quick_batch_study_end_to_end(tmp_path, monkeypatch):
-    monkeypatch.setattr(S, "study_dir", lambda st: tmp_path / st["name"])
-    result = S.run_study(REPO / "studies" / "batch.toml", scale="quick", jobs=2, progress=False)
-    out = tmp_path / "study-batch"
+@pytest.mark.xdist_group("quick-batch")  # with test_paper: one run of the quick study for both
+def test_quick_batch_study_end_to_end(quick_batch, monkeypatch):
+    runs, result = quick_batch
+    monkeypatch.setattr(S, "study_dir", lambda st: runs / st["name"])
+    out = runs / "study-batch"
     rows = list(csv.DictReader(open(out / "summary.csv")))
     assert len(rows) == 4 and all(r["stable"] == "True" for r in rows)
     assert {r["value"] for r in rows} == {"2", "20"}

@@ -126,6 +126,7 @@ def _targeted(engine, sets, out):
 
 @pytest.mark.solver
 @pytest.mark.parametrize("engine", ["lammps", "liggghts"])
+@pytest.mark.xdist_group("calibration")  # the cells calibration_home holds are shared
 def test_a_targeted_run_meets_its_void_ratio_and_an_unreachable_one_is_refused_at_once(engine, tmp_path, capsys,
                                                                                        monkeypatch, calibration_home):
     from sievepack import target as T
@@ -148,6 +149,7 @@ def test_a_targeted_run_meets_its_void_ratio_and_an_unreachable_one_is_refused_a
 
 
 @pytest.mark.solver
+@pytest.mark.xdist_group("calibration")  # the cells calibration_home holds are shared
 def test_a_target_looser_than_friction_gives_moves_to_a_gentler_arrival(tmp_path, monkeypatch, calibration_home):
     # from the scene's 0.3 m drop, mu_dep 45 deg reaches 0.421; released on the bed, 0.426 (measured)
     from sievepack import target as T
@@ -165,6 +167,7 @@ def test_a_target_looser_than_friction_gives_moves_to_a_gentler_arrival(tmp_path
 
 
 @pytest.mark.solver
+@pytest.mark.xdist_group("calibration")  # the cells calibration_home holds are shared
 def test_with_the_friction_fixed_the_arrival_alone_reaches_the_target(tmp_path, monkeypatch, calibration_home):
     from sievepack import target as T
 
