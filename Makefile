@@ -10,7 +10,7 @@ JOBS    ?= 1
 export MPLBACKEND := Agg
 
 .PHONY: setup solver test test-cluster demo bench clean-runs study-accuracy study-batch study-count study-height study-ratio \
-        study-gsd study-impact study-rolling paper
+        study-gsd study-impact study-rolling paper study-count-bed study-height-bed study-interval
 SCALE   ?= full
 
 setup: $(STAMP) solver
@@ -55,16 +55,21 @@ study-accuracy: setup
 study-rolling: setup
 	$(BIN)/python -m sievepack.studies.rolling --scale $(SCALE) --jobs $(JOBS)
 
+# One run's core-porosity interval against eight seeds of three specimens: docs/interval.md (docs/metrics.md,
+# The interval). Records in docs/interval-runs.json; `--reanalyze` measures this machine's runs again.
+study-interval: setup
+	$(BIN)/python -m sievepack.studies.interval --scale $(SCALE) --jobs $(JOBS)
+
 # The impact check against measured peak overlaps: docs/impact.md (README, Impact check).
 study-impact: setup
 	$(BIN)/python -m sievepack.studies.impact --jobs $(JOBS)
 
 # Paper studies: `make study-batch SCALE=quick JOBS=2`; finished points are reused on a rerun.
-study-batch study-count study-height study-ratio study-gsd: setup
+study-batch study-count study-count-bed study-height study-height-bed study-ratio study-gsd: setup
 	$(BIN)/sievepack study studies/$(@:study-%=%).toml --scale $(SCALE) --jobs $(JOBS)
 
 # All studies, then one report in docs/paper[-quick]/: `make paper SCALE=quick JOBS=2` runs end to end
 # in minutes; the full scale takes hours (README, Studies). A failed point does not stop the others.
 paper: setup
-	-$(MAKE) -k --no-print-directory study-batch study-count study-height study-ratio study-gsd SCALE=$(SCALE) JOBS=$(JOBS)
+	-$(MAKE) -k --no-print-directory study-batch study-count study-count-bed study-height study-height-bed study-ratio study-gsd SCALE=$(SCALE) JOBS=$(JOBS)
 	$(BIN)/sievepack paper --scale $(SCALE)

@@ -109,7 +109,7 @@ def parse_log(text: str) -> LogSummary:
             ph[m.group(1).lower() + "_s"] += _float(m.group(2) or m.group(3))
             continue
         parts = line.split()
-        if parts[:4] == THERMO_HEADER and len(parts) in (6, 7):  # a 7th column: spheres in flight
+        if parts[:4] == THERMO_HEADER and len(parts) in (6, 7, 8):  # then spheres in flight, the bed's top
             in_thermo, width = True, len(parts)
             continue
         if in_thermo and len(parts) == width and parts[0].isdigit():

@@ -234,6 +234,11 @@ def insertion_plan(scene: Scene, sizes: SizeClasses, bed: Bed, contact: Contact,
         # Not given: each batch comes when the last has landed (its fall from the region's top, one
         # largest diameter into the bed). The paper's 5000 steps belong to its 4 m fall.
         interval = int(math.ceil(math.sqrt(2.0 * release["fall_to_land"] / fall_accel) / dt))
+    # Released on the bed faster than a batch lands (a stream, as the paper's 5000 steps from 4 m), the
+    # spheres still falling are not the bed: its top is then that of the spheres slower than half the
+    # speed the newest batch has gained by the next release.
+    stream = ins["release"] == "above_bed" and interval * dt < math.sqrt(2.0 * release["fall_to_land"] / fall_accel)
+    release["bed_speed"] = 0.5 * fall_accel * interval * dt if stream else None
     # Free fall from the top of the insertion region to the floor (or the bed), as the wait after the last batch.
     fall_steps = int(math.ceil(math.sqrt(2.0 * release["fall_to_land"] / G) / dt))
     return Insertion(batch=batch, n_batches=n_batches, interval_steps=interval, fall_steps=fall_steps,
@@ -341,7 +346,7 @@ def serialise(scene: Scene, sizes: SizeClasses, bed: Bed, contact: Contact, step
         },
         "ins": {"xlo": xlo, "xhi": xhi, "ylo": ylo, "yhi": yhi, "zlo": zlo, "zhi": zhi, "seed": ins.seed,
                 "release": scene["insertion"]["release"], "gap": ins.release["gap"], "r_max": bed.r_max,
-                "zbase_cap": ins.release["zbase_cap"]},
+                "zbase_cap": ins.release["zbase_cap"], "bed_speed": ins.release.get("bed_speed")},
         "impact": ins.impact,
         "density": mat["density"], "e_min": mat["e_min"], "e_max": mat["e_max"],
         "dist": _dist_context(sizes, scene["insertion"]["seed"]),

@@ -22,10 +22,15 @@ from postproc.logparse import parse_log
 from sievepack.errors import USER_ERRORS, SievepackError
 from sievepack.runner import judge
 from sievepack.scene import REPO
+from sievepack.studies import verdicts as V
 from sievepack.studies.study import (PAPER_RESULTS, _row, load_study, paper_values, point_name, point_record_of,
                                      read_records, record_key, study_dir, summarise, value_label, write_records)
 
-STUDY_FILES = ["batch", "count", "height", "ratio", "gsd"]
+STUDY_FILES = ["batch", "count", "count-bed", "height", "height-bed", "ratio", "gsd"]
+# The two readings of the paper's drop height: from the floor (the study) and from the bed's top at each
+# release (its -bed twin); set side by side in the report.
+READINGS = {"study-count": "study-count-bed", "study-height": "study-height-bed"}
+READING_METRICS = ("porosity_core", "porosity_paper", "coordination_with_walls")
 
 def _trend(study: dict, summary: list[dict]) -> str:
     """One measured sentence per metric: its value at the first and the last swept value."""
@@ -81,6 +86,55 @@ def _why_missing(point: Path) -> str:
     return "ran, but its metrics are missing or from another scene; rerun the study"
 
 
+def _trend_rows(study: dict, rows: list[dict]) -> list[tuple]:
+    """The study's stated trends and RDF features, each with our measured slope or position and a verdict."""
+    labels = [value_label(v) for v in study["values"]]
+    xs = study["x"] or [v if isinstance(v, (int, float)) else None for v in study["values"]]
+    at = dict(zip(labels, xs))
+    stable = [r for r in rows if r["stable"] and at.get(r["value"]) is not None]
+    reported = json.loads(PAPER_RESULTS.read_text()).get("reported_results", {}) if PAPER_RESULTS.exists() else {}
+    against = study["key"] + (" (log10)" if study["log_x"] else "") + (" as small / large radius" if study["x"] else "")
+    out = []
+    for metric, t in study["trends"].items():
+        said = reported.get(t["paper"], {}).get("trend", t["direction"])
+        pts = [(at[r["value"]], r[metric]) for r in stable if r.get(metric) is not None]
+        v = V.trend([p[0] for p in pts], [p[1] for p in pts], t["direction"], study["log_x"])
+        slope = "n/a: " + v["why"] if v["slope"] is None else f"{v['slope']:+.3g} +- {v['interval_95']:.2g}"
+        out.append((study["name"], metric, against, f"{t['direction']} ({said})", slope, v["n"], v["verdict"]))
+    for metric, expected in study["peaks"].items():
+        v = V.peak_position([r.get(metric) for r in rows if r["stable"]], expected)
+        ours = "n/a: not run yet" if v["mean"] is None else f"{v['mean']:.3f} +- {_fmt(v['std'], '.2g') or 'n/a'} (mean +- std)"
+        out.append((study["name"], metric, "every value", f"a peak at {expected:g} d", ours, v["n"],
+                    v["verdict"] if v["mean"] is None else f"{v['verdict']} (within 0.05 d)"))
+    return out
+
+
+def _readings(summaries: dict, trends: list[tuple]) -> list[str]:
+    """The count and height studies under both readings of the drop height, value by value."""
+    lines = ["", "## Which reading of the drop height", "",
+             "The paper's drop height is read two ways: from the floor, every batch released at the same height "
+             "(studies/count.toml, height.toml: the paper's scripts as we read them), or from the bed's top at each "
+             "release, every batch falling the stated height (count-bed.toml, height-bed.toml). They differ where "
+             "the bed is deep against the drop. Per value: mean +- seed std (seeds).", ""]
+    for floor, bed in READINGS.items():
+        a, b = summaries.get(floor, []), {r["value"]: r for r in summaries.get(bed, [])}
+        lines += [f"| {floor} value | " + " | ".join(f"`{m}` from the floor | `{m}` from the bed" for m in READING_METRICS)
+                  + " |", "|---" * (2 * len(READING_METRICS) + 1) + "|"]
+        for r in a:
+            o = b.get(r["value"], {})
+            cells = []
+            for m in READING_METRICS:
+                for row in (r, o):
+                    cells.append("not run yet" if row.get(m + "_mean") is None else
+                                 f"{row[m + '_mean']:.4g} +- {_fmt(row.get(m + '_std'), '.2g') or 'n/a'} ({row['stable']})")
+            lines.append(f"| {r['value']} | " + " | ".join(cells) + " |")
+        verdicts = {(t[0], t[1]): t[6] for t in trends}
+        said = [f"`{m}` {verdicts.get((floor, m), 'n/a')} from the floor, {verdicts.get((bed, m), 'n/a')} from the bed"
+                for m in READING_METRICS if (floor, m) in verdicts]
+        lines += ["", f"The paper's trend ({floor}): " + "; ".join(said) + ".", ""]
+    return lines
+
+
 def _fmt(x, f=".3f") -> str:
     return "" if x is None else format(x, f)
 
@@ -126,7 +180,7 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
     t0 = time.perf_counter()
     out = Path(out) if out else REPO / "docs" / ("paper" if scale == "full" else "paper-quick")
     out.mkdir(parents=True, exist_ok=True)
-    all_rows, sections, comparison, bookkeeping = [], [], [], {}
+    all_rows, sections, comparison, trends, bookkeeping, summaries = [], [], [], [], {}, {}
     for name in STUDY_FILES:
         study = load_study(REPO / "studies" / f"{name}.toml", scale)
         rows, book, found = _gather(study)
@@ -134,6 +188,7 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
             write_records(study, {**read_records(study), **found})
         bookkeeping[study["name"]] = book
         summary = summarise(study, rows)
+        summaries[study["name"]] = summary
         paper = paper_values(study)
         for r in rows:
             all_rows.append({"study": study["name"], **r})
@@ -155,10 +210,11 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
             if any(r[m + "_paper"] is not None for m in study["metrics"]):
                 # Where the paper printed a value, every quantity of the point is set beside it.
                 for metric in study["metrics"]:
-                    comparison.append((study["name"], metric, r["value"], r[metric + "_paper"], r[metric + "_mean"],
-                                       r[metric + "_std"], r[metric + "_diff"],
+                    seeds = [p[metric] for p in rows if p["value"] == r["value"] and p["stable"] and p[metric] is not None]
+                    comparison.append((study["name"], metric, r["value"], r[metric + "_paper"], seeds,
                                        study["definitions"].get(metric, "docs/metrics.md, Metrics"), r["stable"],
                                        r.get(metric + "_note")))
+        trends += _trend_rows(study, rows)
         if study["overlay"] and book["done"]:
             if study["overlay"] == "rdf":
                 png = rdf_overlay_plot(out / f"{study['name']}-rdf.png", _rdf_curves(study, found))
@@ -203,13 +259,31 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
                "check the pipeline and are not comparable with the paper's.", ""] if scale == "quick" else []),
             "## Ours against the paper's printed values", "",
             "Where the paper printed a value, every quantity of that point is listed; 'n/a' marks a quantity "
-            "the paper prints no value of.", "",
-            "| study | quantity | value | paper | ours (mean +- std) | difference | definition |",
-            "|---|---|---|---|---|---|---|"]
-    for st, metric, value, ref, mean, std, diff, definition, runs_done, note in comparison:
+            "the paper prints no value of. Ours: the mean over seeds +- the 95 % interval of that mean "
+            "(t(0.975, n - 1) s / sqrt(n)); the seed standard deviation s beside it. **Within the seed spread**: "
+            f"the paper's value lies within {V.SPREAD_WIDTH:g} s of our mean, where one more seed of ours could fall "
+            "(sievepack/studies/verdicts.py).", "",
+            "| study | quantity | value | paper | ours (mean +- 95 %) | seed std | difference | within the seed spread | definition |",
+            "|---|---|---|---|---|---|---|---|---|"]
+    for st, metric, value, ref, seeds, definition, runs_done, note in comparison:
         shown_ref = "n/a" if ref is None else f"{ref:.4g}"
-        head.append(f"| {st} | `{metric}` | {value} | {shown_ref} | {_ours(mean, std, runs_done, note)} | "
-                    f"{_fmt(diff, '+.3f') or 'n/a'} | {definition} |")
+        if ref is None or not seeds:
+            ours = _ours(None if not seeds else float(np.mean(seeds)), None, runs_done, note)
+            head.append(f"| {st} | `{metric}` | {value} | {shown_ref} | {ours} | | n/a | n/a | {definition} |")
+            continue
+        v = V.printed_value(seeds, ref)
+        within = "n/a: one seed" if v["within_spread"] is None else ("yes" if v["within_spread"] else "no")
+        head.append(f"| {st} | `{metric}` | {value} | {shown_ref} | {v['mean']:.4g} +- {_fmt(v['interval_95'], '.2g') or 'n/a'} "
+                    f"({v['n']} seeds) | {_fmt(v['std'], '.2g') or 'n/a'} | {v['difference']:+.3f} | {within} | {definition} |")
+    head += ["", "## The trends the paper states", "",
+             "The paper's Figures 2-10 are not given as numbers; their text states directions. Ours: the "
+             "least-squares slope through every stable seed's point (per decade of the swept value where the study "
+             "plots it on a log axis), +- its 95 % interval. Reproduced when the interval lies wholly on the paper's "
+             "side of zero; opposite when wholly on the other side; not resolved when it straddles zero.", "",
+             "| study | quantity | against | the paper | our slope (+- 95 %) | points | verdict |",
+             "|---|---|---|---|---|---|---|"]
+    head += [f"| {t[0]} | `{t[1]}` | {t[2]} | {t[3]} | {t[4]} | {t[5]} | {t[6]} |" for t in trends]
+    head += _readings(summaries, trends)
     head += ["", COMMON_NOTES.read_text().strip(), "", "Definitions of every column: docs/metrics.md, Metrics. Every point and seed: "
              "[points.csv](points.csv).", ""]
     notes = out / "notes.md"  # hand-written notes on this build (how it was run), kept across rebuilds

@@ -23,6 +23,14 @@ Study file (TOML)::
     overlay = ""                         # and draws one figure over all values: "rdf" or "grading"
     overlay_note = ""                    # text under that figure
 
+    trends = { porosity_paper = { paper = "porosity_vs_batch_percent_N5000", direction = "rises" } }
+    peaks = { "rdf_peaks.second_2.r_over_d" = 2.0 }   # where the paper finds a feature (r / d)
+    x = [0.8, 0.6, 0.5]                  # the abscissa of each value, where the values are not numbers
+
+    extends = "other.toml"               # optional: that study file with this one's [study] keys over
+                                         # its own (`set` joined: the other's, then this one's) and
+                                         # this one's [quick] in place of the other's, if it has one
+
     [quick]                              # what --scale quick changes
     values = [2, 20]
     seeds = [1, 2]
@@ -57,7 +65,7 @@ OVERLAYS = ("", "rdf", "grading")
 
 def load_study(path: str | Path, scale: str = "full") -> dict:
     path = Path(path)
-    raw = read_toml(path, "study")
+    raw = _extended(path, read_toml(path, "study"))
     st = raw.get("study")
     if not isinstance(st, dict):
         raise SievepackError(f"{path}: needs a [study] table")
@@ -75,17 +83,55 @@ def load_study(path: str | Path, scale: str = "full") -> dict:
              "log_x": bool(st.get("log_x", False)), "overlay": str(st.get("overlay", "")),
              "overlay_note": str(st.get("overlay_note", "")).strip(),
              "source": str(path)}
+    study["trends"] = _trends(path, st)
+    study["peaks"] = {k: float(v) for k, v in dict(st.get("peaks", {})).items()}
+    study["x"] = [float(v) for v in st["x"]] if st.get("x") else None
     study["scene"] = str((path.parent / st["scene"]).resolve()) if st.get("scene") else None
     if scale == "quick":
         q = raw.get("quick", {})
         study["values"] = list(q.get("values", study["values"]))
         study["seeds"] = list(q.get("seeds", study["seeds"][:2]))
         study["set"] = study["set"] + list(q.get("set", []))
+        if "values" in q:
+            study["x"] = [float(v) for v in q["x"]] if q.get("x") else None
+    if study["x"] is not None and len(study["x"]) != len(study["values"]):
+        raise SievepackError(f"{path}: study.x gives {len(study['x'])} abscissae for {len(study['values'])} values")
     if len(study["seeds"]) < 1 or not study["values"]:
         raise SievepackError(f"{path}: a study needs at least one value and one seed")
     for v in study["values"]:  # every point's deck is checked before any runs
         _value_plan(study, v)
     return study
+
+
+def _extended(path: Path, raw: dict) -> dict:
+    """A study file with ``study.extends = "OTHER.toml"`` is that file with this one's [study] keys over
+    its own (``study.set``: the other's followed by this one's) and this one's other tables, such as
+    [quick], in place of the other's where it has them. One level only."""
+    parent_name = (raw.get("study") or {}).get("extends")
+    if not parent_name:
+        return raw
+    parent_path = path.parent / parent_name
+    if not parent_path.exists():
+        raise SievepackError(f"{path}: study.extends = {parent_name!r}: no such file {parent_path}")
+    parent = read_toml(parent_path, "study")
+    if (parent.get("study") or {}).get("extends"):
+        raise SievepackError(f"{path}: study.extends = {parent_name!r} extends another file; extend one that does not")
+    out = {**parent, **{k: v for k, v in raw.items() if k != "study"}}
+    a, b = dict(parent.get("study", {})), dict(raw["study"])
+    out["study"] = {**a, **b, "set": list(a.get("set", [])) + list(b.get("set", []))}
+    out["study"].pop("extends")
+    return out
+
+
+def _trends(path: Path, st: dict) -> dict:
+    """study.trends: metric -> {"paper": key of paper-results.json, "direction": "rises" | "falls"}."""
+    out = {}
+    for metric, t in dict(st.get("trends", {})).items():
+        if not isinstance(t, dict) or t.get("direction") not in ("rises", "falls") or not t.get("paper"):
+            raise SievepackError(f"{path}: study.trends.{metric} must be {{ paper = KEY, direction = \"rises\" or "
+                                 f"\"falls\" }}")
+        out[metric] = {"paper": str(t["paper"]), "direction": t["direction"]}
+    return out
 
 
 def _toml(v) -> str:

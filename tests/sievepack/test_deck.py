@@ -7,7 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from postproc.logparse import parse_log
 from sievepack.deck import render_deck, render_scene
+from sievepack.runner import run_scene
 from sievepack.plan import deck_plan
 from sievepack.errors import SievepackError
 from sievepack.scene import REPO, load_scene
@@ -222,6 +224,31 @@ def test_above_bed_release_starts_each_batch_over_the_bed_in_both_engines(tmp_pa
         assert plan["ins"]["zlo"] == 0.01 and min(z) >= 0.01
         # the domain holds the final bed, one region and the throw room above it, not a fixed drop height
         assert plan["box"]["height"] < 1.0
+
+
+STREAM = ["particles.count=300", "box.width=0.2", "box.depth=0.2", "gsd.radius=0.01", "insertion.release=above_bed",
+          "insertion.gap=0.3", "insertion.interval_s=0.05", "insertion.batch_percent=10"]
+
+
+@pytest.mark.solver
+@pytest.mark.parametrize("engine", ["lammps", "liggghts"])
+def test_batches_faster_than_they_land_are_released_over_the_bed_not_over_the_last_batch(engine, tmp_path):
+    # The paper's stream (5000 steps from 4 m): the batch released before is still falling at the next
+    # release, so the bed's top is that of the slow spheres; the highest sphere would be that batch.
+    plan = deck_plan(load_scene(None, STREAM))
+    assert plan["ins"]["bed_speed"] == pytest.approx(0.5 * plan["fall_accel"] * plan["interval_steps"] * plan["dt"])
+    assert deck_plan(load_scene(None, STREAM[:-2]))["ins"]["bed_speed"] is None  # each batch lands first: as before
+    m = run_scene(None, STREAM + [f"engine.name={engine}"], out=tmp_path / "r", progress=False)
+    assert m["stable"] and m["n_particles"] == 300
+    log = parse_log((tmp_path / "r" / "stdout.txt").read_text())
+    thermo = [ln.split() for ln in (tmp_path / "r" / "stdout.txt").read_text().splitlines()
+              if ln.startswith("SIEVEPACK BATCH") or (len(ln.split()) == 7 and ln.split()[0].isdigit())]
+    # the bed's top as the next release reads it: the last line of each batch's run
+    bed_tops = [float(prev[-1]) for prev, ln in zip(thermo, thermo[1:]) if ln[0] == "SIEVEPACK"]
+    final_top = m["floor_z_m"] + m["h_ave_m"]
+    # each within the bed the run ends with (the batch then in flight is 0.3 m above it), and rising with it
+    assert log.batches_done == 10 and len(bed_tops) == 10
+    assert max(bed_tops) < final_top + 2 * 0.01 and bed_tops[-1] > bed_tops[0]
 
 
 def test_above_bed_interval_defaults_to_the_landing_time():

@@ -21,8 +21,10 @@ def test_paper_report_from_a_quick_study(quick_batch, tmp_path, monkeypatch):
     text = report.read_text()
     assert "4 of 4 points complete" in text  # the batch study
     assert "0 of 4 points complete" in text  # the count study, not run here
+    assert "## Which reading of the drop height" in text and "| 200 | not run yet | not run yet |" in text
     rows = list(csv.DictReader(open(tmp_path / "paper" / "points.csv")))
-    assert {r["study"] for r in rows} == {"study-batch", "study-count", "study-height", "study-ratio", "study-gsd"}
+    assert {r["study"] for r in rows} == {"study-batch", "study-count", "study-count-bed", "study-height",
+                                          "study-height-bed", "study-ratio", "study-gsd"}
     done = [r for r in rows if r["stable"] == "True"]
     assert len(done) == 4 and all(r["study"] == "study-batch" for r in done)
     assert (tmp_path / "paper" / "study-batch-porosity_paper.png").stat().st_size > 5000

@@ -1,0 +1,78 @@
+"""Verdicts on the paper's figures: a printed value against ours, a stated trend against our slope.
+
+Pure functions over a study's rows (one per point and seed); docs/paper/report.md prints what they return.
+
+- A printed value is **within the seed spread** when it lies within two seed standard deviations
+  of our mean: where one more seed of ours could fall. Our mean also carries its 95 % interval
+  (t(0.975, n - 1) s / sqrt(n)), which says how well the mean itself is known.
+- A stated trend is a direction ("rises" or "falls") of a quantity against the swept value. Our
+  slope is the least-squares line through every stable seed's point (x on a log10 axis where the
+  study plots one), with its 95 % interval from the fit's standard error (t with n - 2 degrees of
+  freedom). **Reproduced** when the interval lies wholly on the paper's side of zero, **opposite**
+  when wholly on the other, and **not resolved** when it straddles zero (flat within the scatter).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+DIRECTIONS = ("rises", "falls")
+SPREAD_WIDTH = 2.0  # seed standard deviations
+
+
+def t975(df: int) -> float:
+    from scipy.stats import t as student_t  # deferred: scipy.stats is slow to import
+
+    return float(student_t.ppf(0.975, df))
+
+
+def printed_value(values: list[float], paper: float) -> dict:
+    """Our seeds of one quantity at one point against the value the paper printed there."""
+    xs = [float(v) for v in values if v is not None]
+    if not xs:
+        return {"n": 0, "mean": None, "std": None, "interval_95": None, "difference": None, "within_spread": None}
+    mean = float(np.mean(xs))
+    std = float(np.std(xs, ddof=1)) if len(xs) > 1 else None
+    half = t975(len(xs) - 1) * std / math.sqrt(len(xs)) if std is not None else None
+    within = None if std is None else abs(mean - paper) <= SPREAD_WIDTH * std
+    return {"n": len(xs), "mean": mean, "std": std, "interval_95": half, "difference": mean - paper,
+            "within_spread": within}
+
+
+def trend(x: list[float], y: list[float], direction: str, log_x: bool = False) -> dict:
+    """Our slope of y against x (per decade of x when ``log_x``) with its 95 % interval, and the verdict."""
+    if direction not in DIRECTIONS:
+        raise ValueError(f"direction must be one of {DIRECTIONS}, got {direction!r}")
+    pts = [(float(a), float(b)) for a, b in zip(x, y) if a is not None and b is not None]
+    xs = np.array([math.log10(a) if log_x else a for a, _ in pts])
+    ys = np.array([b for _, b in pts])
+    if len(pts) < 3 or len(set(xs.tolist())) < 2:
+        return {"n": len(pts), "slope": None, "interval_95": None, "verdict": "not measured",
+                "why": "no stable point yet" if not pts else "needs stable points at two or more values (three in all)"}
+    a = np.vstack([xs, np.ones_like(xs)]).T
+    (slope, icpt), res, *_ = np.linalg.lstsq(a, ys, rcond=None)
+    dof = len(xs) - 2
+    resid = ys - (slope * xs + icpt)
+    s2 = float(resid @ resid) / dof if dof > 0 else 0.0
+    se = math.sqrt(s2 / float(((xs - xs.mean()) ** 2).sum()))
+    half = t975(dof) * se if dof > 0 else float("inf")
+    sign = 1 if direction == "rises" else -1
+    lo, hi = slope - half, slope + half
+    if sign * lo > 0 and sign * hi > 0:
+        verdict = "reproduced"
+    elif sign * lo < 0 and sign * hi < 0:
+        verdict = "opposite"
+    else:
+        verdict = "not resolved"
+    return {"n": len(pts), "slope": float(slope), "interval_95": float(half), "verdict": verdict, "why": None}
+
+
+def peak_position(values: list[float], expected: float, tolerance: float = 0.05) -> dict:
+    """Where our RDF peak lies (r / mean diameter, per seed) against where the paper finds it."""
+    xs = [float(v) for v in values if v is not None]
+    if not xs:
+        return {"n": 0, "mean": None, "std": None, "verdict": "not measured"}
+    mean = float(np.mean(xs))
+    return {"n": len(xs), "mean": mean, "std": float(np.std(xs, ddof=1)) if len(xs) > 1 else None,
+            "verdict": "reproduced" if abs(mean - expected) <= tolerance else "not reproduced"}

@@ -1,0 +1,37 @@
+"""Verdicts on the paper's figures: printed values against seeds, stated trends against a fitted slope."""
+import numpy as np
+import pytest
+
+from sievepack.studies import verdicts as V
+
+
+def test_a_printed_value_is_within_the_spread_when_a_seed_of_ours_could_fall_there():
+    v = V.printed_value([0.416, 0.418, 0.414], 0.418)
+    assert v["mean"] == pytest.approx(0.416) and v["difference"] == pytest.approx(-0.002)
+    assert v["within_spread"] and v["interval_95"] == pytest.approx(4.303 * 0.002 / 3 ** 0.5, rel=1e-3)
+    assert V.printed_value([0.416, 0.418, 0.414], 0.43)["within_spread"] is False
+    assert V.printed_value([0.416], 0.418)["within_spread"] is None  # one seed: no spread to judge by
+    assert V.printed_value([], 0.418)["mean"] is None
+
+
+def test_a_trend_is_reproduced_opposite_or_not_resolved_by_its_slopes_interval():
+    rng = np.random.default_rng(1)
+    x = np.repeat([1, 2, 5, 10, 20], 3).astype(float)
+    rising = 0.36 + 0.0015 * x + rng.normal(0, 0.002, x.size)
+    assert V.trend(x, rising, "rises")["verdict"] == "reproduced"
+    assert V.trend(x, rising, "falls")["verdict"] == "opposite"
+    flat = 0.36 + rng.normal(0, 0.002, x.size)
+    t = V.trend(x, flat, "rises")
+    assert t["verdict"] == "not resolved" and abs(t["slope"]) < t["interval_95"]
+    # on a log axis the slope is per decade
+    n = np.repeat([1000, 10000], 3).astype(float)
+    y = np.repeat([0.40, 0.38], 3) + np.array([0.001, -0.001, 0] * 2)
+    assert V.trend(n, y, "falls", log_x=True)["slope"] == pytest.approx(-0.02)
+    assert V.trend([1, 1, 1], [0.3, 0.31, 0.32], "rises")["verdict"] == "not measured"
+    with pytest.raises(ValueError):
+        V.trend(x, rising, "up")
+
+
+def test_an_rdf_peak_is_where_the_paper_finds_it_within_a_twentieth_of_a_diameter():
+    assert V.peak_position([1.73, 1.74, 1.72], 1.732)["verdict"] == "reproduced"
+    assert V.peak_position([1.80, 1.82], 1.732)["verdict"] == "not reproduced"
