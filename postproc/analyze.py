@@ -82,6 +82,8 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
         out["porosity_bulk_uncertainty"] = unc["half_width"]
         out["porosity_bulk_standard_error"] = unc["standard_error"]
         out["porosity_bulk_blocks"] = unc["blocks"]
+        out["porosity_bulk_block_grids"] = unc["grids"]
+        out["porosity_bulk_block_exponent"] = unc["exponent"]
         if unc["note"]:
             out["porosity_bulk_uncertainty_note"] = unc["note"]
     else:

@@ -189,60 +189,99 @@ def porosity_in_box(x, y, z, r, box) -> float:
     return 1.0 - solid / vol
 
 
-# The core box's uncertainty: split into equal sub-blocks at least BLOCK_MIN_DMAX largest and
-# BLOCK_MIN_DMEAN mean diameters on a side (at most BLOCKS_PER_AXIS along each axis), each block's
-# porosity exact; their spread gives the error of their mean, which is the box's porosity.
+# The core box's uncertainty. Blocks a grain or two wide are not independent samples of a packing: a
+# grain cut by the face between two blocks puts its volume in one or the other, and a dense patch
+# leaves a loose one beside it, so neighbouring blocks are anti-correlated and the spread of their mean,
+# s / sqrt(m), shrinks as the blocks grow (measured: 8 seeds each of a mono, a walled graded and a
+# periodic graded bed, docs/interval.md). The box's own standard error is that spread at m = 1 block:
+# it is read off the power law through the spread at every block grid from BLOCK_MIN_SIDE (a fraction
+# of max(BLOCK_MIN_DMAX d_max, BLOCK_MIN_DMEAN d_mean)) to at least BLOCKS_MIN blocks.
 BLOCK_MIN_DMAX = 1.0
 BLOCK_MIN_DMEAN = 3.0
-BLOCKS_PER_AXIS = 4
-BLOCKS_MIN = 4
+BLOCK_MIN_SIDE = 0.5      # the smallest block, as a fraction of max(d_max, 3 d_mean)
+BLOCKS_PER_AXIS = 16      # the finest grid along any axis
+BLOCKS_MIN = 4            # the coarsest grid in the fit
+BLOCK_GRIDS_MIN = 3       # distinct grids a fit needs
+BLOCK_GROWTH = 1.15       # from one grid's side to the next
+COVERAGE_Z = 1.96         # the half-width: this many standard errors (95 %, normal)
 
 
-def sub_blocks(box, side: float) -> list:
-    """The box cut into equal blocks at least ``side`` long on each axis (at most BLOCKS_PER_AXIS per axis)."""
-    cuts = []
-    for lo, hi in box:
-        n = int(min(BLOCKS_PER_AXIS, max(1, math.floor((hi - lo) / side))))
-        edges = np.linspace(lo, hi, n + 1)
-        cuts.append(list(zip(edges[:-1], edges[1:])))
-    return [(bx, by, bz) for bx in cuts[0] for by in cuts[1] for bz in cuts[2]]
+def block_grids(box, side_min: float) -> list[tuple[int, int, int]]:
+    """Grids (blocks per axis) with every block side at least ``side_min``, from the finest (at most
+    BLOCKS_PER_AXIS per axis) to the coarsest with BLOCKS_MIN blocks, each grid once."""
+    lengths = [hi - lo for lo, hi in box]
+    grids, s = [], side_min
+    while s <= max(lengths):
+        n = tuple(int(min(BLOCKS_PER_AXIS, max(1, math.floor(L / s)))) for L in lengths)
+        if int(np.prod(n)) >= BLOCKS_MIN and n not in grids:
+            grids.append(n)
+        s *= BLOCK_GROWTH
+    return grids
 
 
-def porosity_uncertainty(x, y, z, r, box, d_mean: float, d_max: float) -> dict:
-    """Half-width of the 95 % interval of a box's porosity, from the spread between its sub-blocks.
-
-    The box is cut into m equal blocks (sub_blocks, sides at least max(BLOCK_MIN_DMAX d_max,
-    BLOCK_MIN_DMEAN d_mean)); with p_i their porosities, the box's porosity is their mean and the
-    half-width is t(0.975, m - 1) s / sqrt(m), s the sample standard deviation of the p_i. This is
-    the batch-means estimate: it treats blocks a few grains wide as independent samples of the
-    packing, so it holds while the packing's correlations are shorter than a block, and it says
-    nothing of a bias the whole box shares (a wall, the surface, the protocol). Under BLOCKS_MIN
-    blocks it gives no value and says why. Returns {"half_width", "blocks", "block_m", "note"}.
-    """
-    from scipy.stats import t as student_t  # deferred: scipy.stats is slow to import
-
-    side = max(BLOCK_MIN_DMAX * d_max, BLOCK_MIN_DMEAN * d_mean)
-    blocks = sub_blocks(box, side)
-    size = [float(b[1] - b[0]) for b in blocks[0]]
-    if len(blocks) < BLOCKS_MIN:
-        return {"half_width": None, "standard_error": None, "blocks": len(blocks), "block_m": size,
-                "note": f"the core box holds {len(blocks)} block(s) {side:.3g} m (max(1 d_max, 3 d_mean)) wide, "
-                        f"under the {BLOCKS_MIN} an interval needs"}
-    # each block sees only the spheres that can reach into it: sorted along x once, a slice per block
+def block_porosities(x, y, z, r, box, n: tuple[int, int, int]) -> np.ndarray:
+    """Exact porosity of each block of the box cut n[0] x n[1] x n[2]; each block sees only the spheres
+    that can reach into it (sorted along x, then along y within each x-slab)."""
+    edges = [np.linspace(lo, hi, k + 1) for (lo, hi), k in zip(box, n)]
     order = np.argsort(x)
     xs, ys, zs, rs = (np.asarray(a, float)[order] for a in (x, y, z, r))
     reach = float(rs.max()) if len(rs) else 0.0
-    p = []
-    for b in blocks:
-        lo, hi = np.searchsorted(xs, [b[0][0] - reach, b[0][1] + reach])
-        sub = slice(lo, hi)
-        near = ((ys[sub] + rs[sub] > b[1][0]) & (ys[sub] - rs[sub] < b[1][1]) &
-                (zs[sub] + rs[sub] > b[2][0]) & (zs[sub] - rs[sub] < b[2][1]))
-        p.append(porosity_in_box(xs[sub][near], ys[sub][near], zs[sub][near], rs[sub][near], b))
-    p = np.array(p)
-    m = len(p)
-    se = float(p.std(ddof=1) / math.sqrt(m))
-    return {"half_width": float(student_t.ppf(0.975, m - 1) * se), "standard_error": se, "blocks": m, "block_m": size,
+    vol = float(np.prod([(hi - lo) / k for (lo, hi), k in zip(box, n)]))
+    out = np.empty(n)
+    for i in range(n[0]):
+        lo, hi = np.searchsorted(xs, [edges[0][i] - reach, edges[0][i + 1] + reach])
+        sy = np.argsort(ys[lo:hi])
+        sx_, sy_, sz_, sr_ = (a[lo:hi][sy] for a in (xs, ys, zs, rs))
+        for j in range(n[1]):
+            a, b = np.searchsorted(sy_, [edges[1][j] - reach, edges[1][j + 1] + reach])
+            for k in range(n[2]):
+                zl, zh = edges[2][k], edges[2][k + 1]
+                near = (sz_[a:b] + sr_[a:b] > zl) & (sz_[a:b] - sr_[a:b] < zh)
+                blk = ((edges[0][i], edges[0][i + 1]), (edges[1][j], edges[1][j + 1]), (zl, zh))
+                solid = float(np.sum(sphere_box_volume(sx_[a:b][near], sy_[a:b][near], sz_[a:b][near], sr_[a:b][near], blk)))
+                out[i, j, k] = 1.0 - solid / vol
+    return out
+
+
+def porosity_uncertainty(x, y, z, r, box, d_mean: float, d_max: float) -> dict:
+    """Standard error and 95 % half-width of a box's porosity, read from how block means spread.
+
+    For every block grid of block_grids (sides from BLOCK_MIN_SIDE max(d_max, 3 d_mean) up), the
+    standard error of the block mean, s_m / sqrt(m) (m blocks, s_m the sample standard deviation of
+    their porosities), is computed exactly; a least-squares line through log(s_m / sqrt(m)) against
+    log(m) gives it at m = 1: the box's own standard error. The half-width is COVERAGE_Z of it. A box
+    thinner than d_max on any side gets none: the scaling cannot be read across it
+    (measured: on a periodic Table 2 slab 0.7 d_max thick the spread of 8 seeds is a quarter of what
+    its blocks claim). The
+    fitted slope (``exponent``) says how fast the spread falls with block size: 0 for independent
+    blocks (the batch-means estimate), positive where neighbours are anti-correlated. Under
+    BLOCK_GRIDS_MIN grids (a box thinner than the smallest block, or too small for BLOCKS_MIN) it gives
+    no value and says why. It says nothing of a bias the whole box shares (a wall, the surface, the
+    protocol). Returns {"half_width", "standard_error", "exponent", "blocks", "grids", "block_m", "note"}.
+    """
+    side = BLOCK_MIN_SIDE * max(BLOCK_MIN_DMAX * d_max, BLOCK_MIN_DMEAN * d_mean)
+    lengths = [float(hi - lo) for lo, hi in box]
+    thin = min(lengths) < BLOCK_MIN_DMAX * d_max  # blocks thinner than the coarse grains: no scaling to read
+    grids = [] if thin else block_grids(box, side)
+    if len(grids) < BLOCK_GRIDS_MIN:
+        return {"half_width": None, "standard_error": None, "exponent": None, "blocks": None, "grids": len(grids),
+                "block_m": None,
+                "note": (f"the core box ({' x '.join(f'{L:.3g}' for L in lengths)} m) is thinner than the largest "
+                         f"grain ({d_max:.3g} m) on a side: every block is, and their spread cannot be scaled to the "
+                         "box, so one run gives no interval (replicate seeds do; a deeper bed gives a thicker core)"
+                         if thin else
+                         f"the core box ({' x '.join(f'{L:.3g}' for L in lengths)} m) holds {len(grids)} grid(s) of "
+                         f"{BLOCKS_MIN} or more blocks at least {side:.3g} m wide, under the {BLOCK_GRIDS_MIN} its "
+                         "spread's scaling needs: too small for an interval from one run")}
+    m = np.array([float(np.prod(n)) for n in grids])
+    se = np.array([block_porosities(x, y, z, r, box, n).std(ddof=1) / math.sqrt(k) for n, k in zip(grids, m)])
+    if np.any(se <= 0):  # a lattice whose blocks tile it: every block the same
+        return {"half_width": 0.0, "standard_error": 0.0, "exponent": None, "blocks": int(m.max()), "grids": len(grids),
+                "block_m": [L / k for L, k in zip(lengths, grids[0])], "note": None}
+    slope, icpt = np.polyfit(np.log(m), np.log(se), 1)
+    box_se = float(math.exp(icpt))
+    return {"half_width": COVERAGE_Z * box_se, "standard_error": box_se, "exponent": float(slope),
+            "blocks": int(m.max()), "grids": len(grids), "block_m": [L / k for L, k in zip(lengths, grids[0])],
             "note": None}
 
 

@@ -66,9 +66,14 @@ def scene_of(study: dict, specimen: str, seed: int):
 def _from_dir(study: dict, specimen: str, seed: int) -> dict | None:
     out = run_dir(study, specimen, seed)
     m = complete_point(out)
-    if m and made_from(out, scene_of(study, specimen, seed)):
-        return records.new_record(out, metrics=records.portable_metrics(m))
-    return None
+    if not (m and made_from(out, scene_of(study, specimen, seed))):
+        return None
+    before = out / "metrics.json.before-reanalysis"  # what the run claimed when it ran, if measured again since
+    kept = {}
+    if before.exists():
+        old = json.loads(before.read_text())
+        kept["before"] = {k: old.get(k) for k in ("porosity_bulk", "porosity_bulk_standard_error", "porosity_bulk_blocks")}
+    return records.new_record(out, metrics=records.portable_metrics(m), **kept)
 
 
 def point(study: dict, specimen: str, seed: int, kept: dict) -> dict | None:
@@ -106,7 +111,11 @@ def reanalyze(study: dict) -> int:
                                                            "stability_definition", "dt", "dt_critical", "time_scales",
                                                            "timestep_warnings", "batches", "phases",
                                                            "particle_steps_per_s", "dem_limits")}
-            (out / "metrics.json").rename(out / "metrics.json.before-reanalysis")
+            first = out / "metrics.json.before-reanalysis"
+            if first.exists():  # measured again before: the run's own claim is kept, this one dropped
+                (out / "metrics.json").unlink()
+            else:
+                (out / "metrics.json").rename(first)
             analyze_run(out, plots=False, base=base)
             n += 1
     return n
@@ -116,18 +125,26 @@ def table(study: dict, kept: dict) -> list[dict]:
     """Per specimen: seeds, mean porosity, seed standard deviation, mean claimed standard error, ratio."""
     rows = []
     for specimen, spec in study["specimens"].items():
-        ms = [kept[k]["metrics"] for s in study["seeds"] if (k := f"{specimen}/s{s}") in kept]
+        recs = [kept[k] for s in study["seeds"] if (k := f"{specimen}/s{s}") in kept]
+        ms = [r["metrics"] for r in recs]
+        old_se = [r["before"]["porosity_bulk_standard_error"] for r in recs
+                  if (r.get("before") or {}).get("porosity_bulk_standard_error") is not None]
         p = [m["porosity_bulk"] for m in ms if m.get("porosity_bulk") is not None]
         se = [m["porosity_bulk_standard_error"] for m in ms if m.get("porosity_bulk_standard_error") is not None]
         blocks = [m.get("porosity_bulk_blocks") for m in ms if m.get("porosity_bulk_blocks")]
         std = float(np.std(p, ddof=1)) if len(p) > 1 else None
         mean_se = float(np.mean(se)) if se else None
         ratio = std / mean_se if std is not None and mean_se else None
+        before = float(np.mean(old_se)) if old_se else None
         rows.append({"specimen": specimen, "title": spec["title"], "seeds": len(p), "mean": float(np.mean(p)) if p else None,
-                     "seed_std": std, "claimed_se": mean_se, "ratio": ratio,
+                     "seed_std": std, "claimed_se": mean_se, "ratio": ratio, "claimed_se_before": before,
+                     "ratio_before": std / before if std is not None and before else None,
+                     "unclaimed": sum(1 for m in ms if m.get("porosity_bulk") is not None
+                                      and m.get("porosity_bulk_standard_error") is None),
+                     "note": next((m.get("porosity_bulk_uncertainty_note") for m in ms
+                                   if m.get("porosity_bulk_uncertainty_note")), None),
                      "ratio_band": None if len(p) < 2 else 1.0 / math.sqrt(2 * (len(p) - 1)),
                      "honest": None if ratio is None else BAND[0] <= ratio <= BAND[1],
-                     "method": ms[0].get("porosity_bulk_method") if ms else None,
                      "blocks": int(np.median(blocks)) if blocks else None,
                      "solver_s": float(sum(m.get("wall_s") or 0 for m in ms))})
     return rows
@@ -142,12 +159,20 @@ def write_report(study: dict, rows: list[dict], docs: Path) -> Path:
              "(`porosity_bulk_standard_error`; the 95 % half-width `porosity_bulk_uncertainty` is 1.96 of it). "
              f"Honest when the ratio lies in {BAND[0]}-{BAND[1]} (with n seeds the ratio scatters by about "
              "1/sqrt(2 (n - 1)) of itself).", "",
-             "| specimen | seeds | mean porosity | seed std | mean claimed s.e. | ratio | honest | estimator | solver time (min) |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "Before: the batch-means estimate on blocks of max(d_max, 3 d_mean) (up to 4 per axis), as the runs "
+             "claimed it when they ran. Now: the spread of block means at every grid from half that block up, "
+             "scaled to one block by its fitted power law (docs/metrics.md, The interval).", "",
+             "| specimen | seeds | mean porosity | seed std | claimed s.e. before | ratio before | claimed s.e. now "
+             "| ratio now | honest now | solver time (min) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        honest = "n/a" if r["honest"] is None else ("yes" if r["honest"] else "no")
-        lines.append(f"| {r['title']} | {r['seeds']} | {fmt(r['mean'])} | {fmt(r['seed_std'])} | {fmt(r['claimed_se'])} | "
-                     f"{fmt(r['ratio'], '.2f')} | {honest} | {r['method'] or 'n/a'} | {r['solver_s'] / 60:.0f} |")
+        honest = ("n/a: no interval claimed" if r["claimed_se"] is None else "n/a" if r["honest"] is None else
+                  ("yes" if r["honest"] else "no"))
+        lines.append(f"| {r['title']} | {r['seeds']} | {fmt(r['mean'])} | {fmt(r['seed_std'])} | "
+                     f"{fmt(r['claimed_se_before'])} | {fmt(r['ratio_before'], '.2f')} | {fmt(r['claimed_se'])} | "
+                     f"{fmt(r['ratio'], '.2f')} | {honest} | {r['solver_s'] / 60:.0f} |")
+    lines += [""] + [f"- {r['title']}: {r['unclaimed']} of {r['seeds']} runs claim no interval now: {r['note']}"
+                     for r in rows if r["unclaimed"]]
     docs.mkdir(parents=True, exist_ok=True)
     out = docs / "interval.md"
     out.write_text("\n".join(lines) + "\n")

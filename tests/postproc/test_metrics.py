@@ -183,27 +183,35 @@ def test_a_periodic_box_counts_the_images_of_spheres_crossing_its_sides():
     assert wrapped > imaged + 0.05
 
 
-def test_the_porosity_interval_is_zero_on_a_lattice_its_blocks_tile_and_covers_random_packings():
-    pos, r, L = _cubic_lattice(8, 8)
-    spheres = M.periodic_images(pos[:, 0], pos[:, 1], pos[:, 2], r, ((0, L), (0, L)))
-    u = M.porosity_uncertainty(*spheres, ((0, L), (0, L), (0, 8)), d_mean=1.0, d_max=1.0)
-    assert u["blocks"] == 2 * 2 * 2 and u["half_width"] == pytest.approx(0, abs=1e-9)  # 4 x 4 x 4 cells each
+def test_the_porosity_interval_covers_jittered_lattices_and_reads_its_scaling_from_many_grids():
     # Jittered lattices with a random offset: stationary, mean porosity exactly the lattice's, so the
-    # 95 % interval must contain it in about 95 % of specimens (at least 85 of 100 here, binomial 4 sigma)
+    # 95 % interval must contain it in about 95 % of specimens (at least 33 of 40 here, binomial 3.6 sigma).
+    # (A lattice is the most anti-correlated packing there is; on it the interval is wide, not wrong.)
     rng = np.random.default_rng(7)
     hits, widths = 0, []
-    for _ in range(100):
-        pos, r, L = _cubic_lattice(9, 9, spacing=1.0, r=0.4, jitter=0.1, rng=rng, offset=rng.uniform(0, 1, 2))
+    for _ in range(40):
+        pos, r, L = _cubic_lattice(7, 7, spacing=1.0, r=0.4, jitter=0.1, rng=rng, offset=rng.uniform(0, 1, 2))
         spheres = M.periodic_images(pos[:, 0], pos[:, 1], pos[:, 2], r, ((0, L), (0, L)))
-        box = ((0, L), (0, L), (0.5, 8.5))
+        box = ((0, L), (0, L), (0.5, 6.5))
         est = M.porosity_in_box(*spheres, box)
         u = M.porosity_uncertainty(*spheres, box, d_mean=0.8, d_max=0.8)
         widths.append(u["half_width"])
         hits += abs(est - (1 - 4 / 3 * math.pi * 0.4 ** 3)) <= u["half_width"]
-    assert hits >= 85 and min(widths) > 0
+    assert hits >= 33 and min(widths) > 0
+    assert u["grids"] >= M.BLOCK_GRIDS_MIN and u["half_width"] == pytest.approx(M.COVERAGE_Z * u["standard_error"])
+    grids = M.block_grids(box, 1.2)
+    assert len(set(grids)) == len(grids) and all(np.prod(n) >= M.BLOCKS_MIN for n in grids)
+    assert all(L / k >= 1.2 for n in grids for L, k in zip((7, 7, 6), n))
+    # each block's porosity exact: a grid's blocks average to the box's porosity
+    p = M.block_porosities(*spheres, box, grids[0])
+    assert p.mean() == pytest.approx(est, abs=1e-9)
 
 
 def test_a_box_too_small_for_blocks_has_no_interval_and_says_why():
     pos, r, L = _cubic_lattice(2, 2)
     u = M.porosity_uncertainty(pos[:, 0], pos[:, 1], pos[:, 2], r, ((0, 2), (0, 2), (0, 2)), d_mean=1.0, d_max=1.0)
-    assert u["half_width"] is None and "under the 4" in u["note"]
+    assert u["half_width"] is None and "under the 3 its spread's scaling needs" in u["note"]
+    # a slab thinner than the largest grain: no interval from one run, however wide it is
+    pos, r, L = _cubic_lattice(12, 2)
+    u = M.porosity_uncertainty(pos[:, 0], pos[:, 1], pos[:, 2], r, ((0, 12), (0, 12), (0.2, 0.9)), d_mean=0.3, d_max=1.0)
+    assert u["half_width"] is None and "replicate seeds" in u["note"]
