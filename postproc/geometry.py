@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(96)
+_GL = {k: np.polynomial.legendre.leggauss(k) for k in (24, 96)}
 
 
 def sphere_volume(r):
@@ -44,17 +44,18 @@ def disk_rect_area(cx, cy, R, x0, x1, y0, y1):
     return np.clip(area, 0.0, np.pi * R * R)
 
 
-def sphere_box_volume(x, y, z, r, box):
-    """Volume of each sphere inside the box ((x0, x1), (y0, y1), (z0, z1)).
+def sphere_box_volume(x, y, z, r, box, points: int = 96):
+    """Volume of each sphere inside the box ((x0, x1), (y0, y1), (z0, z1)); each bound a number, or an
+    array with one box per sphere.
 
     Spheres wholly inside or outside, or crossing one face (a cap), are exact; spheres crossing
     an edge or a corner integrate the exact
     disk-rectangle area over height (z = zc + r sin t) with 96-point Gauss-Legendre
     quadrature, to about 1e-7 of the sphere's volume (the disk area has a kink where the disk
-    radius passes a rectangle edge).
+    radius passes a rectangle edge); ``points`` = 24 is about four times faster, to 2e-4 of it.
     """
     x, y, z, r = (np.asarray(a, float) for a in (x, y, z, r))
-    (x0, x1), (y0, y1), (z0, z1) = box
+    (x0, x1), (y0, y1), (z0, z1) = [tuple(np.broadcast_to(np.asarray(b, float), r.shape) for b in pair) for pair in box]
     vol = np.zeros_like(r)
     inside = (x - r >= x0) & (x + r <= x1) & (y - r >= y0) & (y + r <= y1) & (z - r >= z0) & (z + r <= z1)
     outside = (x + r <= x0) | (x - r >= x1) | (y + r <= y0) | (y - r >= y1) | (z + r <= z0) | (z - r >= z1)
@@ -70,13 +71,15 @@ def sphere_box_volume(x, y, z, r, box):
     cut &= ~one
     if np.any(cut):
         xc, yc, zc, rc = x[cut], y[cut], z[cut], r[cut]
+        bx0, bx1, by0, by1 = (b[cut][:, None] for b in (x0, x1, y0, y1))
         # z = zc + R sin(t) removes the square-root ends of the disk radius R cos(t).
-        t0 = np.arcsin(np.clip((z0 - zc) / rc, -1.0, 1.0))
-        t1 = np.arcsin(np.clip((z1 - zc) / rc, -1.0, 1.0))
+        t0 = np.arcsin(np.clip((z0[cut] - zc) / rc, -1.0, 1.0))
+        t1 = np.arcsin(np.clip((z1[cut] - zc) / rc, -1.0, 1.0))
         half = 0.5 * (t1 - t0)
         mid = 0.5 * (t1 + t0)
-        ts = mid[:, None] + half[:, None] * _GL_X[None, :]
+        gx, gw = _GL[points]
+        ts = mid[:, None] + half[:, None] * gx[None, :]
         rr = rc[:, None] * np.cos(ts)
-        areas = disk_rect_area(xc[:, None], yc[:, None], rr, x0, x1, y0, y1)
-        vol[cut] = np.maximum(half, 0) * ((areas * rr) @ _GL_W)
+        areas = disk_rect_area(xc[:, None], yc[:, None], rr, bx0, bx1, by0, by1)
+        vol[cut] = np.maximum(half, 0) * ((areas * rr) @ gw)
     return vol

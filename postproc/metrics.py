@@ -202,7 +202,8 @@ BLOCK_MIN_SIDE = 0.5      # the smallest block, as a fraction of max(d_max, 3 d_
 BLOCKS_PER_AXIS = 16      # the finest grid along any axis
 BLOCKS_MIN = 4            # the coarsest grid in the fit
 BLOCK_GRIDS_MIN = 3       # distinct grids a fit needs
-BLOCK_GROWTH = 1.15       # from one grid's side to the next
+BLOCK_GROWTH = 1.25       # from one grid's side to the next
+BLOCK_SPHERES_MAX = 20000  # a larger box's law is measured on a central sub-box of its shape holding about this many
 COVERAGE_Z = 1.96         # the half-width: this many standard errors (95 %, normal)
 
 
@@ -220,40 +221,49 @@ def block_grids(box, side_min: float) -> list[tuple[int, int, int]]:
 
 
 def block_porosities(x, y, z, r, box, n: tuple[int, int, int]) -> np.ndarray:
-    """Exact porosity of each block of the box cut n[0] x n[1] x n[2]; each block sees only the spheres
-    that can reach into it (sorted along x, then along y within each x-slab)."""
-    edges = [np.linspace(lo, hi, k + 1) for (lo, hi), k in zip(box, n)]
-    order = np.argsort(x)
-    xs, ys, zs, rs = (np.asarray(a, float)[order] for a in (x, y, z, r))
-    reach = float(rs.max()) if len(rs) else 0.0
-    vol = float(np.prod([(hi - lo) / k for (lo, hi), k in zip(box, n)]))
-    out = np.empty(n)
-    for i in range(n[0]):
-        lo, hi = np.searchsorted(xs, [edges[0][i] - reach, edges[0][i + 1] + reach])
-        sy = np.argsort(ys[lo:hi])
-        sx_, sy_, sz_, sr_ = (a[lo:hi][sy] for a in (xs, ys, zs, rs))
-        for j in range(n[1]):
-            a, b = np.searchsorted(sy_, [edges[1][j] - reach, edges[1][j + 1] + reach])
-            for k in range(n[2]):
-                zl, zh = edges[2][k], edges[2][k + 1]
-                near = (sz_[a:b] + sr_[a:b] > zl) & (sz_[a:b] - sr_[a:b] < zh)
-                blk = ((edges[0][i], edges[0][i + 1]), (edges[1][j], edges[1][j + 1]), (zl, zh))
-                solid = float(np.sum(sphere_box_volume(sx_[a:b][near], sy_[a:b][near], sz_[a:b][near], sr_[a:b][near], blk)))
-                out[i, j, k] = 1.0 - solid / vol
-    return out
+    """Porosity of each block of the box cut n[0] x n[1] x n[2] (to 2e-4 of a sphere's volume per
+    sphere, sphere_box_volume with 24 points). Each sphere reaching into the box
+    gives its exact volume to every block it overlaps (one pass per offset from its lowest block)."""
+    lo = np.array([b[0] for b in box], float)
+    size = (np.array([b[1] for b in box], float) - lo) / np.asarray(n)
+    c = np.column_stack([x, y, z]).astype(float)
+    r = np.asarray(r, float)
+    near = np.all((c + r[:, None] > lo) & (c - r[:, None] < lo + size * np.asarray(n)), axis=1)
+    c, r = c[near], r[near]
+    first = np.clip(np.floor((c - r[:, None] - lo) / size), 0, np.asarray(n) - 1).astype(int)
+    last = np.clip(np.floor((c + r[:, None] - lo) / size), 0, np.asarray(n) - 1).astype(int)
+    solid = np.zeros(int(np.prod(n)))
+    span = (last - first).max(axis=0) + 1 if len(r) else np.zeros(3, int)
+    for off in np.ndindex(*span):
+        idx = first + np.asarray(off)
+        sel = np.all(idx <= last, axis=1)
+        if not np.any(sel):
+            continue
+        i = idx[sel]
+        b0 = lo + i * size
+        b1 = b0 + size
+        # 24 quadrature points: 2e-4 of a sphere's volume is far below any block's spread
+        v = sphere_box_volume(c[sel, 0], c[sel, 1], c[sel, 2], r[sel],
+                              ((b0[:, 0], b1[:, 0]), (b0[:, 1], b1[:, 1]), (b0[:, 2], b1[:, 2])), points=24)
+        solid += np.bincount(np.ravel_multi_index(i.T, n), weights=v, minlength=solid.size)
+    return (1.0 - solid / float(np.prod(size))).reshape(n)
 
 
 def porosity_uncertainty(x, y, z, r, box, d_mean: float, d_max: float) -> dict:
     """Standard error and 95 % half-width of a box's porosity, read from how block means spread.
 
     For every block grid of block_grids (sides from BLOCK_MIN_SIDE max(d_max, 3 d_mean) up), the
-    standard error of the block mean, s_m / sqrt(m) (m blocks, s_m the sample standard deviation of
-    their porosities), is computed exactly; a least-squares line through log(s_m / sqrt(m)) against
-    log(m) gives it at m = 1: the box's own standard error. The half-width is COVERAGE_Z of it. A box
+    variance s_m^2 of the porosities of its m blocks is computed exactly; a least-squares line through
+    log(s_m^2) against the log of the block volume, read at the box's own volume, gives the variance of
+    one block the size of the box: the box's standard error squared (at the box itself this is the
+    spread of the mean of m blocks, s_m / sqrt(m), followed to m = 1). A box holding more than
+    BLOCK_SPHERES_MAX spheres has its law measured on a central sub-box of its shape holding about that
+    many. The half-width is COVERAGE_Z of the standard error. A box
     thinner than d_max on any side gets none: the scaling cannot be read across it
     (measured: on a periodic Table 2 slab 0.7 d_max thick the spread of 8 seeds is a quarter of what
     its blocks claim). The
-    fitted slope (``exponent``) says how fast the spread falls with block size: 0 for independent
+    ``exponent``, the slope of log(s_m / sqrt(m)) against log(m), says how fast the spread of the mean
+    falls with block size: 0 for independent
     blocks (the batch-means estimate), positive where neighbours are anti-correlated. Under
     BLOCK_GRIDS_MIN grids (a box thinner than the smallest block, or too small for BLOCKS_MIN) it gives
     no value and says why. It says nothing of a bias the whole box shares (a wall, the surface, the
@@ -262,7 +272,8 @@ def porosity_uncertainty(x, y, z, r, box, d_mean: float, d_max: float) -> dict:
     side = BLOCK_MIN_SIDE * max(BLOCK_MIN_DMAX * d_max, BLOCK_MIN_DMEAN * d_mean)
     lengths = [float(hi - lo) for lo, hi in box]
     thin = min(lengths) < BLOCK_MIN_DMAX * d_max  # blocks thinner than the coarse grains: no scaling to read
-    grids = [] if thin else block_grids(box, side)
+    sub = _sub_box(x, y, z, box, side)
+    grids = [] if thin else block_grids(sub, side)
     if len(grids) < BLOCK_GRIDS_MIN:
         return {"half_width": None, "standard_error": None, "exponent": None, "blocks": None, "grids": len(grids),
                 "block_m": None,
@@ -273,16 +284,34 @@ def porosity_uncertainty(x, y, z, r, box, d_mean: float, d_max: float) -> dict:
                          f"the core box ({' x '.join(f'{L:.3g}' for L in lengths)} m) holds {len(grids)} grid(s) of "
                          f"{BLOCKS_MIN} or more blocks at least {side:.3g} m wide, under the {BLOCK_GRIDS_MIN} its "
                          "spread's scaling needs: too small for an interval from one run")}
+    sub_volume = float(np.prod([hi - lo for lo, hi in sub]))
     m = np.array([float(np.prod(n)) for n in grids])
-    se = np.array([block_porosities(x, y, z, r, box, n).std(ddof=1) / math.sqrt(k) for n, k in zip(grids, m)])
-    if np.any(se <= 0):  # a lattice whose blocks tile it: every block the same
+    var = np.array([block_porosities(x, y, z, r, sub, n).var(ddof=1) for n in grids])
+    first = [(hi - lo) / k for (lo, hi), k in zip(sub, grids[0])]
+    if np.any(var <= 0):  # a lattice whose blocks tile it: every block the same
         return {"half_width": 0.0, "standard_error": 0.0, "exponent": None, "blocks": int(m.max()), "grids": len(grids),
-                "block_m": [L / k for L, k in zip(lengths, grids[0])], "note": None}
-    slope, icpt = np.polyfit(np.log(m), np.log(se), 1)
-    box_se = float(math.exp(icpt))
-    return {"half_width": COVERAGE_Z * box_se, "standard_error": box_se, "exponent": float(slope),
-            "blocks": int(m.max()), "grids": len(grids), "block_m": [L / k for L, k in zip(lengths, grids[0])],
-            "note": None}
+                "block_m": first, "note": None}
+    # the block variance against the block volume, read at the box's volume
+    beta, icpt = np.polyfit(np.log(sub_volume / m), np.log(var), 1)
+    box_se = float(math.exp(0.5 * (icpt + beta * math.log(float(np.prod(lengths))))))
+    return {"half_width": COVERAGE_Z * box_se, "standard_error": box_se, "exponent": float(-(beta + 1) / 2),
+            "blocks": int(m.max()), "grids": len(grids), "block_m": first, "note": None}
+
+
+def _sub_box(x, y, z, box, side: float):
+    """The box, or where it holds more than BLOCK_SPHERES_MAX sphere centres a central box of its shape
+    holding about that many (no side under two blocks of ``side``)."""
+    c = np.column_stack([x, y, z])
+    inside = int(np.sum(np.all((c >= [b[0] for b in box]) & (c < [b[1] for b in box]), axis=1)))
+    if inside <= BLOCK_SPHERES_MAX:
+        return tuple(tuple(b) for b in box)
+    f = (BLOCK_SPHERES_MAX / inside) ** (1 / 3)
+    out = []
+    for lo, hi in box:
+        half = max(f * (hi - lo), min(hi - lo, 2 * side)) / 2
+        mid = (lo + hi) / 2
+        out.append((mid - half, mid + half))
+    return tuple(out)
 
 
 def porosity_profile(z, r, footprint, z0, top, dz):

@@ -204,7 +204,7 @@ def test_the_porosity_interval_covers_jittered_lattices_and_reads_its_scaling_fr
     assert all(L / k >= 1.2 for n in grids for L, k in zip((7, 7, 6), n))
     # each block's porosity exact: a grid's blocks average to the box's porosity
     p = M.block_porosities(*spheres, box, grids[0])
-    assert p.mean() == pytest.approx(est, abs=1e-9)
+    assert p.mean() == pytest.approx(est, abs=1e-5)  # 24-point quadrature in the blocks
 
 
 def test_a_box_too_small_for_blocks_has_no_interval_and_says_why():
