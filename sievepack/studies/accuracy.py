@@ -26,7 +26,8 @@ from tqdm import tqdm
 from sievepack.errors import USER_ERRORS, SievepackError
 from sievepack.scene import REPO, load_scene, preset_overrides, read_toml
 from sievepack.runner import run_or_reuse
-from sievepack.studies.records import new_record, read as read_record_file, still_valid, write as write_record_file
+from sievepack.studies.records import (find_metrics, new_record, read as read_record_file, still_valid,
+                                       write as write_record_file)
 from sievepack.studies.study import metric_note, metric_value
 
 STUDY = REPO / "studies" / "accuracy.toml"
@@ -131,6 +132,8 @@ def run_point(study: dict, point: dict, seed: int, records: dict) -> tuple[dict,
     rec = records.get(record_key(point, seed))
     if _metrics_if_done(out) is None and _still_valid(study, point, seed, rec):
         return rec["row"], rec
+    if _metrics_if_done(out) is None and (other := _from_other_study(study, point, seed)):
+        return other["row"], other
     spec = study["specimens"][point["specimen"]]
     m = run_or_reuse(spec["scene"], _overrides(study, point, seed), out, 1, reuse=_metrics_if_done)
     row = _row(study, point, seed, m)
@@ -149,11 +152,24 @@ def collect(study: dict, records: dict) -> tuple[list[dict], dict]:
                 rec = new_record(out, row=rows[-1])
             elif _still_valid(study, p, s, rec):
                 rows.append(rec["row"])
+            elif (rec := _from_other_study(study, p, s)):
+                rows.append(rec["row"])
             else:
                 continue
             if rec:
                 kept[record_key(p, s)] = rec
     return rows, kept
+
+
+def _from_other_study(study: dict, point: dict, seed: int) -> dict | None:
+    """This point's row and record from another study's run of the same scene and deck (records.find_metrics)."""
+    scene = load_scene(study["specimens"][point["specimen"]]["scene"], _overrides(study, point, seed))
+    other = find_metrics(scene, exclude=records_path(study))
+    if not other:
+        return None
+    row = _row(study, point, seed, other["metrics"])
+    return {"row": row, "scene": other["scene"], "deck_sha256": other["deck_sha256"], "recorded": other.get("recorded"),
+            "from": "another study's run of the same scene and deck"}
 
 
 def write_records(study: dict, kept: dict) -> Path:

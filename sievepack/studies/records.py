@@ -77,3 +77,27 @@ def portable_metrics(metrics: dict) -> dict:
         table = Path(gsd["table"]).resolve()
         kept["gsd"] = {**gsd, "table": str(table.relative_to(REPO)) if table.is_relative_to(REPO) else str(table)}
     return kept
+
+
+def record_files(beside: Path | None = None) -> list[Path]:
+    """Every study's record file in the repository (docs/*-runs.json, docs/paper/records/*.json), and
+    those in the folder of ``beside`` (a study's own records) where that is elsewhere."""
+    docs = REPO / "docs"
+    files = sorted(docs.glob("*-runs.json")) + sorted((docs / "paper" / "records").glob("*.json"))
+    if beside is not None:
+        files += [f for f in sorted(Path(beside).parent.glob("*.json")) if f not in files]
+    return files
+
+
+def find_metrics(scene, exclude: Path | None = None) -> dict | None:
+    """A record of any study but the one in ``exclude`` (its own file, whose folder is searched too) that
+    still stands for a run of ``scene`` and keeps its metrics, or None: one run serves every study that
+    asks for the same physics and deck."""
+    digest = scene_digest(scene)
+    for f in record_files(exclude):
+        if exclude is not None and f.resolve() == Path(exclude).resolve():
+            continue
+        for rec in read(f).values():
+            if rec.get("metrics") and rec.get("deck_sha256") == digest and same_physics(rec["scene"], scene):
+                return rec
+    return None

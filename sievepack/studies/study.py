@@ -54,7 +54,7 @@ from sievepack.errors import SievepackError
 from sievepack.plan import THROUGHPUT_GUESS, deck_plan, plan_cost
 from sievepack import cluster
 from sievepack.studies import records
-from sievepack.runner import complete_point, keep_aside, made_from, prepare_run_dir, run_or_reuse, same_physics
+from sievepack.runner import complete_point, keep_aside, made_from, prepare_run_dir, run_or_reuse
 from sievepack.scene import REPO, load_scene, read_toml
 
 PAPER_RESULTS = REPO.parent / "shared" / "paper" / "paper-results.json"
@@ -232,12 +232,10 @@ def point_record_of(study: dict, v, s, kept: dict | None = None) -> dict | None:
     if done and made_from(point, scene):
         return point_record(point, done) or {"metrics": done}
     kept = read_records(study) if kept is None else kept
-    digest = records.scene_digest(scene)
     own = kept.get(record_key(v, s))
-    candidates = [own] if own else []
-    candidates += [r for r in other_records(study) if r.get("deck_sha256") == digest]
-    return next((r for r in candidates if r.get("deck_sha256") == digest and same_physics(r["scene"], scene)),
-                None)
+    if records.still_valid(own, scene):
+        return own
+    return records.find_metrics(scene, exclude=records_path(study))
 
 
 def read_records(study: dict) -> dict:
@@ -246,12 +244,6 @@ def read_records(study: dict) -> dict:
 
 def write_records(study: dict, kept: dict) -> Path:
     return records.write(records_path(study), kept)
-
-
-def other_records(study: dict) -> list[dict]:
-    """The records of the other studies kept beside this one's."""
-    mine = records_path(study)
-    return [r for f in sorted(mine.parent.glob("*.json")) if f != mine for r in records.read(f).values()]
 
 
 def estimate(study: dict) -> dict:
