@@ -85,7 +85,8 @@ def record_files(beside: Path | None = None) -> list[Path]:
     docs = REPO / "docs"
     files = sorted(docs.glob("*-runs.json")) + sorted((docs / "paper" / "records").glob("*.json"))
     if beside is not None:
-        files += [f for f in sorted(Path(beside).parent.glob("*.json")) if f not in files]
+        pattern = "*-runs.json" if Path(beside).name.endswith("-runs.json") else "*.json"
+        files += [f for f in sorted(Path(beside).parent.glob(pattern)) if f not in files]
     return files
 
 
@@ -98,6 +99,7 @@ def find_metrics(scene, exclude: Path | None = None) -> dict | None:
         if exclude is not None and f.resolve() == Path(exclude).resolve():
             continue
         for rec in read(f).values():
-            if rec.get("metrics") and rec.get("deck_sha256") == digest and same_physics(rec["scene"], scene):
+            if isinstance(rec, dict) and rec.get("metrics") and rec.get("deck_sha256") == digest \
+                    and same_physics(rec["scene"], scene):
                 return rec
     return None
