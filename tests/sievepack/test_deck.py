@@ -249,6 +249,23 @@ def test_batches_faster_than_they_land_are_released_over_the_bed_not_over_the_la
     # each within the bed the run ends with (the batch then in flight is 0.3 m above it), and rising with it
     assert log.batches_done == 10 and len(bed_tops) == 10
     assert max(bed_tops) < final_top + 2 * 0.01 and bed_tops[-1] > bed_tops[0]
+    # and no batch starts inside one still falling: where they come this fast they stack in the air
+    text = (tmp_path / "r" / "stdout.txt").read_text()
+    regions = [float(v) for v in re.findall(r"SIEVEPACK RELEASE \d+ BED \S+ REGION (\S+)", text)]
+    assert len(regions) == 10 and all(b >= a - 1e-9 for a, b in zip(regions, regions[1:]))
+
+
+@pytest.mark.solver
+def test_the_papers_stream_from_4_m_falls_4_m_onto_the_bed(tmp_path):
+    # 5000 steps apart from 4 m, a batch has cleared its region by the next: each starts 4 m over the bed
+    sets = ["particles.count=1000", "insertion.release=above_bed", "insertion.gap=4.0",
+            "insertion.interval_s=0.45791161", "insertion.batch_percent=10", "time.dt_fraction=0.2"]
+    m = run_scene(None, sets, out=tmp_path / "r", progress=False)
+    assert m["stable"]
+    text = (tmp_path / "r" / "stdout.txt").read_text()
+    rel = [(float(b), float(g)) for b, g in re.findall(r"SIEVEPACK RELEASE \d+ BED (\S+) REGION (\S+)", text)]
+    assert len(rel) == 10 and all(g == pytest.approx(b + 4.0, abs=1e-6) for b, g in rel[1:])
+    assert rel[-1][0] > 0.02  # the bed grew under them
 
 
 def test_above_bed_interval_defaults_to_the_landing_time():

@@ -155,7 +155,10 @@ def test_a_target_looser_than_friction_gives_moves_to_a_gentler_arrival(tmp_path
     from sievepack import target as T
 
     monkeypatch.setattr(T, "REPO", calibration_home)
-    assert _targeted("lammps", ["target.arrival=free", "target.porosity=0.424"], tmp_path / "t") == 0
+    # tolerance 0.01: the 600-sphere cell's own runs scatter by about 0.006 (a full run at 40 deg read 0.4345
+    # where the 45 deg cell read 0.426), more than the default 0.005 of the window 0.421-0.426 allows
+    assert _targeted("lammps", ["target.arrival=free", "target.porosity=0.424", "target.tolerance=0.01"],
+                     tmp_path / "t") == 0
     t = json.loads((tmp_path / "t" / "metrics.json").read_text())["target"]
     assert t["met"] and t["controls"] == ["deposition friction", "arrival"]
     assert t["arrival"] == "released on the bed's top, gap 0 m" and len(t["calibration"]) >= 5
