@@ -16,7 +16,7 @@ LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)\)")
 README = (REPO / "README.md").read_text()
 README_LINES_MAX = 250
 # a README command at quick scale: a run gets a bed that deposits in seconds, in a directory of the test's
-QUICK_RUN = ["--set", "particles.count=400", "--quiet"]  # the command as written, on a smaller bed
+QUICK_RUN = ["--set", "particles.count=1000", "--quiet"]
 
 
 def _blocks(lang: str) -> list[str]:
