@@ -10,7 +10,8 @@ JOBS    ?= 1
 export MPLBACKEND := Agg
 
 .PHONY: setup solver test test-cluster demo bench clean-runs study-accuracy study-batch study-count study-height study-ratio \
-        study-gsd study-impact study-rolling paper study-count-bed study-height-bed study-interval
+        study-gsd study-impact study-rolling paper study-count-bed study-height-bed study-interval \
+        study-ratio-n1000 study-ratio-n2000 study-ratio-n10000 study-ratio-n20000
 SCALE   ?= full
 
 setup: $(STAMP) solver
@@ -65,11 +66,13 @@ study-impact: setup
 	$(BIN)/python -m sievepack.studies.impact --jobs $(JOBS)
 
 # Paper studies: `make study-batch SCALE=quick JOBS=2`; finished points are reused on a rerun.
-study-batch study-count study-count-bed study-height study-height-bed study-ratio study-gsd: setup
+study-batch study-count study-count-bed study-height study-height-bed study-ratio study-ratio-n1000 study-ratio-n2000 \
+  study-ratio-n10000 study-ratio-n20000 study-gsd: setup
 	$(BIN)/sievepack study studies/$(@:study-%=%).toml --scale $(SCALE) --jobs $(JOBS)
 
 # All studies, then one report in docs/paper[-quick]/: `make paper SCALE=quick JOBS=2` runs end to end
 # in minutes; the full scale takes hours (README, Studies). A failed point does not stop the others.
 paper: setup
-	-$(MAKE) -k --no-print-directory study-batch study-count study-count-bed study-height study-height-bed study-ratio study-gsd SCALE=$(SCALE) JOBS=$(JOBS)
+	-$(MAKE) -k --no-print-directory study-batch study-count study-count-bed study-height study-height-bed study-ratio \
+	  study-ratio-n1000 study-ratio-n2000 study-ratio-n10000 study-ratio-n20000 study-gsd SCALE=$(SCALE) JOBS=$(JOBS)
 	$(BIN)/sievepack paper --scale $(SCALE)

@@ -26,7 +26,8 @@ from sievepack.studies import verdicts as V
 from sievepack.studies.study import (PAPER_RESULTS, _row, load_study, paper_values, point_name, point_record_of,
                                      read_records, record_key, study_dir, summarise, value_label, write_records)
 
-STUDY_FILES = ["batch", "count", "count-bed", "height", "height-bed", "ratio", "gsd"]
+STUDY_FILES = ["batch", "count", "count-bed", "height", "height-bed", "ratio-n1000", "ratio-n2000", "ratio",
+               "ratio-n10000", "ratio-n20000", "gsd"]
 # The two readings of the paper's drop height: from the floor (the study) and from the bed's top at each
 # release (its -bed twin); set side by side in the report.
 READINGS = {"study-count": "study-count-bed", "study-height": "study-height-bed"}

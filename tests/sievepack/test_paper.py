@@ -24,7 +24,8 @@ def test_paper_report_from_a_quick_study(quick_batch, tmp_path, monkeypatch):
     assert "## Which reading of the drop height" in text and "| 200 | not run yet | not run yet |" in text
     rows = list(csv.DictReader(open(tmp_path / "paper" / "points.csv")))
     assert {r["study"] for r in rows} == {"study-batch", "study-count", "study-count-bed", "study-height",
-                                          "study-height-bed", "study-ratio", "study-gsd"}
+                                          "study-height-bed", "study-ratio", "study-ratio-n1000", "study-ratio-n2000",
+                                          "study-ratio-n10000", "study-ratio-n20000", "study-gsd"}
     done = [r for r in rows if r["stable"] == "True"]
     assert len(done) == 4 and all(r["study"] == "study-batch" for r in done)
     assert (tmp_path / "paper" / "study-batch-porosity_paper.png").stat().st_size > 5000
