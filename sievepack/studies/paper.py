@@ -275,7 +275,7 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
         v = V.printed_value(seeds, ref)
         within = "n/a: one seed" if v["within_spread"] is None else ("yes" if v["within_spread"] else "no")
         head.append(f"| {st} | `{metric}` | {value} | {shown_ref} | {v['mean']:.4g} +- {_fmt(v['interval_95'], '.2g') or 'n/a'} "
-                    f"({v['n']} seeds) | {_fmt(v['std'], '.2g') or 'n/a'} | {v['difference']:+.3f} | {within} | {definition} |")
+                    f"({v['n']} seed{'s' if v['n'] != 1 else ''}) | {_fmt(v['std'], '.2g') or 'n/a'} | {v['difference']:+.3f} | {within} | {definition} |")
     head += ["", "## The trends the paper states", "",
              "The paper's Figures 2-10 are not given as numbers; their text states directions. Ours: the "
              "least-squares slope through every stable seed's point (per decade of the swept value where the study "
