@@ -26,8 +26,8 @@ def headline(metrics: dict) -> str:
     """The demo's one-line result: the bulk porosity with its definition, or why there is none."""
     bulk = metrics.get("porosity_bulk")
     unc = metrics.get("porosity_bulk_uncertainty")
-    why = metrics.get("porosity_bulk_uncertainty_note") or "no interval"
-    pm = f" +- {unc:.3f} (95 %;" if unc is not None else f" (interval n/a: {why};"
+    why = (metrics.get("porosity_bulk_uncertainty_note") or "no interval").split(": ")[0]  # its first clause
+    pm = f" +- {unc:.3f} (95 %;" if unc is not None else f" (interval n/a: {why}, docs/metrics.md, The interval;"
     por = (f"bulk porosity {bulk:.3f}{pm} core box 2 d_max clear of floor, walls and surface)" if bulk is not None
            else f"bulk porosity n/a ({metrics.get('porosity_bulk_note', 'no core box')})")
     return (f"specimen: {metrics['n_particles']} spheres, {por}, mean coordination "
