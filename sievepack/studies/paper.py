@@ -104,7 +104,7 @@ def _trend_rows(study: dict, rows: list[dict]) -> list[tuple]:
         out.append((study["name"], metric, against, f"{t['direction']} ({said})", slope, v["n"], v["verdict"]))
     for metric, expected in study["peaks"].items():
         v = V.peak_position([r.get(metric) for r in rows if r["stable"]], expected)
-        ours = "n/a: not run yet" if v["mean"] is None else f"{v['mean']:.3f} +- {_fmt(v['std'], '.2g') or 'n/a'} (mean +- std)"
+        ours = "n/a: not run yet" if v["mean"] is None else f"{v['mean']:.3f} +- {_fmt(v['std'], '.3f') or 'n/a'} (mean +- std)"
         out.append((study["name"], metric, "every value", f"a peak at {expected:g} d", ours, v["n"],
                     v["verdict"] if v["mean"] is None else f"{v['verdict']} (within 0.05 d)"))
     return out
@@ -182,12 +182,14 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
     out = Path(out) if out else REPO / "docs" / ("paper" if scale == "full" else "paper-quick")
     out.mkdir(parents=True, exist_ok=True)
     all_rows, sections, comparison, trends, bookkeeping, summaries = [], [], [], [], {}, {}
+    runs = {}  # deck digest -> solver time: a run shared by studies counts once in the total
     for name in STUDY_FILES:
         study = load_study(REPO / "studies" / f"{name}.toml", scale)
         rows, book, found = _gather(study)
         if found != read_records(study):  # points this machine ran that git does not hold yet
             write_records(study, {**read_records(study), **found})
         bookkeeping[study["name"]] = book
+        runs.update({r["deck_sha256"]: r["metrics"].get("wall_s") or 0.0 for r in found.values()})
         summary = summarise(study, rows)
         summaries[study["name"]] = summary
         paper = paper_values(study)
@@ -238,13 +240,15 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
         w.writeheader()
         w.writerows(all_rows)
 
-    solver = sum(b["solver_s"] for b in bookkeeping.values())
+    solver = sum(runs.values())
     done = sum(b["done"] for b in bookkeeping.values())
     total = sum(b["total"] for b in bookkeeping.values())
     head = [f"# sievepack against Dang & Meguid, Section 4 ({scale} scale)", "",
             f"Built {time.strftime('%Y-%m-%d %H:%M')} on {platform.node()} from the study records in git "
             f"(docs/{out.name}/records/, no solver run by the build). {done} of {total} points complete; "
-            f"solver time summed over their runs {solver / 3600:.2f} h. "
+            f"solver time summed over their {len(runs)} distinct runs {solver / 3600:.2f} h (a run two studies share, "
+            "such as the batch study's 2 % points that are the count study's N = 5000, counts once; the table "
+            "below counts it in each). "
             f"Paper values: {PAPER_RESULTS.name if PAPER_RESULTS.exists() else 'not found'} "
             "(only the numbers printed in the paper's text; Figures 2-10 are not given as data).", "",
             "| study | points complete | solver time (h, summed over runs) | ranks per run |", "|---|---|---|---|",
