@@ -182,14 +182,14 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
     out = Path(out) if out else REPO / "docs" / ("paper" if scale == "full" else "paper-quick")
     out.mkdir(parents=True, exist_ok=True)
     all_rows, sections, comparison, trends, bookkeeping, summaries = [], [], [], [], {}, {}
-    runs = {}  # deck digest -> solver time: a run shared by studies counts once in the total
+    runs = {}  # (deck digest, resolved scene) -> solver time: a run shared by studies counts once in the total
     for name in STUDY_FILES:
         study = load_study(REPO / "studies" / f"{name}.toml", scale)
         rows, book, found = _gather(study)
         if found != read_records(study):  # points this machine ran that git does not hold yet
             write_records(study, {**read_records(study), **found})
         bookkeeping[study["name"]] = book
-        runs.update({r["deck_sha256"]: r["metrics"].get("wall_s") or 0.0 for r in found.values()})
+        runs.update({(r["deck_sha256"], r["scene"]): r["metrics"].get("wall_s") or 0.0 for r in found.values()})
         summary = summarise(study, rows)
         summaries[study["name"]] = summary
         paper = paper_values(study)
