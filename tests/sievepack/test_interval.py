@@ -1,5 +1,4 @@
 """The interval study: the committed replicate seeds against the interval each run claims."""
-import pytest
 
 from sievepack.studies import interval as I
 from sievepack.studies import records

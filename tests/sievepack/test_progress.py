@@ -1,7 +1,6 @@
 """What a run shows to the end, and what Ctrl-C leaves: the phases, the settling estimate, exit 130."""
 import io
 import json
-import os
 import signal
 import subprocess
 import sys
