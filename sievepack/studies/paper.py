@@ -186,8 +186,9 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
     for name in STUDY_FILES:
         study = load_study(REPO / "studies" / f"{name}.toml", scale)
         rows, book, found = _gather(study)
-        if found != read_records(study):  # points this machine ran that git does not hold yet
-            write_records(study, {**read_records(study), **found})
+        committed = read_records(study)
+        if any(committed.get(k) != r for k, r in found.items()):  # points this machine ran that git does not hold yet
+            write_records(study, {**committed, **found})
         bookkeeping[study["name"]] = book
         runs.update({(r["deck_sha256"], r["scene"]): r["metrics"].get("wall_s") or 0.0 for r in found.values()})
         summary = summarise(study, rows)

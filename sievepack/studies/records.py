@@ -90,11 +90,20 @@ def record_files(beside: Path | None = None) -> list[Path]:
     return files
 
 
-def find_metrics(scene, exclude: Path | None = None) -> dict | None:
+def find(scene, own: dict | None, exclude: Path | None = None) -> dict | None:
+    """``own`` (a study's record of the point) while it still stands for a run of ``scene``, else
+    find_metrics; the deck is rendered once for both."""
+    digest = scene_digest(scene)
+    if own and own.get("deck_sha256") == digest and same_physics(own["scene"], scene):
+        return own
+    return find_metrics(scene, exclude, digest)
+
+
+def find_metrics(scene, exclude: Path | None = None, digest: str | None = None) -> dict | None:
     """A record of any study but the one in ``exclude`` (its own file, whose folder is searched too) that
     still stands for a run of ``scene`` and keeps its metrics, or None: one run serves every study that
-    asks for the same physics and deck."""
-    digest = scene_digest(scene)
+    asks for the same physics and deck. ``digest``: the scene's deck digest, where the caller has it."""
+    digest = digest or scene_digest(scene)
     for f in record_files(exclude):
         if exclude is not None and f.resolve() == Path(exclude).resolve():
             continue

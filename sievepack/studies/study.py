@@ -232,10 +232,7 @@ def point_record_of(study: dict, v, s, kept: dict | None = None) -> dict | None:
     if done and made_from(point, scene):
         return point_record(point, done) or {"metrics": done}
     kept = read_records(study) if kept is None else kept
-    own = kept.get(record_key(v, s))
-    if records.still_valid(own, scene):
-        return own
-    return records.find_metrics(scene, exclude=records_path(study))
+    return records.find(scene, kept.get(record_key(v, s)), exclude=records_path(study))
 
 
 def read_records(study: dict) -> dict:
