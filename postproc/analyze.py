@@ -73,21 +73,8 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
     if small_core:
         core = None
     if core is not None:
-        spheres = M.periodic_images(x, y, z, r, footprint) if periodic else (x, y, z, r)
-        out["porosity_core"] = M.porosity_in_box(*spheres, core)
         out["core_box_m"] = [list(b) for b in core]
-        out["porosity_bulk"] = out["porosity_core"]
-        out["porosity_bulk_source"] = "core box"
-        unc = M.porosity_uncertainty(*spheres, core, d_mean, d_max)
-        out["porosity_bulk_uncertainty"] = unc["half_width"]
-        out["porosity_bulk_standard_error"] = unc["standard_error"]
-        out["porosity_bulk_blocks"] = unc["blocks"]
-        out["porosity_bulk_block_grids"] = unc["grids"]
-        out["porosity_bulk_block_exponent"] = unc["exponent"]
-        if unc["note"]:
-            out["porosity_bulk_uncertainty_note"] = unc["note"]
     else:
-        out["porosity_core"] = None
         out["core_box_note"] = (
             f"the box 2 d_max clear of walls, floor and surface holds {volume:.2g} d_max^3, under "
             f"{CORE_MIN_VOLUME_DMAX3:g}: one or two grains and their pores, not the bed (walls need a footprint over "
@@ -95,17 +82,38 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
             f"bed too thin for a measurement box {margin:.3g} m (2 d_max) clear of walls, "
             f"floor and surface (h_ave {out['h_ave_m']:.3g} m = {out['bed_depth_dmax']:.2g} d_max; "
             f"it needs more than 4 d_max)")
-        out["porosity_bulk"] = None
-        out["porosity_bulk_note"] = f"no bulk value: {out['core_box_note']}"
-        out["porosity_bulk_uncertainty"] = None
-        out["porosity_bulk_uncertainty_note"] = out["porosity_bulk_note"]
+    # the tessellation (on processes of its own for a large bed) begins first and runs beside the rest
     voronoi = start_voronoi_section(pos, r, out, periodic)
     arrays: dict = {}
     try:
+        _bulk_metrics(out, x, y, z, r, footprint, core, periodic, d_mean, d_max)
         _structure_metrics(out, arrays, frame, footprint, z0, periodic, contacts, plan, rdf_dr, tolerance)
     finally:
         out["voronoi"] = voronoi()  # waited for even when a metric fails, so no process is left behind
     return out, arrays
+
+
+def _bulk_metrics(out, x, y, z, r, footprint, core, periodic, d_mean, d_max) -> None:
+    """The core box's porosity and its interval (into ``out``), or why there is none."""
+    if core is None:
+        out["porosity_core"] = None
+        out["porosity_bulk"] = None
+        out["porosity_bulk_note"] = f"no bulk value: {out['core_box_note']}"
+        out["porosity_bulk_uncertainty"] = None
+        out["porosity_bulk_uncertainty_note"] = out["porosity_bulk_note"]
+        return
+    spheres = M.periodic_images(x, y, z, r, footprint) if periodic else (x, y, z, r)
+    out["porosity_core"] = M.porosity_in_box(*spheres, core)
+    out["porosity_bulk"] = out["porosity_core"]
+    out["porosity_bulk_source"] = "core box"
+    unc = M.porosity_uncertainty(*spheres, core, d_mean, d_max)
+    out["porosity_bulk_uncertainty"] = unc["half_width"]
+    out["porosity_bulk_standard_error"] = unc["standard_error"]
+    out["porosity_bulk_blocks"] = unc["blocks"]
+    out["porosity_bulk_block_grids"] = unc["grids"]
+    out["porosity_bulk_block_exponent"] = unc["exponent"]
+    if unc["note"]:
+        out["porosity_bulk_uncertainty_note"] = unc["note"]
 
 
 def _structure_metrics(out, arrays, frame, footprint, z0, periodic, contacts, plan, rdf_dr, tolerance) -> None:

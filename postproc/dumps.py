@@ -147,10 +147,13 @@ def check_spheres(frame: Frame, source) -> Frame:
                             f"a specimen lists each sphere once")
     if frame.has("x", "y", "z") and len(frame) > 1:
         # two spheres at one centre have no contact normal: a sphere listed twice under two names
-        _, first, counts = np.unique(np.column_stack([frame["x"], frame["y"], frame["z"]]), axis=0,
-                                     return_index=True, return_counts=True)
-        if np.any(counts > 1):
-            k = int(first[counts > 1][0])
+        x, y, z = frame["x"], frame["y"], frame["z"]
+        order = np.lexsort((z, y, x))  # equal centres end up side by side (a row-wise unique sorts 3x slower)
+        xs, ys, zs = x[order], y[order], z[order]
+        same = (xs[1:] == xs[:-1]) & (ys[1:] == ys[:-1]) & (zs[1:] == zs[:-1])
+        if np.any(same):
+            at = int(np.flatnonzero(same)[0])
+            k = int(min(order[at], order[at + 1]))
             who = f"atom id {int(frame['id'][k])}" if frame.has("id") else f"row {k + 1}"
             raise DumpError(f"{source}: {who}: another sphere has the same centre; a specimen lists each sphere once")
     return frame
@@ -190,18 +193,18 @@ def read_spheres_csv(path: str | Path) -> Frame:
     """Spheres from a CSV with a header naming x, y, z and r (or radius); metres."""
     path = Path(path)
     text = _open_text(path)
-    lines = [ln for ln in text.splitlines()]
-    if not lines or not lines[0].strip():
+    first = text.split("\n", 1)[0].rstrip("\r")
+    if not first.strip():
         raise DumpError(f"{path}: line 1: a header naming x, y, z and r is required")
-    header = [h.strip().lower() for h in lines[0].split(",")]
+    header = [h.strip().lower() for h in first.split(",")]
     aliases = {"r": "radius", "radius_m": "radius", "x_m": "x", "y_m": "y", "z_m": "z"}
     header = [aliases.get(h, h) for h in header]
     missing = [c for c in ("x", "y", "z", "radius") if c not in header]
     if missing:
-        raise DumpError(f"{path}: line 1: header lacks {', '.join(missing)} (found: {lines[0].strip()})")
-    data = _csv_fast(lines, len(header))
+        raise DumpError(f"{path}: line 1: header lacks {', '.join(missing)} (found: {first.strip()})")
+    data = _csv_fast(text, len(header))
     if data is None:
-        data = _csv_checked(path, lines, header)
+        data = _csv_checked(path, text.splitlines(), header)
     frame = Frame(0, np.zeros((3, 2)), ("", "", ""), header, data)
     if np.any(frame["radius"] <= 0):
         k = int(np.flatnonzero(frame["radius"] <= 0)[0]) + 2
@@ -212,17 +215,16 @@ def read_spheres_csv(path: str | Path) -> Frame:
 _CELL_RE = re.compile(r"\s*[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\s*", re.ASCII)
 
 
-def _csv_fast(lines: list[str], ncol: int) -> np.ndarray | None:
-    """All rows at once (pandas' C parser), or None when any row needs the line-by-line check."""
-    body = [ln for ln in lines[1:] if ln.strip()]
-    if not body:
-        return None
+def _csv_fast(text: str, ncol: int) -> np.ndarray | None:
+    """All rows at once (pandas' C parser, blank lines skipped), or None when any row needs the line-by-line check."""
     try:
-        arr = pd.read_csv(io.StringIO("\n".join(body)), header=None, engine="c", dtype=np.float64,
-                          na_filter=False).to_numpy()
-    except (ValueError, pd.errors.ParserError):
+        arr = pd.read_csv(io.StringIO(text), header=None, skiprows=1, engine="c", dtype=np.float64,
+                          na_filter=False, skip_blank_lines=True).to_numpy()
+    except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError):
         return None
-    return arr if arr.shape == (len(body), ncol) and np.all(np.isfinite(arr)) else None
+    if arr.shape[0] == 0:
+        return None
+    return arr if arr.shape[1] == ncol and np.all(np.isfinite(arr)) else None
 
 
 def _csv_checked(path: Path, lines: list[str], header: list[str]) -> np.ndarray:

@@ -129,8 +129,12 @@ def _start_core_volumes(pos, r, own, box, periodic_xy, halo):
     for k, (lo, hi) in enumerate(zip(cuts[:-1], cuts[1:])):
         take = (z >= lo - halo) & (z < hi + halo)
         mine = own & (z >= lo) & (z < hi)
+        # The slab's own container, cut a halo beyond its spheres: in the whole bed's, the cells of the
+        # halo's outer spheres would reach across the empty rest of it and cost twice the slab's others.
+        (x0, x1), (y0, y1), (z0, z1) = box
+        slab_box = ((x0, x1), (y0, y1), (max(z0, lo - halo), min(z1, hi + halo)))
         job = tmp / f"slab{k}.npz"
-        np.savez(job, pos=pos[take], r=r[take], box=np.asarray(box, float), periodic=periodic_xy)
+        np.savez(job, pos=pos[take], r=r[take], box=np.asarray(slab_box, float), periodic=periodic_xy)
         # a fresh interpreter, not multiprocessing: spawning would re-run a user's unguarded script
         proc = subprocess.Popen([sys.executable, "-m", "postproc.voronoi", str(job)], stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True, cwd=Path(__file__).resolve().parents[1])

@@ -153,7 +153,14 @@ def document(cmp_small: dict, cmp_base: dict, cmp_lammps: dict, cmp_graded: dict
         lines.append(f"| {g['n']} | {g['engine']} | {g['np']} | {'yes' if g['damped'] else 'no'} | {g['loop_s']:.2f} | "
                      f"{g['us_per_particle_step']:.3f} |")
     lines += [""] + _damping_lines(grow)
-    lines += ["", "## Post-processing", "", "| what | wall (s) | peak RSS (GB) | ok |", "|---|---|---|---|"]
+    lines += ["", "## Post-processing", "",
+              "The whole command on a jittered lattice (the target: at most 20 s for 10^6 spheres). The radical "
+              "Voronoi tessellation, the longest part, runs as two z slabs on processes of their own from the moment "
+              "the core box is known, beside the other metrics; each slab is tessellated in a container cut a halo "
+              "(3 d_max) beyond its spheres, not in the whole bed's, where the halo's outer cells reached across the "
+              "empty rest of it (a slab of 530 000 spheres: 14 s in the bed's container, 7 s in its own; the same cell "
+              "volumes to 1e-15). Before (2026-12-18): 27.1 s, 25.7 s without plots.", "",
+              "| what | wall (s) | peak RSS (GB) | ok |", "|---|---|---|---|"]
     for p in post:
         lines.append(f"| {p['what']} | {p['wall_s']:.1f} | {p['peak_rss_gb']:.2f} | {'yes' if p['ok'] else 'NO ' + p['err']} |")
     return "\n".join(lines) + "\n"
