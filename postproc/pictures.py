@@ -17,6 +17,8 @@ from matplotlib.collections import EllipseCollection  # noqa: E402
 from matplotlib.colors import LogNorm, Normalize  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
+from postproc.figure_files import save_png  # noqa: E402
+
 
 def section_cut(y, r, plane_y: float) -> tuple[np.ndarray, np.ndarray]:
     """Spheres cut by the vertical plane y = plane_y: (their indices, radius of each cut circle, m).
@@ -112,9 +114,4 @@ def plan_picture(out: str | Path, x, y, z, r, footprint, floor_z: float, h_ave: 
 
 
 def _save(fig, path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_png(fig, path, 120, left=0.07, right=0.99, bottom=0.1, top=0.92)

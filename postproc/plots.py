@@ -16,6 +16,7 @@ from gsd.convert import RULES, convert  # noqa: E402
 from gsd.curve import TargetCurve  # noqa: E402
 from gsd.grading import passing_curve  # noqa: E402
 from gsd.table import SieveTable, load_table  # noqa: E402
+from postproc.figure_files import save_png  # noqa: E402
 from postproc.pictures import plan_picture, section_picture  # noqa: E402
 
 # pyplot and its mathtext parser are not thread-safe, and studies analyse runs in threads.
@@ -68,20 +69,11 @@ def grading_plot(table: SieveTable, out: str | Path, diameters_m: np.ndarray | N
         ax.legend(fontsize=7, loc="upper left" if what == "mass" else "lower right")
     ax_m.set_title(f"{Path(table.source).name}: by mass")
     ax_n.set_title("by number")
-    fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
-    return out
+    return save_png(fig, out, 120, left=0.06, right=0.99, wspace=0.18)
 
 
-def _save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+def _save(fig, path: Path, **margins) -> Path:
+    return save_png(fig, path, 110, **margins)
 
 
 @serialised
@@ -143,7 +135,7 @@ def run_plots(out_dir: str | Path, metrics: dict, arrays: dict, history, plan, f
         a2.semilogy(h[live, 0], h[live, 3], "k-", lw=0.8)
         a2.set_ylabel("kinetic energy (J)")
         a2.set_xlabel("step")
-        paths["stability"] = _save(fig, out_dir / "stability.png")
+        paths["stability"] = _save(fig, out_dir / "stability.png", right=0.94, hspace=0.12)
 
     x, y, z, r = frame["x"], frame["y"], frame["z"], frame["radius"]
     paths["section"] = Path(section_picture(out_dir / "section.png", x, y, z, r, footprint, floor_z)["path"])

@@ -1,7 +1,16 @@
+import os
 import shutil
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# The property tests draw the same examples on every run: a CI that goes red must be red for a change,
+# not for a draw (a random draw once failed a filtering health check). HYPOTHESIS_PROFILE=explore
+# draws new ones.
+settings.register_profile("ci", derandomize=True, database=None)
+settings.register_profile("explore")
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 REPO = Path(__file__).resolve().parent.parent
 TABLE2 = REPO / "data" / "table2.csv"

@@ -32,12 +32,17 @@ def test_sample_cdf_within_ks_bound_of_target(table, seed, rule):
 
 
 @settings(max_examples=60, deadline=None)
-@given(table=sieve_tables(), n=st.integers(1, 3000), seed=st.integers(0, 2**31), rule=st.sampled_from(RULES))
-def test_stratified_mass_shares_within_one_particle(table, n, seed, rule):
+@given(table=sieve_tables(), data=st.data(), seed=st.integers(0, 2**31), rule=st.sampled_from(RULES))
+def test_stratified_mass_shares_within_one_particle(table, data, seed, rule):
     # Integer counts can only honour every share once each non-empty interval expects a few spheres;
-    # below that a single coarse sphere outweighs a whole interval and no count can do better.
+    # below that a single coarse sphere outweighs a whole interval and no count can do better. So n is
+    # drawn from the counts that give every interval three (drawing any n and discarding the rest
+    # threw away most examples, and Hypothesis' health check failed the test now and then).
     frac = number_fractions(table, rule)
-    assume(np.all(n * frac[frac > 0] >= 3))
+    rarest = float(frac[frac > 0].min())
+    assume(rarest * 3000 >= 3)  # wider tables need more spheres than this test samples
+    need = int(np.ceil(3.0 / rarest))
+    n = data.draw(st.integers(need, 3000), label="n")
     d, worst = stratified_diameters(table, n, seed, rule)
     assert len(d) == n
     total = np.sum(d ** 3)

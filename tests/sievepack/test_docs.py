@@ -16,7 +16,9 @@ LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)\)")
 README = (REPO / "README.md").read_text()
 README_LINES_MAX = 250
 # a README command at quick scale: a run gets a bed that deposits in seconds, in a directory of the test's
-QUICK_RUN = ["--set", "particles.count=1000", "--quiet"]
+# A 1000-sphere cell, on one rank: the README's --np 2 is for its 7000 spheres; at 1000 two ranks
+# took 52 s of both cores beside the suite's other worker, one rank 27 s of one (--np 1 comes last, so it wins).
+QUICK_RUN = ["--set", "particles.count=1000", "--quiet", "--np", "1"]
 
 
 def _blocks(lang: str) -> list[str]:
