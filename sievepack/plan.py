@@ -172,6 +172,10 @@ class TimeStep:
     safe: float        # SAFE_DT_FRACTION x the critical step, s
 
 
+# the largest time step (fraction of the critical one) at which a rolling dashpot was seen to let a bed settle
+ROLLING_DASHPOT_DT_FRACTION = 0.15
+
+
 def timestep_plan(scene: Scene, sizes: SizeClasses, contact: Contact) -> TimeStep:
     src, mat, time_ = scene.source, scene["material"], scene["time"]
     scales = time_scales(sizes.radii, mat["density"], contact.youngs, mat["poisson"], contact.kn, contact.v_char,
@@ -191,6 +195,17 @@ def timestep_plan(scene: Scene, sizes: SizeClasses, contact: Contact) -> TimeSte
             raise SievepackError(
                 f"{src}: time.dt_fraction = {time_['dt_fraction']:g} gives dt = {dt:.4g} s, above the safe bound "
                 f"{safe:.4g} s ({SAFE_DT_FRACTION} x the critical step); lower it or set time.force = true")
+    damped = contact.rolling is not None and float(np.max(contact.rolling.gamma_roll)) > 0
+    if damped and dt > ROLLING_DASHPOT_DT_FRACTION * scales["critical_s"] and not time_["force"]:
+        # Measured on a 531-sphere mono cell at mu_r 1 (docs/physics.md, Rolling resistance): at 0.2 of the
+        # critical step a dashpot of 0.5 or 0.2 of critical never let S_c fall (0.17-0.55 after 2e6 steps,
+        # kinetic energy 1e-11 J: a chatter bounded by the rolling slider); at 0.15 it settled, and without
+        # the dashpot it settles at 0.2 in half the steps the dashpot needs at 0.1.
+        raise SievepackError(
+            f"{src}: material.rolling_damping = {mat['rolling_damping']:g} with a time step of "
+            f"{dt / scales['critical_s']:.3g} of the critical one: LAMMPS' rolling dashpot, integrated explicitly, "
+            f"chatters above {ROLLING_DASHPOT_DT_FRACTION:g} of it and the bed never settles; lower time.dt_fraction "
+            f"to {ROLLING_DASHPOT_DT_FRACTION:g} or set material.rolling_damping = 0 (the default)")
     return TimeStep(dt=dt, scales=scales, safe=safe)
 
 

@@ -137,9 +137,11 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
         "rolling_stiffness": (1.0, "float", _within(1e-3, 1e3),
                               "LAMMPS only: the rolling spring k_roll over the pair's tangential stiffness kt "
                               "(the time step bound includes it)"),
-        "rolling_damping": (0.5, "float", _within(0.0, 1.0),
-                            "LAMMPS only: the rolling dashpot gamma_roll as a fraction of its critical value "
-                            "2 sqrt(k_roll I_eff / R_eff^2), so the rolling spring does not ring"),
+        "rolling_damping": (0.0, "float", _within(0.0, 1.0),
+                            "LAMMPS only: a rolling dashpot gamma_roll as a fraction of its critical value "
+                            "2 sqrt(k_roll I_eff / R_eff^2). 0 (default): none, as LIGGGHTS' epsd2 has none; the "
+                            "local damping damps the torques. A dashpot needs time.dt_fraction <= 0.15: integrated "
+                            "explicitly it chatters at larger steps and the bed never settles"),
         "e_min": (None, "float", _within(0.0, 10.0), "laboratory minimum void ratio, for the relative density D_r"),
         "e_max": (None, "float", _within(0.0, 10.0), "laboratory maximum void ratio, for the relative density D_r"),
     },

@@ -33,7 +33,8 @@ GENTLE_SEEDS = (1, 2)
 GENTLE = ["insertion.release=above_bed", "insertion.gap=0"]
 SPRING = {"k_roll 0.3 k_t": ["material.rolling_stiffness=0.3"], "k_roll 3 k_t": ["material.rolling_stiffness=3"],
           "k_roll 10 k_t": ["material.rolling_stiffness=10"],
-          "no rolling dashpot": ["material.rolling_damping=0"], "dashpot 0.2 of critical": ["material.rolling_damping=0.2"]}
+          "dashpot 0.5 of critical": ["material.rolling_damping=0.5"],  # the default until 2026-12-21
+          "dashpot 0.2 of critical": ["material.rolling_damping=0.2"]}
 SPRING_MU_R = 0.4
 METRICS = ["porosity_bulk", "coordination_mean", "order.solid_fraction_core"]
 SHOWN = ["porosity_bulk_uncertainty"]
@@ -150,10 +151,10 @@ def report(st: dict, rows: list[dict], spent_s: float | None) -> str:
     if spring:
         ref = [r for r in rows if r["specimen"] == "base-lammps" and r["point"] == f"mu_r-{SPRING_MU_R:g}" and r["seed"] == 1]
         lines += ["", f"## The rolling spring and dashpot (LAMMPS, base cell, mu_r {SPRING_MU_R:g}, seed 1)", "",
-                  "Against the default (k_roll = k_t, dashpot 0.5 of critical) on the same seed:", "",
+                  "Against the default (k_roll = k_t, no rolling dashpot) on the same seed:", "",
                   "| rolling spring | bulk porosity | coordination | steps | solver (s) | stable |", "|---|---|---|---|---|---|"]
         for r in ref:
-            lines.append(f"| default: k_roll k_t, dashpot 0.5 | {_f(r['porosity_bulk'])} | {_f(r['coordination_mean'], '.2f')} | "
+            lines.append(f"| default: k_roll k_t, no dashpot | {_f(r['porosity_bulk'])} | {_f(r['coordination_mean'], '.2f')} | "
                          f"{r['steps']} | {r['wall_s']:.0f} | yes |")
         for p in spring:
             for r in (r for r in rows if r["specimen"] == "base-lammps" and r["point"] == p["name"]):

@@ -12,6 +12,12 @@ from sievepack.scene import load_scene
 # one worker for the module under pytest-xdist: the second test reuses the first's cells (limits_home)
 pytestmark = [pytest.mark.solver, pytest.mark.xdist_group("limits")]
 
+# The cells at the fast preset's step: what is tested here is the limits' machinery (bracketing, reuse,
+# the lab match), not the step, and half the steps halve the module's time. Limits are kept per soil
+# (grading and material), so later runs at any step read them.
+FAST = ["time.dt_fraction=0.2"]
+FAST_ARGS = ["--set", FAST[0]]
+
 
 @pytest.fixture(scope="module")
 def limits_home(tmp_path_factory):
@@ -22,7 +28,7 @@ def limits_home(tmp_path_factory):
 def test_the_limits_bracket_a_deposit_of_the_soil_and_later_runs_read_them(tmp_path, monkeypatch, capsys, limits_home):
     monkeypatch.setattr(cells, "REPO", limits_home)
     monkeypatch.setattr(limits, "REPO", limits_home)
-    assert main(["limits", str(SMALL_SCENE)]) == 0
+    assert main(["limits", str(SMALL_SCENE)] + FAST_ARGS) == 0
     out = capsys.readouterr().out
     assert "not the ASTM D4253/D4254 laboratory limits" in out and "e_min = " in out and "e_max = " in out
     found = json.loads(next((limits_home / "runs" / "limits").glob("*/limits.json")).read_text())
@@ -30,7 +36,7 @@ def test_the_limits_bracket_a_deposit_of_the_soil_and_later_runs_read_them(tmp_p
     assert dense["void_ratio_uncertainty"] is not None and loose["void_ratio_uncertainty"] is not None
     assert found["e_min"] < found["e_max"]
     # the paper's material deposited as the scene does lies between the two, and its report says against what
-    m = run_scene(SMALL_SCENE, ["box.sides=periodic", "box.width=0.16", "box.depth=0.16", "particles.count=600"],
+    m = run_scene(SMALL_SCENE, ["box.sides=periodic", "box.width=0.16", "box.depth=0.16", "particles.count=600"] + FAST,
                   out=tmp_path / "r", progress=False)
     state = m["density_state"]
     assert 0 <= state["relative_density"] <= 1 and "sievepack limits" in state["relative_density_source"]
@@ -45,14 +51,14 @@ def test_limits_with_rolling_resistance_and_matched_to_the_laboratory(monkeypatc
     tmp_path = limits_home
     monkeypatch.setattr(cells, "REPO", tmp_path)
     monkeypatch.setattr(limits, "REPO", tmp_path)
-    assert main(["limits", str(SMALL_SCENE)]) == 0
+    assert main(["limits", str(SMALL_SCENE)] + FAST_ARGS) == 0
     assert "with rolling resistance mu_r 1" in capsys.readouterr().out
     found = json.loads(next((tmp_path / "runs" / "limits").glob("*/limits.json")).read_text())
     plain, rolled = found["e_max"], found["with_rolling"]["e_max"]
     assert rolled > plain + found["runs"]["loose"]["void_ratio_uncertainty"]  # a real loosening, not noise
     lab = {"e_min": round(found["e_min"], 3), "e_max": round((plain + rolled) / 2, 3)}
     sets = [f"material.e_min={lab['e_min']}", f"material.e_max={lab['e_max']}"]
-    assert main(["limits", str(SMALL_SCENE), "--match-lab"] + [a for x in sets for a in ("--set", x)]) == 0
+    assert main(["limits", str(SMALL_SCENE), "--match-lab"] + [a for x in sets + FAST for a in ("--set", x)]) == 0
     assert "matched to the laboratory" in capsys.readouterr().out
     match = json.loads(next((tmp_path / "runs" / "limits").glob("*/lab-match.json")).read_text())
     assert 0 < match["rolling_friction"] < 1.0

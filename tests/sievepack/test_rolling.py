@@ -61,6 +61,9 @@ def test_a_stiff_rolling_spring_shortens_the_time_step():
     (["material.rolling_friction=1", "material.friction_deg=0"], "frictionless sliding nothing sets a sphere rolling"),
     (["material.rolling_friction=0.2", "material.rolling_stiffness=2", "engine.name=liggghts"],
      "material.rolling_stiffness sets LAMMPS' rolling spring-dashpot"),
+    # a dashpot at the fast step chattered on this scene: S_c 0.077 after 300 000 steps (none: settled in 23 000)
+    (["material.rolling_friction=1", "material.rolling_damping=0.5", "time.dt_fraction=0.2"],
+     "chatters above 0.15 of it and the bed never settles"),
 ])
 def test_bad_rolling_input_is_one_line_and_exit_2(sets, message, tmp_path, capsys):
     code = main(["render", str(SMALL_SCENE), "-o", str(tmp_path / "d")] + [a for s in sets for a in ("--set", s)])
@@ -74,6 +77,7 @@ def test_bad_rolling_input_is_one_line_and_exit_2(sets, message, tmp_path, capsy
     ("lammps", ["material.rolling_friction=1.0"]),
     ("lammps", ["material.rolling_friction=0.4", "material.rolling_stiffness=10"]),  # k_roll 10 k_t: rang undamped once
     ("liggghts", ["material.rolling_friction=1.0"]),
+    ("lammps", ["material.rolling_friction=1.0", "time.dt_fraction=0.2"]),  # chattered with the old default dashpot
 ])
 def test_rolling_hard_cases_settle_and_keep_every_sphere(engine, sets, tmp_path):
     out = tmp_path / "r"
