@@ -47,12 +47,23 @@ def made_from(run_dir: Path, scene) -> bool:
     return done.exists() and same_physics(done.read_text(), scene)
 
 
+# Keys that shape nothing while another key leaves them idle: the rolling spring and dashpot without
+# rolling resistance (a run of either default is the same run when mu_r is 0).
+IDLE_UNLESS = {("material", "rolling_stiffness"): ("material", "rolling_friction"),
+               ("material", "rolling_damping"): ("material", "rolling_friction")}
+
+
+def _idle(values: dict, section: str, key: str) -> bool:
+    on = IDLE_UNLESS.get((section, key))
+    return on is not None and not values.get(on[0], {}).get(on[1], SCHEMA[on[0]][on[1]][0])
+
+
 def same_physics(resolved: str, scene) -> bool:
     """Whether a run whose resolved scene is the TOML text ``resolved`` is a run of ``scene`` (see made_from)."""
     old, new = tomllib.loads(resolved), tomllib.loads(resolved_toml(scene))
     for section, keys in new.items():
         for key, value in keys.items():
-            if (section, key) in NOT_PHYSICS:
+            if (section, key) in NOT_PHYSICS or (_idle(old, section, key) and _idle(new, section, key)):
                 continue
             if key in old.get(section, {}):
                 if old[section][key] != value:
@@ -60,7 +71,7 @@ def same_physics(resolved: str, scene) -> bool:
             elif value != SCHEMA.get(section, {}).get(key, (None,))[0]:
                 return False
     return all(key in new.get(section, {}) for section, keys in old.items() for key in keys
-               if (section, key) not in NOT_PHYSICS)
+               if (section, key) not in NOT_PHYSICS and not (_idle(old, section, key) and _idle(new, section, key)))
 
 
 def keep_aside(path: Path, label: str | None = None) -> Path | None:

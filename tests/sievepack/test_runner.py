@@ -201,6 +201,20 @@ def test_a_run_from_before_a_new_option_still_counts_as_the_same_scene(tmp_path)
     assert made_from(tmp_path, load_scene(SMALL_SCENE, ["scene.name=renamed"]))  # a name is not physics
 
 
+def test_a_rolling_default_changes_no_run_without_rolling_resistance(tmp_path):
+    from sievepack.deck import resolved_toml
+    from sievepack.runner import made_from
+    from sievepack.scene import load_scene
+
+    # a run made when the rolling dashpot's default was 0.5 (it is 0 since 2026-12-21)
+    before = load_scene(SMALL_SCENE, ["material.rolling_damping=0.5"])
+    (tmp_path / "scene.resolved.toml").write_text(resolved_toml(before))
+    assert made_from(tmp_path, load_scene(SMALL_SCENE))  # mu_r 0: the dashpot shapes nothing
+    rolled = load_scene(SMALL_SCENE, ["material.rolling_friction=0.3", "material.rolling_damping=0.5"])
+    (tmp_path / "scene.resolved.toml").write_text(resolved_toml(rolled))
+    assert not made_from(tmp_path, load_scene(SMALL_SCENE, ["material.rolling_friction=0.3"]))  # with mu_r it does
+
+
 @pytest.mark.solver
 @pytest.mark.parametrize("engine", ["liggghts", "lammps"])
 def test_the_measured_peak_wall_overlap_meets_the_impact_estimate(engine, tmp_path):
