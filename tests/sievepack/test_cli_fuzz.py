@@ -68,8 +68,10 @@ def test_gsd_commands_on_generated_tables(text, command, tmp_path_factory):
     root = tmp_path_factory.mktemp("gsd")
     table = root / "t.csv"
     table.write_text(text)
+    # --tolerance 20, not 5: the same code path, but in some runs of the whole suite the draws reached
+    # tables of 19 classes whose 5 pp needs 20 000 spheres, and counting them took 35-55 s of the suite
     args = {"convert": ["gsd", "convert", table],
-            "templates": ["gsd", "templates", table, "--tolerance", "5"],
+            "templates": ["gsd", "templates", table, "--tolerance", "20"],
             "sample": ["gsd", "sample", table, "-n", "50", "--seed", "1", "-o", root / "r.csv"]}[command]
     before = _snapshot(root)
     code, err = _call(args)
