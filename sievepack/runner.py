@@ -47,15 +47,23 @@ def made_from(run_dir: Path, scene) -> bool:
     return done.exists() and same_physics(done.read_text(), scene)
 
 
-# Keys that shape nothing while another key leaves them idle: the rolling spring and dashpot without
-# rolling resistance (a run of either default is the same run when mu_r is 0).
-IDLE_UNLESS = {("material", "rolling_stiffness"): ("material", "rolling_friction"),
-               ("material", "rolling_damping"): ("material", "rolling_friction")}
+def _rolling_spring_idle(values: dict) -> bool:
+    """LAMMPS' rolling spring and dashpot keys shape nothing without rolling resistance or on LIGGGHTS
+    (whose epsd2 sets its own spring and has no dashpot)."""
+    def get(section, key):
+        return values.get(section, {}).get(key, SCHEMA[section][key][0])
+    return not get("material", "rolling_friction") or get("engine", "name") == "liggghts"
+
+
+# Keys a run's other keys leave idle: a run of either value is the same run (so a new default of such
+# a key keeps every run and record it does not touch).
+IDLE_WHEN = {("material", "rolling_stiffness"): _rolling_spring_idle,
+             ("material", "rolling_damping"): _rolling_spring_idle}
 
 
 def _idle(values: dict, section: str, key: str) -> bool:
-    on = IDLE_UNLESS.get((section, key))
-    return on is not None and not values.get(on[0], {}).get(on[1], SCHEMA[on[0]][on[1]][0])
+    idle = IDLE_WHEN.get((section, key))
+    return idle is not None and idle(values)
 
 
 def same_physics(resolved: str, scene) -> bool:

@@ -213,6 +213,11 @@ def test_a_rolling_default_changes_no_run_without_rolling_resistance(tmp_path):
     rolled = load_scene(SMALL_SCENE, ["material.rolling_friction=0.3", "material.rolling_damping=0.5"])
     (tmp_path / "scene.resolved.toml").write_text(resolved_toml(rolled))
     assert not made_from(tmp_path, load_scene(SMALL_SCENE, ["material.rolling_friction=0.3"]))  # with mu_r it does
+    # LIGGGHTS' epsd2 has no dashpot: the LAMMPS key's default is idle there, mu_r or not
+    lig = load_scene(SMALL_SCENE, ["material.rolling_friction=0.3", "engine.name=liggghts"])
+    (tmp_path / "scene.resolved.toml").write_text(resolved_toml(lig).replace("rolling_damping = 0.0",
+                                                                             "rolling_damping = 0.5"))
+    assert made_from(tmp_path, lig)
 
 
 @pytest.mark.solver
