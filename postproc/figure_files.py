@@ -2,8 +2,8 @@
 
 Margins are fixed per kind of figure rather than found by ``tight_layout``: for the few small
 figures of a run, the layout search cost more than drawing them (0.9 of 1.8 s on a 300-sphere run,
-where the solver took 1.2 s). PNGs are written with light zlib compression, which costs a third of
-the default's encoding time for files about 15 % larger.
+where the solver took 1.2 s). PNGs are written with light zlib compression (level 1), which encodes
+faster than the default level 6 for files about 15 % larger.
 """
 from __future__ import annotations
 
