@@ -101,9 +101,11 @@ def run(st: dict, jobs: int = 2) -> list[dict]:
 
 
 # What happened to a point that has no record, as measured (kept here so the report says it, not "not run")
-FINDINGS = {("table2-lammps", "mu_r-0.4"): "did not settle on 2 seeds: S_c flat at 0.035 and 0.043 from 110k to "
-                                           "200k steps, kinetic energy 3e-8 J (stopped by hand, 2026-12-18; "
-                                           "docs/physics.md, Rolling resistance)"}
+FINDINGS = {("table2-lammps", "mu_r-0.4"): "with the rolling dashpot of 0.5 of critical (the default until 2026-12-21) "
+                                           "it did not settle on 2 seeds: S_c flat at 0.035 and 0.043 from 110k to "
+                                           "200k steps, kinetic energy 3e-8 J; the dashpot at the fast step was the "
+                                           "cause (docs/physics.md, Rolling resistance); without it: `make "
+                                           "study-rolling` runs it"}
 
 
 def _mu_r_of_row(st: dict, row: dict) -> float:
