@@ -126,8 +126,13 @@ def _readings(summaries: dict, trends: list[tuple]) -> list[str]:
             cells = []
             for m in READING_METRICS:
                 for row in (r, o):
-                    cells.append("not run yet" if row.get(m + "_mean") is None else
-                                 f"{row[m + '_mean']:.4g} +- {_fmt(row.get(m + '_std'), '.2g') or 'n/a'} ({row['stable']})")
+                    if not row.get("stable"):
+                        cells.append("not run yet")
+                    elif row.get(m + "_mean") is None:  # run, but the quantity does not apply or is not kept
+                        cells.append("n/a: no value at these points (the study's section says why)")
+                    else:
+                        cells.append(f"{row[m + '_mean']:.4g} +- {_fmt(row.get(m + '_std'), '.2g') or 'n/a'} "
+                                     f"({row['stable']})")
             lines.append(f"| {r['value']} | " + " | ".join(cells) + " |")
         verdicts = {(t[0], t[1]): t[6] for t in trends}
         said = [f"`{m}` {verdicts.get((floor, m), 'n/a')} from the floor, {verdicts.get((bed, m), 'n/a')} from the bed"
