@@ -198,9 +198,9 @@ def timestep_plan(scene: Scene, sizes: SizeClasses, contact: Contact) -> TimeSte
     damped = contact.rolling is not None and float(np.max(contact.rolling.gamma_roll)) > 0
     if damped and dt > ROLLING_DASHPOT_DT_FRACTION * scales["critical_s"] and not time_["force"]:
         # Measured on a 531-sphere mono cell at mu_r 1 (docs/physics.md, Rolling resistance): at 0.2 of the
-        # critical step a dashpot of 0.5 or 0.2 of critical never let S_c fall (0.17-0.55 after 2e6 steps,
-        # kinetic energy 1e-11 J: a chatter bounded by the rolling slider); at 0.15 it settled, and without
-        # the dashpot it settles at 0.2 in half the steps the dashpot needs at 0.1.
+        # critical step a dashpot of 0.5 of critical left S_c at 0.17-0.55 after 1.6-2.1e6 steps (kinetic
+        # energy 1e-11 J: a chatter bounded by the rolling slider), one of 0.2 did not settle in 6.2e5; at
+        # 0.15 the 0.5 dashpot settled, and without one the cell settles at 0.2 in half the steps it needs at 0.1.
         raise SievepackError(
             f"{src}: material.rolling_damping = {mat['rolling_damping']:g} with a time step of "
             f"{dt / scales['critical_s']:.3g} of the critical one: LAMMPS' rolling dashpot, integrated explicitly, "
