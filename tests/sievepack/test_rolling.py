@@ -86,3 +86,16 @@ def test_rolling_hard_cases_settle_and_keep_every_sphere(engine, sets, tmp_path)
     atoms = last_frame(out / "atoms.dump")
     assert np.all(np.isfinite(atoms.data))
     assert json.loads((out / "plan.json").read_text())["contact"]["rolling"]["mu_r"] == float(sets[0].split("=")[1])
+
+
+@pytest.mark.solver
+def test_a_wide_grading_with_rolling_resistance_settles_at_the_fast_step(tmp_path):
+    # Table 2 x20 (size ratio 16) at 0.2 of the critical step, the case whose cell chattered with the old
+    # default dashpot; 100 spheres settle in about 120 000 steps (5 s)
+    from conftest import REPO
+
+    out = tmp_path / "g"
+    m = run_scene(REPO / "scenes" / "hard-graded.toml", ["material.rolling_friction=0.4"], out=out, progress=False,
+                  analyze=False)
+    assert m["stable"] and m["n_particles"] == m["n_requested"]
+    assert np.all(np.isfinite(last_frame(out / "atoms.dump").data))
