@@ -7,7 +7,7 @@ from conftest import SMALL_SCENE
 from sievepack import cells, limits
 from sievepack.cli import main
 from sievepack.runner import run_scene
-from sievepack.scene import load_scene
+from sievepack.scene import load_scene, preset_overrides
 
 # one worker for the module under pytest-xdist: the second test reuses the first's cells (limits_home)
 pytestmark = [pytest.mark.solver, pytest.mark.xdist_group("limits")]
@@ -15,8 +15,8 @@ pytestmark = [pytest.mark.solver, pytest.mark.xdist_group("limits")]
 # The cells at the fast preset's step: what is tested here is the limits' machinery (bracketing, reuse,
 # the lab match), not the step, and half the steps halve the module's time. Limits are kept per soil
 # (grading and material), so later runs at any step read them.
-FAST = ["time.dt_fraction=0.2"]
-FAST_ARGS = ["--set", FAST[0]]
+FAST = preset_overrides("fast")
+FAST_ARGS = [a for x in FAST for a in ("--set", x)]
 
 
 @pytest.fixture(scope="module")
