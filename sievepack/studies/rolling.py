@@ -26,8 +26,6 @@ from sievepack.studies import accuracy as A
 from sievepack.target import cell_overrides
 
 MU_R = (0.0, 0.05, 0.1, 0.2, 0.4, 1.0)
-TABLE2_MU_R = (0.0, 0.4, 1.0)
-TABLE2_SEEDS = (1, 2)
 SEEDS = (1, 2, 3)
 GENTLE_SEEDS = (1, 2)
 GENTLE = ["insertion.release=above_bed", "insertion.gap=0"]
@@ -67,10 +65,9 @@ def study(scale: str = "full") -> dict:
         points.append({"specimen": "base-lammps", "name": name.replace(" ", "_"), "knob": name, "mu_r": SPRING_MU_R,
                        "set": [f"material.rolling_friction={SPRING_MU_R:g}"] + sets, "seeds": [1]})
     # the graded cell last: a run costs 4-5 min of one core, 8x the mono cell's
-    for mu in (TABLE2_MU_R if scale == "full" else (0.0,)):
-        points.append({**_point("table2-lammps", mu), "seeds": list(TABLE2_SEEDS) if scale == "full" else seeds})
-    for mu in ((0.0, 1.0) if scale == "full" else ()):
-        points.append({**_point("table2-liggghts", mu), "seeds": [1]})
+    for engine in ("lammps", "liggghts"):
+        for mu in (MU_R if scale == "full" else ((0.0,) if engine == "lammps" else ())):
+            points.append(_point(f"table2-{engine}", mu))
     return {"name": "rolling", "scale": scale, "seeds": seeds, "metrics": METRICS, "shown": SHOWN,
             "specimens": specimens, "points": points}
 
