@@ -25,7 +25,7 @@ from sievepack.errors import SievepackError
 from sievepack.physics import (G, ContactTables, RollingTables, contact_tables, effective_modulus, head_on_impact,
                                hooke_kn, impact_speed, rolling_tables, speed_for_overlap, sphere_mass, time_scales)
 from sievepack.primes import prime_seeds
-from sievepack.scene import REPO, SAFE_DT_FRACTION, SCHEMA, Scene
+from sievepack.scene import REPO, ROLLING_DASHPOT_DT_FRACTION, SAFE_DT_FRACTION, SCHEMA, Scene
 from sievepack.sizes import SizeClasses, size_classes
 
 MIN_BOX_DIAMETERS = 4  # a walled box narrower than this many largest diameters is refused (wall layers)
@@ -172,10 +172,6 @@ class TimeStep:
     safe: float        # SAFE_DT_FRACTION x the critical step, s
 
 
-# the largest time step (fraction of the critical one) at which a rolling dashpot was seen to let a bed settle
-ROLLING_DASHPOT_DT_FRACTION = 0.15
-
-
 def timestep_plan(scene: Scene, sizes: SizeClasses, contact: Contact) -> TimeStep:
     src, mat, time_ = scene.source, scene["material"], scene["time"]
     scales = time_scales(sizes.radii, mat["density"], contact.youngs, mat["poisson"], contact.kn, contact.v_char,
@@ -205,7 +201,7 @@ def timestep_plan(scene: Scene, sizes: SizeClasses, contact: Contact) -> TimeSte
             f"{src}: material.rolling_damping = {mat['rolling_damping']:g} with a time step of "
             f"{dt / scales['critical_s']:.3g} of the critical one: LAMMPS' rolling dashpot, integrated explicitly, "
             f"chatters above {ROLLING_DASHPOT_DT_FRACTION:g} of it and the bed never settles; lower time.dt_fraction "
-            f"to {ROLLING_DASHPOT_DT_FRACTION:g} or set material.rolling_damping = 0 (the default)")
+            f"to {ROLLING_DASHPOT_DT_FRACTION:g} or set material.rolling_damping = 0 (the default at larger steps)")
     return TimeStep(dt=dt, scales=scales, safe=safe)
 
 
@@ -357,7 +353,9 @@ def serialise(scene: Scene, sizes: SizeClasses, bed: Bed, contact: Contact, step
             "kn_matrix": contact.kn.tolist(),
             "rolling": None if contact.rolling is None else {
                 "mu_r": mat["rolling_friction"], "k_roll": contact.rolling.k_roll.tolist(),
-                "gamma_roll": contact.rolling.gamma_roll.tolist(), "mu_roll": contact.rolling.mu_roll.tolist()},
+                "gamma_roll": contact.rolling.gamma_roll.tolist(), "mu_roll": contact.rolling.mu_roll.tolist(),
+                # of critical; LIGGGHTS' epsd2 has no dashpot
+                "damping_fraction": 0.0 if scene["engine"]["name"] == "liggghts" else mat["rolling_damping"]},
         },
         "ins": {"xlo": xlo, "xhi": xhi, "ylo": ylo, "yhi": yhi, "zlo": zlo, "zhi": zhi, "seed": ins.seed,
                 "release": scene["insertion"]["release"], "gap": ins.release["gap"], "r_max": bed.r_max,

@@ -137,11 +137,12 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
         "rolling_stiffness": (1.0, "float", _within(1e-3, 1e3),
                               "LAMMPS only: the rolling spring k_roll over the pair's tangential stiffness kt "
                               "(the time step bound includes it)"),
-        "rolling_damping": (0.0, "float", _within(0.0, 1.0),
+        "rolling_damping": (None, "float", _within(0.0, 1.0),
                             "LAMMPS only: a rolling dashpot gamma_roll as a fraction of its critical value "
-                            "2 sqrt(k_roll I_eff / R_eff^2). 0 (default): none, as LIGGGHTS' epsd2 has none; the "
-                            "local damping damps the torques. A dashpot needs time.dt_fraction <= 0.15: integrated "
-                            "explicitly it chatters at larger steps and the bed never settles"),
+                            "2 sqrt(k_roll I_eff / R_eff^2). Default: 0.5 where the step is time.dt_fraction <= 0.15 "
+                            "(the paper preset's 0.1), none at larger steps (the fast preset's 0.2) or with time.dt "
+                            "given: integrated explicitly the dashpot chatters there and the bed never settles, so a "
+                            "dashpot given above 0.15 is refused; LIGGGHTS' epsd2 has none"),
         "e_min": (None, "float", _within(0.0, 10.0), "laboratory minimum void ratio, for the relative density D_r"),
         "e_max": (None, "float", _within(0.0, 10.0), "laboratory maximum void ratio, for the relative density D_r"),
     },
@@ -336,9 +337,24 @@ def load_scene(path: str | Path | None = None, overrides: list[str] | None = Non
             raise SievepackError(f"--set {text}: unknown section [{section}] (known: {', '.join(SCHEMA)})")
         values[section][key] = _checked(f"--set {text}", section, key, value)
         given.add(f"{section}.{key}")
+    if values["material"]["rolling_damping"] is None:
+        values["material"]["rolling_damping"] = default_rolling_damping(values["time"])
     scene = Scene(values, source, base_dir, frozenset(given))
     _check_combinations(scene)
     return scene
+
+
+# LAMMPS' rolling dashpot is integrated explicitly: measured (docs/physics.md, Rolling resistance), a bed
+# with one settles at up to 0.15 of the critical step and chatters without end at 0.2
+ROLLING_DASHPOT_DT_FRACTION = 0.15
+ROLLING_DAMPING = 0.5  # of critical, where the step allows one
+
+
+def default_rolling_damping(time_: dict) -> float:
+    """The rolling dashpot a scene gets unless it gives one: half critical where the step (as a fraction of the
+    critical one) is small enough for it, none where it is not or is not known before the plan (time.dt given)."""
+    small = time_["dt"] is None and time_["dt_fraction"] <= ROLLING_DASHPOT_DT_FRACTION
+    return ROLLING_DAMPING if small else 0.0
 
 
 def _checked(source: str, section: str, key: str, value: Any) -> Any:

@@ -31,7 +31,7 @@ GENTLE_SEEDS = (1, 2)
 GENTLE = ["insertion.release=above_bed", "insertion.gap=0"]
 SPRING = {"k_roll 0.3 k_t": ["material.rolling_stiffness=0.3"], "k_roll 3 k_t": ["material.rolling_stiffness=3"],
           "k_roll 10 k_t": ["material.rolling_stiffness=10"],
-          "dashpot 0.5 of critical": ["material.rolling_damping=0.5"],  # the default until 2026-12-21
+          "no dashpot": ["material.rolling_damping=0"],  # the default at the fast preset's step
           "dashpot 0.2 of critical": ["material.rolling_damping=0.2"]}
 SPRING_MU_R = 0.4
 METRICS = ["porosity_bulk", "coordination_mean", "order.solid_fraction_core"]
@@ -98,7 +98,7 @@ def run(st: dict, jobs: int = 2) -> list[dict]:
 
 
 # What happened to a point that has no record, as measured (kept here so the report says it, not "not run")
-FINDINGS = {("table2-lammps", "mu_r-0.4"): "with the rolling dashpot of 0.5 of critical (the default until 2026-12-21) "
+FINDINGS = {("table2-lammps", "mu_r-0.4"): "with the rolling dashpot of 0.5 of critical at the fast step "
                                            "it did not settle on 2 seeds: S_c flat at 0.035 and 0.043 from 110k to "
                                            "200k steps, kinetic energy 3e-8 J; the dashpot at the fast step was the "
                                            "cause (docs/physics.md, Rolling resistance); without it: `make "
@@ -150,10 +150,11 @@ def report(st: dict, rows: list[dict], spent_s: float | None) -> str:
     if spring:
         ref = [r for r in rows if r["specimen"] == "base-lammps" and r["point"] == f"mu_r-{SPRING_MU_R:g}" and r["seed"] == 1]
         lines += ["", f"## The rolling spring and dashpot (LAMMPS, base cell, mu_r {SPRING_MU_R:g}, seed 1)", "",
-                  "Against the default (k_roll = k_t, no rolling dashpot) on the same seed:", "",
+                  "Against the default at the paper's step (k_roll = k_t, a rolling dashpot of 0.5 of critical) on the "
+                  "same seed:", "",
                   "| rolling spring | bulk porosity | coordination | steps | solver (s) | stable |", "|---|---|---|---|---|---|"]
         for r in ref:
-            lines.append(f"| default: k_roll k_t, no dashpot | {_f(r['porosity_bulk'])} | {_f(r['coordination_mean'], '.2f')} | "
+            lines.append(f"| default: k_roll k_t, dashpot 0.5 of critical | {_f(r['porosity_bulk'])} | {_f(r['coordination_mean'], '.2f')} | "
                          f"{r['steps']} | {r['wall_s']:.0f} | yes |")
         for p in spring:
             for r in (r for r in rows if r["specimen"] == "base-lammps" and r["point"] == p["name"]):

@@ -13,7 +13,7 @@ from sievepack.deck import render_deck
 from sievepack.physics import rolling_tables, sphere_mass
 from sievepack.plan import deck_plan
 from sievepack.runner import run_scene
-from sievepack.scene import load_scene
+from sievepack.scene import load_scene, preset_overrides
 
 
 def commands(sets):
@@ -53,6 +53,18 @@ def test_a_stiff_rolling_spring_shortens_the_time_step():
     assert soft["time_scales"]["rolling_s"] > soft["time_scales"]["spring_s"]  # k_roll = k_t: the contact still sets it
     assert soft["dt"] == pytest.approx(plain["dt"])
     assert stiff["time_scales"]["critical_s"] == stiff["time_scales"]["rolling_s"] and stiff["dt"] < plain["dt"] / 3
+
+
+def test_the_rolling_dashpot_is_on_where_the_step_lets_it_settle_and_off_where_it_would_chatter():
+    def damping(sets):
+        return load_scene(SMALL_SCENE, ["material.rolling_friction=0.4"] + sets)["material"]["rolling_damping"]
+    assert damping([]) == 0.5 and damping(preset_overrides("paper")) == 0.5  # 0.1 of the critical step
+    assert damping(["time.dt_fraction=0.15"]) == 0.5
+    assert damping(preset_overrides("fast")) == 0.0 and damping(["time.dt=1e-5"]) == 0.0  # 0.2; not known before the plan
+    assert damping(["material.rolling_damping=0.2"]) == 0.2
+    paper = deck_plan(load_scene(SMALL_SCENE, ["material.rolling_friction=0.4"]))["contact"]["rolling"]
+    fast = deck_plan(load_scene(SMALL_SCENE, ["material.rolling_friction=0.4"] + preset_overrides("fast")))["contact"]["rolling"]
+    assert paper["damping_fraction"] == 0.5 and fast["damping_fraction"] == 0.0
 
 
 @pytest.mark.parametrize("sets, message", [
