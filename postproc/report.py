@@ -122,15 +122,19 @@ ENGINE_NAMES = {"liggghts": "LIGGGHTS", "lammps": "LAMMPS"}
 MEASURE_TRADES = "`make study-accuracy` measures it"
 
 
-def _measured(effect: dict | None, source: str, engine: str = "lammps") -> str:
-    """One trade's effect on the specimen as the accuracy study measured it on the scene's own engine,
-    or why there is none (a trade measured on the other engine is not quoted: its baseline is another law)."""
+def _measured(effects: dict | None, specimens: dict, engine: str = "lammps") -> str:
+    """One trade's effect on the specimen as the accuracy study measured it on the scene's own engine
+    (``effects``: the trade's entries in docs/accuracy-trades.json, by engine), or why there is none (a
+    trade measured on the other engine is not quoted: its baseline is another law)."""
     name = ENGINE_NAMES.get(engine, engine)
-    if not effect:
+    effects = effects or {}
+    effect = effects.get(engine)
+    if not effects:
         return f"its effect on the packing is not yet measured on {name}, this scene's engine ({MEASURE_TRADES})"
-    if effect.get("engine") and effect["engine"] != engine:
-        return (f"its effect on the packing is measured only on {ENGINE_NAMES.get(effect['engine'], effect['engine'])}, "
-                f"not on {name}, this scene's engine ({MEASURE_TRADES}; docs/accuracy.md has the other engine's rows)")
+    if effect is None:
+        other = ", ".join(ENGINE_NAMES.get(e, e) for e in effects)
+        return (f"its effect on the packing is measured only on {other}, not on {name}, this scene's engine "
+                f"({MEASURE_TRADES}; docs/accuracy.md has the other engine's rows)")
     parts = []
     for key, label, digits in (("porosity_bulk", "core porosity", 3), ("order.solid_fraction_core", "solid-like "
                                "fraction", 3), ("coordination_mean", "coordination", 2)):
@@ -142,11 +146,16 @@ def _measured(effect: dict | None, source: str, engine: str = "lammps") -> str:
             parts.append(f"{label} {e['difference']:+.{digits}f}{interval} ({spread})")
         elif key == "porosity_bulk":
             parts.append(f"core porosity not yet measured (the point's specimen has no bulk value; {MEASURE_TRADES})")
-    ratio = effect.get("time_ratio")
+    ratio, work = effect.get("time_ratio"), effect.get("work_ratio")
     against = f"`{effect['set']}`" if effect.get("set") else "the default scene"
+    where = specimens.get(effect.get("specimen"), "the accuracy study's specimen")
+    cost = (f", for {work:.2f}x its sphere-steps ({ratio:.2f}x its wall time as recorded)" if work and ratio else
+            f", for {ratio:.2f}x its wall time" if ratio else "")
     return (f"measured against {against} ({effect['seeds']} seed{'s' if effect['seeds'] != 1 else ''}, on {name}, "
-            f"{source}): " + ", ".join(parts)
-            + (f", for {ratio:.2f}x its wall time" if ratio else ""))
+            f"{where}, docs/accuracy.md): " + ", ".join(parts) + cost)
+
+
+PAPER_DT_FRACTION = 0.1  # Table 3's step, as a fraction of the critical one (the paper preset)
 
 
 def trades(scene: dict, measured: dict | None = None) -> list[str]:
@@ -154,35 +163,40 @@ def trades(scene: dict, measured: dict | None = None) -> list[str]:
     where the accuracy study measured it (``measured``: docs/accuracy-trades.json), to the specimen."""
     out = []
     effects = (measured or {}).get("trades", {})
-    source = f"{(measured or {}).get('specimen', 'the graded specimen')}, docs/accuracy.md"
-    g, mat, ins, box = (scene.get(k, {}) for k in ("gsd", "material", "insertion", "box"))
+    specimens = (measured or {}).get("specimens", {})
+    g, mat, ins, box, time_ = (scene.get(k, {}) for k in ("gsd", "material", "insertion", "box", "time"))
     engine = (scene.get("engine") or {}).get("name") or "lammps"
     scale = g.get("scale") or 1.0
     if scale != 1.0:
         out.append(f"sizes x{scale:g} (`gsd.scale`): the time step grows as the size and a fall's duration as its "
                    f"square root, so about {scale ** 0.5:.1f}x fewer steps than the real sizes. Under the linear law "
                    "overlaps at a given speed and the packing's geometry do not depend on size; gravity's share of "
-                   "the contact force does: " + _measured(effects.get("gsd.scale"), source, engine))
+                   "the contact force does; finer sizes: " + _measured(effects.get("gsd.scale"), specimens, engine))
     youngs = (mat.get("youngs_modulus") or PAPER_YOUNGS) * (mat.get("stiffness_scale") or 1.0)
     if abs(youngs / PAPER_YOUNGS - 1.0) > 1e-9:
         f = youngs / PAPER_YOUNGS
         out.append(f"E = {youngs:.3g} Pa, {f:.3g}x the paper's 15 MPa: {f ** 0.5:.2f}x "
                    f"{'more' if f > 1 else 'fewer'} steps (the time step goes as 1/sqrt(E)); stiffer still: "
-                   + _measured(effects.get("stiffness"), source, engine))
+                   + _measured(effects.get("stiffness"), specimens, engine))
+    fraction = time_.get("dt_fraction")
+    if time_.get("dt") is None and fraction and fraction > PAPER_DT_FRACTION * (1 + 1e-9):
+        out.append(f"time step {fraction:g} of the critical one (`time.dt_fraction`), {fraction / PAPER_DT_FRACTION:.3g}x "
+                   f"the paper's {PAPER_DT_FRACTION:g}: {fraction / PAPER_DT_FRACTION:.3g}x fewer steps; the paper's step: "
+                   + _measured(effects.get("time step"), specimens, engine))
     if ins.get("release") == "above_bed":
-        out.append("released on the bed (`insertion.release = above_bed`), not from the paper's fixed height: on "
-                   "the base scene 25 % less wall time at the same steps, core porosity +0.023 and solid-like "
-                   "fraction 5.3 % -> 0.2 % against the fixed 4 m release (one seed each, docs/physics.md, Impact check)")
+        out.append("released on the bed (`insertion.release = above_bed`), not from the paper's fixed height: short "
+                   "falls, gentle arrivals, fewer steps; the fixed 4 m release: "
+                   + _measured(effects.get("release"), specimens, engine))
     if (scene.get("engine") or {}).get("name") == "liggghts" and mat.get("damping_model") == "local" \
             and mat.get("damping"):
         out.append("local damping on forces only: LIGGGHTS 3.8 has no fix that damps a sphere's moment, where the "
                    "paper's YADE (and LAMMPS' `damping/cundall`) damps both, so grains roll more freely and a wide "
                    "grading packs denser (docs/physics.md, Two engines); the full law on LAMMPS: "
-                   + _measured(effects.get("engine"), source, "lammps"))  # the trade is the engine itself
+                   + _measured(effects.get("engine"), specimens, "lammps"))  # the trade is the engine itself
     if box.get("sides") == "periodic":
         out.append("periodic sides, where the paper has frictionless walls: no wall layers, so the whole footprint "
                    "is bulk, and a walled box must be 4 d_max wide where a periodic cell may be 2, so the same depth "
-                   "takes 4x the spheres at 2 d_max; walls: " + _measured(effects.get("sides"), source, engine))
+                   "takes 4x the spheres at 2 d_max; walls: " + _measured(effects.get("sides"), specimens, engine))
     return out
 
 

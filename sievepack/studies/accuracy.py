@@ -234,11 +234,18 @@ def _cell(r: dict, k: str) -> str:
     return f"{_fmt(r[k], digits)}{spread}{err}"
 
 
-# The demo's trades, measured on the graded specimen: the point that undoes each, against its baseline
-# (the point it changes one knob of). The engine's: a LIGGGHTS run damps no moments, and the default,
-# LAMMPS, damps them as the paper does.
-TRADE_POINTS = {"gsd.scale": "scale5", "stiffness": "E4.5e8", "sides": "walls", "engine": "default"}
-TRADE_MADE_BY = {"engine": "liggghts"}  # the point that makes the trade, where it is not the point's baseline
+# The trades a scene can make, each as (specimen, the point that undoes it, the point that makes it): the
+# point that makes it is the undoing point's baseline unless named. One entry per engine, the default
+# engine's first; a report quotes the entry of the scene's own engine. The engine's own trade: a LIGGGHTS
+# run damps no moments, and the default, LAMMPS, damps them as the paper does.
+TRADE_POINTS = {
+    "gsd.scale": [("graded", "fast-scale10", None), ("graded", "scale5", None)],
+    "stiffness": [("graded", "fast-E4.5e8", None), ("graded", "E4.5e8", None)],
+    "sides": [("graded", "fast-walls", None), ("graded", "walls", None)],
+    "time step": [("graded", "default", "dt0.2"), ("graded", "liggghts", "liggghts-dt0.2")],
+    "release": [("base", "default", "above-bed")],
+    "engine": [("graded", "default", "liggghts")],
+}
 
 
 def difference_interval(s_a, n_a: int, s_b, n_b: int) -> float | None:
@@ -255,27 +262,34 @@ def difference_interval(s_a, n_a: int, s_b, n_b: int) -> float | None:
     return float(student_t.ppf(0.975, df) * math.sqrt(va + vb))
 
 
-def trade_effects(summary: list[dict], specimen: str = "graded") -> dict:
-    """For each trade a scene can make, what undoing it changes: the mean of the point that makes it
-    (the undoing point's baseline) minus the undoing point's (per bulk metric, with both seed spreads),
-    and the one's wall time over the other's."""
-    rows = {r["point"]: r for r in summary if r["specimen"] == specimen}
+def trade_effects(summary: list[dict]) -> dict:
+    """For each trade a scene can make and each engine it was measured on, what undoing it changes: the
+    mean of the point that makes it minus the undoing point's (per bulk metric, with both seed spreads and
+    the 95 % interval of the difference), and the one's wall time over the other's."""
+    rows = {(r["specimen"], r["point"]): r for r in summary}
     out = {}
-    for trade, point in TRADE_POINTS.items():
-        r = rows.get(point)
-        default = rows.get(TRADE_MADE_BY.get(trade) or (r or {}).get("baseline", "default"))
-        if not default or not r or not r["seeds_done"] or not default["seeds_done"]:
-            continue
-        effect = {"point": point, "against": default["point"], "set": r["set"], "engine": r["engine"],
-                  "seeds": min(r["seeds_done"], default["seeds_done"]),
-                  "time_ratio": default["wall_s"] / r["wall_s"] if r["wall_s"] else None}
-        for k in ("porosity_bulk", "order.solid_fraction_core", "coordination_mean"):
-            if default[k] is not None and r[k] is not None:
-                effect[k] = {"difference": default[k] - r[k], "spread_default": default[k + "_spread"],
-                             "spread_point": r[k + "_spread"],
-                             "interval_95": difference_interval(default.get(k + "_std"), default.get(k + "_n", 0),
-                                                                r.get(k + "_std"), r.get(k + "_n", 0))}
-        out[trade] = effect
+    for trade, entries in TRADE_POINTS.items():
+        for specimen, point, made_by in entries:
+            r = rows.get((specimen, point))
+            made = rows.get((specimen, made_by or (r or {}).get("baseline", "default")))
+            if not made or not r or not r["seeds_done"] or not made["seeds_done"]:
+                continue
+            if r["engine"] in out.get(trade, {}):
+                continue
+            effect = {"point": point, "against": made["point"], "specimen": specimen, "set": r["set"],
+                      "engine": r["engine"], "seeds": min(r["seeds_done"], made["seeds_done"]),
+                      "time_ratio": made["wall_s"] / r["wall_s"] if r["wall_s"] else None,
+                      # the same ratio in sphere-steps: what the wall times measure, free of the load the
+                      # machine was under when each run was recorded
+                      "work_ratio": (made["steps"] * made["n_particles"] / (r["steps"] * r["n_particles"])
+                                     if r.get("steps") and r.get("n_particles") and made.get("steps") else None)}
+            for k in ("porosity_bulk", "order.solid_fraction_core", "coordination_mean"):
+                if made[k] is not None and r[k] is not None:
+                    effect[k] = {"difference": made[k] - r[k], "spread_default": made[k + "_spread"],
+                                 "spread_point": r[k + "_spread"],
+                                 "interval_95": difference_interval(made.get(k + "_std"), made.get(k + "_n", 0),
+                                                                    r.get(k + "_std"), r.get(k + "_n", 0))}
+            out.setdefault(trade, {})[r["engine"]] = effect
     return out
 
 
@@ -283,7 +297,8 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
                  records: dict | None = None) -> list[Path]:
     docs.mkdir(parents=True, exist_ok=True)
     (docs / "accuracy-trades.json").write_text(json.dumps(
-        {"source": "docs/accuracy.md (make study-accuracy)", "specimen": study["specimens"]["graded"]["title"],
+        {"source": "docs/accuracy.md (make study-accuracy)",
+         "specimens": {k: v["title"] for k, v in study["specimens"].items()},
          "scale": study["scale"], "trades": trade_effects(summary)}, indent=2))
     with open(docs / "accuracy.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(summary[0].keys()))

@@ -80,7 +80,9 @@ def _point(specimen: str, mu: float) -> dict:
 def run(st: dict, jobs: int = 2) -> list[dict]:
     """Every point and seed, reused from its directory or record where it can be; records written as runs finish."""
     records = A.read_records(st)
-    todo = [(p, s) for p in st["points"] for s in p.get("seeds", st["seeds"])]
+    # seed by seed, as the accuracy study runs: a study cut short has every point once before any twice
+    seeds = sorted({s for p in st["points"] for s in p.get("seeds", st["seeds"])})
+    todo = [(p, s) for s in seeds for p in st["points"] if s in p.get("seeds", st["seeds"])]
     rows = []
 
     def one(item):

@@ -110,8 +110,11 @@ def test_a_scene_that_departs_from_the_paper_says_what_it_trades():
     text = " | ".join(trades({"gsd": {"scale": 20.0}, "material": {"youngs_modulus": 1.3e8},
                               "insertion": {"release": "above_bed"}, "box": {"sides": "periodic"}}))
     for phrase in ("sizes x20", "4.5x fewer steps", "8.67x the paper's 15 MPa: 2.94x more steps",
-                   "core porosity +0.023", "periodic sides"):
+                   "released on the bed", "periodic sides"):
         assert phrase in text
+    fast = " | ".join(trades({"time": {"dt_fraction": 0.2}}))
+    assert "time step 0.2 of the critical one (`time.dt_fraction`), 2x the paper's 0.1: 2x fewer steps" in fast
+    assert trades({"time": {"dt_fraction": 0.1}}) == [] and trades({"time": {"dt_fraction": 0.2, "dt": 1e-5}}) == []
 
 
 def test_forces_only_damping_is_a_trade_of_liggghts_alone():
@@ -128,18 +131,18 @@ def test_a_trade_quotes_what_the_accuracy_study_measured_of_it():
 
     scene = {"gsd": {"scale": 20.0}, "material": {"youngs_modulus": 1.5e8}, "box": {"sides": "periodic"}}
     assert all("not yet measured" in t for t in trades(scene) if not t.startswith("periodic")) and trades(scene)
-    measured = {"specimen": "Table 2 x20", "trades": {"gsd.scale": {
-        "point": "scale10", "set": "gsd.scale=10", "seeds": 3, "time_ratio": 0.7,
-        "porosity_bulk": {"difference": 0.004, "spread_default": 0.002, "spread_point": 0.003}}}}
+    effect = {"point": "scale10", "set": "gsd.scale=10", "seeds": 3, "time_ratio": 0.7, "specimen": "graded",
+              "engine": "lammps", "porosity_bulk": {"difference": 0.004, "spread_default": 0.002, "spread_point": 0.003}}
+    measured = {"specimens": {"graded": "Table 2 x20"}, "trades": {"gsd.scale": {"lammps": effect}}}
     text = " | ".join(trades(scene, measured))
     assert "against `gsd.scale=10` (3 seeds, on LAMMPS, Table 2 x20, docs/accuracy.md): core porosity +0.004 (seed " \
            "spread 0.003), for 0.70x its wall time" in text
     assert "stiffer still: its effect on the packing is not yet measured on LAMMPS, this scene's engine " \
            "(`make study-accuracy` measures it)" in text
     # with its interval where the study gives one; a trade measured on the other engine is not quoted
-    measured["trades"]["gsd.scale"]["porosity_bulk"]["interval_95"] = 0.0051
+    effect["porosity_bulk"]["interval_95"] = 0.0051
     assert "core porosity +0.004 +- 0.005 (95 %) (seed spread 0.003)" in " | ".join(trades(scene, measured))
-    measured["trades"]["gsd.scale"]["engine"] = "liggghts"
+    measured["trades"]["gsd.scale"] = {"liggghts": {**effect, "engine": "liggghts"}}
     text = " | ".join(trades(scene, measured))
     assert "+0.004" not in text and "measured only on LIGGGHTS, not on LAMMPS, this scene's engine" in text
     assert "+0.004" in " | ".join(trades({**scene, "engine": {"name": "liggghts"}}, measured))

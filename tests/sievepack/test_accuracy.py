@@ -123,21 +123,32 @@ def test_a_run_record_stands_for_a_run_only_while_its_scene_and_deck_are_unchang
 
 
 def test_a_trade_is_the_point_that_makes_it_against_the_point_that_undoes_it():
-    def row(point, porosity, wall, baseline="default", engine="lammps"):
-        return {"specimen": "graded", "point": point, "baseline": baseline, "engine": engine, "set": point,
+    def row(point, porosity, wall, baseline="default", engine="lammps", specimen="graded"):
+        return {"specimen": specimen, "point": point, "baseline": baseline, "engine": engine, "set": point,
                 "seeds_done": 2, "wall_s": wall, "porosity_bulk": porosity, "porosity_bulk_spread": 0.001,
                 "order.solid_fraction_core": None, "coordination_mean": None}
 
     summary = [row("default", 0.343, 400.0), row("liggghts", 0.331, 560.0, engine="liggghts"),
-               row("E4.5e8", 0.334, 900.0, baseline="liggghts", engine="liggghts")]
+               row("E4.5e8", 0.334, 900.0, baseline="liggghts", engine="liggghts"),
+               row("dt0.2", 0.341, 210.0), row("fast-E4.5e8", 0.338, 370.0, baseline="dt0.2"),
+               row("default", 0.364, 160.0, specimen="base"), row("above-bed", 0.388, 120.0, specimen="base")]
     t = accuracy.trade_effects(summary)
     # a LIGGGHTS run trades the moments' damping: its porosity minus the full law's
-    assert t["engine"]["against"] == "liggghts" and t["engine"]["porosity_bulk"]["difference"] == pytest.approx(-0.012)
-    # a knob measured on LIGGGHTS is undone against LIGGGHTS, and says so
-    assert t["stiffness"]["against"] == "liggghts" and t["stiffness"]["engine"] == "liggghts"
-    assert t["stiffness"]["porosity_bulk"]["difference"] == pytest.approx(-0.003)
-    assert t["stiffness"]["time_ratio"] == pytest.approx(560 / 900)
-    assert "gsd.scale" not in t  # not run: no effect claimed
+    assert t["engine"]["lammps"]["against"] == "liggghts"
+    assert t["engine"]["lammps"]["porosity_bulk"]["difference"] == pytest.approx(-0.012)
+    # each engine's knob against its own baseline, the default engine's at the fast step
+    assert t["stiffness"]["liggghts"]["against"] == "liggghts"
+    assert t["stiffness"]["liggghts"]["porosity_bulk"]["difference"] == pytest.approx(-0.003)
+    assert t["stiffness"]["liggghts"]["time_ratio"] == pytest.approx(560 / 900)
+    assert t["stiffness"]["lammps"]["against"] == "dt0.2"
+    assert t["stiffness"]["lammps"]["porosity_bulk"]["difference"] == pytest.approx(0.003)
+    # the time step: the fast point makes it, the paper's step undoes it
+    assert t["time step"]["lammps"]["point"] == "default" and t["time step"]["lammps"]["against"] == "dt0.2"
+    assert t["time step"]["lammps"]["porosity_bulk"]["difference"] == pytest.approx(-0.002)
+    # the release, on the mono base specimen: above the bed against the fixed drop
+    assert t["release"]["lammps"]["specimen"] == "base"
+    assert t["release"]["lammps"]["porosity_bulk"]["difference"] == pytest.approx(0.024)
+    assert "gsd.scale" not in t and "liggghts" not in t["time step"]  # not run: no effect claimed
 
 
 def test_a_trades_interval_is_welchs_and_absent_under_two_seeds():
