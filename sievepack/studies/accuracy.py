@@ -312,8 +312,10 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
     lines = ["# What accuracy costs in time", "",
              f"Measured {time.strftime('%Y-%m-%d')} on {platform.node()} ({os.cpu_count()} cores, {platform.machine()}; "
              "each point's engine in its table: LAMMPS from PyPI, the default, or LIGGGHTS 3.8 from Debian), each run on 1 rank, "
-             f"{'one' if jobs == 1 else jobs} at a time, so wall times are per run and comparable within this "
-             "document only.", "",
+             f"{'one' if jobs == 1 else jobs} at a time. Wall times are as each run recorded them, on a shared machine "
+             "whose speed varied by up to 1.5x between sessions, and some runs shared it with others (the interval "
+             "study's seeds, reused here, ran two at a time): compare cost between points by their steps and spheres "
+             "(docs/accuracy-trades.json gives each trade's ratio of sphere-steps beside its ratio of wall times).", "",
              f"`make study-accuracy{' SCALE=quick' if study['scale'] == 'quick' else ''}` (sievepack/studies/accuracy.py, "
              f"points in studies/accuracy.toml). {done} of {planned} runs done; their solver time adds up to "
              f"{core_s / 60:.0f} core-minutes" + (f", this invocation took {study_s / 60:.1f} min" if study_s else "")
