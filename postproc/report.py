@@ -143,7 +143,7 @@ def _measured(effects: dict | None, specimens: dict, engine: str = "lammps") -> 
             spreads = [x for x in (e["spread_default"], e["spread_point"]) if x is not None]
             spread = f"seed spread {max(spreads):.{digits}f}" if spreads else "one seed, no spread yet"
             interval = f" +- {e['interval_95']:.{digits}f} (95 %)" if e.get("interval_95") is not None else ""
-            parts.append(f"{label} {e['difference']:+.{digits}f}{interval} ({spread})")
+            parts.append(f"{label} by {e['difference']:+.{digits}f}{interval} ({spread})")
         elif key == "porosity_bulk":
             parts.append(f"core porosity not yet measured (the point's specimen has no bulk value; {MEASURE_TRADES})")
     ratio, work = effect.get("time_ratio"), effect.get("work_ratio")
@@ -152,7 +152,7 @@ def _measured(effects: dict | None, specimens: dict, engine: str = "lammps") -> 
     cost = (f", for {work:.2f}x its sphere-steps ({ratio:.2f}x its wall time as recorded)" if work and ratio else
             f", for {ratio:.2f}x its wall time" if ratio else "")
     return (f"measured against {against} ({effect['seeds']} seed{'s' if effect['seeds'] != 1 else ''}, on {name}, "
-            f"{where}, docs/accuracy.md): " + ", ".join(parts) + cost)
+            f"{where}, docs/accuracy.md), the trade changes " + ", ".join(parts) + cost)
 
 
 PAPER_DT_FRACTION = 0.1  # Table 3's step, as a fraction of the critical one (the paper preset)

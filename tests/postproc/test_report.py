@@ -135,13 +135,13 @@ def test_a_trade_quotes_what_the_accuracy_study_measured_of_it():
               "engine": "lammps", "porosity_bulk": {"difference": 0.004, "spread_default": 0.002, "spread_point": 0.003}}
     measured = {"specimens": {"graded": "Table 2 x20"}, "trades": {"gsd.scale": {"lammps": effect}}}
     text = " | ".join(trades(scene, measured))
-    assert "against `gsd.scale=10` (3 seeds, on LAMMPS, Table 2 x20, docs/accuracy.md): core porosity +0.004 (seed " \
-           "spread 0.003), for 0.70x its wall time" in text
+    assert "against `gsd.scale=10` (3 seeds, on LAMMPS, Table 2 x20, docs/accuracy.md), the trade changes core " \
+           "porosity by +0.004 (seed spread 0.003), for 0.70x its wall time" in text
     assert "stiffer still: its effect on the packing is not yet measured on LAMMPS, this scene's engine " \
            "(`make study-accuracy` measures it)" in text
     # with its interval where the study gives one; a trade measured on the other engine is not quoted
     effect["porosity_bulk"]["interval_95"] = 0.0051
-    assert "core porosity +0.004 +- 0.005 (95 %) (seed spread 0.003)" in " | ".join(trades(scene, measured))
+    assert "core porosity by +0.004 +- 0.005 (95 %) (seed spread 0.003)" in " | ".join(trades(scene, measured))
     measured["trades"]["gsd.scale"] = {"liggghts": {**effect, "engine": "liggghts"}}
     text = " | ".join(trades(scene, measured))
     assert "+0.004" not in text and "measured only on LIGGGHTS, not on LAMMPS, this scene's engine" in text
