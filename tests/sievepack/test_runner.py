@@ -206,17 +206,18 @@ def test_a_rolling_default_changes_no_run_without_rolling_resistance(tmp_path):
     from sievepack.runner import made_from
     from sievepack.scene import load_scene
 
-    # a run made when the rolling dashpot's default was 0.5 (it is 0 since 2026-12-21)
-    before = load_scene(SMALL_SCENE, ["material.rolling_damping=0.5"])
+    # a run made under another default of the rolling dashpot (0.5 at every step until 2026-12-21, then 0)
+    before = load_scene(SMALL_SCENE, ["material.rolling_damping=0"])
     (tmp_path / "scene.resolved.toml").write_text(resolved_toml(before))
     assert made_from(tmp_path, load_scene(SMALL_SCENE))  # mu_r 0: the dashpot shapes nothing
-    rolled = load_scene(SMALL_SCENE, ["material.rolling_friction=0.3", "material.rolling_damping=0.5"])
+    rolled = load_scene(SMALL_SCENE, ["material.rolling_friction=0.3", "material.rolling_damping=0"])
     (tmp_path / "scene.resolved.toml").write_text(resolved_toml(rolled))
     assert not made_from(tmp_path, load_scene(SMALL_SCENE, ["material.rolling_friction=0.3"]))  # with mu_r it does
     # LIGGGHTS' epsd2 has no dashpot: the LAMMPS key's default is idle there, mu_r or not
     lig = load_scene(SMALL_SCENE, ["material.rolling_friction=0.3", "engine.name=liggghts"])
-    (tmp_path / "scene.resolved.toml").write_text(resolved_toml(lig).replace("rolling_damping = 0.0",
-                                                                             "rolling_damping = 0.5"))
+    (tmp_path / "scene.resolved.toml").write_text(resolved_toml(lig).replace("rolling_damping = 0.5",
+                                                                             "rolling_damping = 0.0"))
+    assert "rolling_damping = 0.0" in (tmp_path / "scene.resolved.toml").read_text()
     assert made_from(tmp_path, lig)
 
 
