@@ -8,8 +8,8 @@ Two controls, both within gravitational deposition, and a third for targets beyo
 - the arrival of the batches (sievepack/arrival.py): gentler is looser, from a fixed drop of up to
   4 m down to a release on the bed's top.
 - rolling resistance mu_r (material.rolling_friction), added at the loosest friction and arrival when
-  a target is looser than those two reach: spheres roll, angular grains do not, and mu_r stands for
-  that (it stays in the specimen's material).
+  a target is looser than those two reach, whichever of them the scene fixed: spheres roll, angular
+  grains do not, and mu_r stands for that (it stays in the specimen's material).
 A control the scene fixed stays fixed (controls(), rolling_free()); the reachable range then says
 what the others can do.
 
@@ -211,6 +211,8 @@ def calibrate(scene_path, overrides: list[str], scene, porosity: float, progress
         points = _points(scene_path, cell, [(_gap_set(g), mu) for g in arrival.gap_levels(scene_path, cell)],
                          scene.source, progress)
         gap = interpolate(points, porosity, "gap")
+        if gap is None and porosity > reach(points)[1] and rolling_free(scene):
+            return _rolling_beyond(scene_path, cell, scene, porosity, points, progress)
         if gap is None:
             raise SievepackError(_refusal(scene.source, porosity, points, "the arrival (above-bed gap)",
                                          "; with material.deposition_friction_deg left out, the friction is chosen too"))
@@ -218,6 +220,10 @@ def calibrate(scene_path, overrides: list[str], scene, porosity: float, progress
                 "line": points, "reachable_porosity": reach(points), "calibration": points}
     points = _points(scene_path, cell, [([], d) for d in CALIBRATION_DEG], scene.source, progress)
     if not arrival_free:
+        _usable(points, scene.source)
+        if interpolate(points, porosity, "deposition_friction_deg") is None and porosity > reach(points)[1] \
+                and rolling_free(scene):
+            return _rolling_beyond(scene_path, cell, scene, porosity, points, progress)
         mu, _ = choose(points, porosity, scene.source)
         return {"deposition_friction_deg": mu, "arrival_set": [], "control": "deposition_friction_deg", "value": mu,
                 "line": points, "reachable_porosity": reach(points), "calibration": points}
@@ -241,13 +247,18 @@ def calibrate(scene_path, overrides: list[str], scene, porosity: float, progress
                              f"between them in the scene (insertion.release = above_bed with a gap, or a lower "
                              f"drop_height) and run again")
     if mu is None and porosity > reach(points)[1] and rolling_free(scene):
-        return rolling_line(scene_path, cell, scene, porosity, points, loosest=max(points, key=lambda p: p["porosity"]),
-                            progress=progress)
+        return _rolling_beyond(scene_path, cell, scene, porosity, points, progress)
     if mu is None:
         raise SievepackError(_refusal(scene.source, porosity, points, "deposition friction and the arrival",
                                       "; no arrival the impact check accepts reaches it with mu_dep 0-45 deg"))
     return {"deposition_friction_deg": mu, "arrival_set": list(sets), "control": "deposition_friction_deg", "value": mu,
             "line": line, "reachable_porosity": reach(points), "calibration": points}
+
+
+def _rolling_beyond(scene_path, cell: list[str], scene, porosity: float, points: list[dict], progress) -> dict:
+    """Rolling resistance at the loosest point the other controls reached, whichever of them the scene fixed."""
+    return rolling_line(scene_path, cell, scene, porosity, points, loosest=max(points, key=lambda p: p["porosity"]),
+                        progress=progress)
 
 
 def rolling_line(scene_path, cell: list[str], scene, porosity: float, points: list[dict], loosest: dict,

@@ -13,8 +13,17 @@ TRADES = REPO / "docs" / "accuracy-trades.json"
 
 
 def measured_trades() -> dict | None:
-    """The measured trades, or None when the accuracy study has not written them (or wrote them unreadably)."""
+    """The measured trades, or None when the accuracy study has not written them, or wrote them unreadably
+    or in another layout than this version's (each trade: its effect per engine). A report then says the
+    trades are not measured; a run is never lost to its report."""
     try:
-        return json.loads(TRADES.read_text())
+        data = json.loads(TRADES.read_text())
     except (OSError, ValueError):
         return None
+    trades = data.get("trades") if isinstance(data, dict) else None
+    if not isinstance(trades, dict) or not all(
+            isinstance(by_engine, dict) and all(isinstance(e, dict) and "point" in e and "seeds" in e
+                                                for e in by_engine.values())
+            for by_engine in trades.values()):
+        return None
+    return data

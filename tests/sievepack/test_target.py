@@ -62,6 +62,40 @@ def test_a_control_the_scene_gives_stays_fixed():
     assert controls(load_scene(None, ["material.deposition_friction_deg=10"])) == (False, True)
 
 
+@pytest.mark.parametrize("fixed", [["insertion.release=above_bed", "insertion.gap=0"],  # the scene's arrival
+                                   ["material.deposition_friction_deg=30"]])  # the scene's friction
+def test_beyond_the_controls_the_scene_leaves_free_rolling_resistance_is_the_third(fixed, monkeypatch):
+    """A scene that fixes its arrival (the demo) or its friction still gets rolling resistance for a target
+    looser than the rest reach. The cells are replaced by a law: looser with friction and with mu_r."""
+    import sievepack.target as T
+
+    asked = []
+
+    def cells(scene_path, cell, runs, source, progress=False):
+        out = []
+        for sets, deg in runs:
+            mu_r = next((float(x.split("=")[1]) for x in sets if x.startswith("material.rolling_friction=")), 0.0)
+            asked.append((deg, mu_r))
+            out.append({"deposition_friction_deg": deg, "arrival": "on the bed", "arrival_set": sets, "gap": 0.0,
+                        "rolling_friction": mu_r, "porosity": 0.30 + 0.0005 * deg + 0.05 * mu_r, "uncertainty": 0.01,
+                        "wall_s": 1.0, "stable": True, "failed": None, "run_dir": "x"})
+        return out
+
+    monkeypatch.setattr(T, "_points", cells)
+    monkeypatch.setattr(T.arrival, "gap_levels", lambda scene_path, cell: [0.0, 0.01, 0.04])
+    scene = load_scene(None, fixed)
+    chosen = T.calibrate(None, fixed, scene, 0.34)
+    assert chosen["control"] == "rolling_friction"
+    # the law is linear in mu_r, so the interpolated mu_r gives the target exactly at the loosest friction tried
+    assert chosen["deposition_friction_deg"] == max(deg for deg, _ in asked)
+    assert 0.30 + 0.0005 * chosen["deposition_friction_deg"] + 0.05 * chosen["value"] == pytest.approx(0.34)
+    assert any(mu_r > 0 for _, mu_r in asked)
+    # with the scene's own mu_r the third control stays fixed, and the target is refused
+    with pytest.raises(SievepackError, match="outside what"):
+        T.calibrate(None, fixed + ["material.rolling_friction=0.1"],
+                    load_scene(None, fixed + ["material.rolling_friction=0.1"]), 0.34)
+
+
 def test_the_arrival_is_interpolated_in_the_gap_which_densifies():
     points = [{"gap": g, "porosity": p} for g, p in ((0.0, 0.41), (1.0, 0.39), (4.0, 0.38))]
     assert interpolate(points, 0.40, "gap") == pytest.approx(0.5)
