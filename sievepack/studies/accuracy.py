@@ -293,6 +293,36 @@ def trade_effects(summary: list[dict]) -> dict:
     return out
 
 
+def _trades_section(effects: dict) -> list[str]:
+    """The trades table: what a run's report quotes under "What this scene trades", per engine."""
+    lines = ["## The trades a scene makes", "",
+             "Each trade against the point that undoes it, on the engine it was measured on: the trading point's "
+             "mean minus the undoing point's, with the 95 % interval of the difference (Welch, over the seeds of "
+             "both) and the larger of the two seed spreads; cost as the undoing point's over the trading point's "
+             "(x in sphere-steps, the wall-time ratio as recorded beside it). A run's report quotes only its own "
+             "engine's row (docs/accuracy-trades.json). Not listed: not measured on that engine yet "
+             "(`make study-accuracy` runs it).", "",
+             "| trade | engine | trading point | undoing point | seeds | core porosity | coordination | solid-like "
+             "fraction | cost of undoing it (sphere-steps; wall) |", "|---|---|---|---|---|---|---|---|---|"]
+
+    def cell(e, digits):
+        if not e:
+            return "n/a: no bulk value at these points"
+        interval = f" +- {e['interval_95']:.{digits}f}" if e.get("interval_95") is not None else ""
+        spreads = [x for x in (e["spread_default"], e["spread_point"]) if x is not None]
+        return f"{e['difference']:+.{digits}f}{interval} (spread {max(spreads):.{digits}f})" if spreads else \
+            f"{e['difference']:+.{digits}f}{interval}"
+
+    for trade, by_engine in effects.items():
+        for engine, e in by_engine.items():
+            work = f"{1 / e['work_ratio']:.2f}x" if e.get("work_ratio") else "-"
+            wall = f"{1 / e['time_ratio']:.2f}x" if e.get("time_ratio") else "-"
+            lines.append(f"| {trade} | {engine} | {e['specimen']}/{e['against']} | {e['point']} | {e['seeds']} | "
+                         f"{cell(e.get('porosity_bulk'), 3)} | {cell(e.get('coordination_mean'), 2)} | "
+                         f"{cell(e.get('order.solid_fraction_core'), 3)} | {work}; {wall} |")
+    return lines + [""]
+
+
 def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | None, jobs: int = 1,
                  records: dict | None = None) -> list[Path]:
     docs.mkdir(parents=True, exist_ok=True)
@@ -364,6 +394,7 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
         png = docs / f"accuracy-{sp}.png"
         lines += ["", f"![Pareto: error against wall time, {sp}]({png.name})" if png in plots else
                   "No Pareto plot yet: it needs the reference and one more point.", ""]
+    lines += _trades_section(trade_effects(summary))
     if study["presets"]:
         lines += ["## Presets", "", "`sievepack run --preset NAME` (sievepack/presets.toml). Measured as the study "
                   "point each names, on both specimens; error against the reference.", "",

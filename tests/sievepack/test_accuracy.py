@@ -149,6 +149,8 @@ def test_a_trade_is_the_point_that_makes_it_against_the_point_that_undoes_it():
     assert t["release"]["lammps"]["specimen"] == "base"
     assert t["release"]["lammps"]["porosity_bulk"]["difference"] == pytest.approx(0.024)
     assert "gsd.scale" not in t and "liggghts" not in t["time step"]  # not run: no effect claimed
+    table = accuracy._trades_section(t)
+    assert "| release | lammps | base/above-bed | default | 2 | +0.024 (spread 0.001) |" in "\n".join(table)
 
 
 def test_a_trades_interval_is_welchs_and_absent_under_two_seeds():
