@@ -15,12 +15,14 @@ NOT_THE_SOIL = ("deposition_friction_deg", "e_min", "e_max")
 
 def soil_digest(scene: Scene) -> str:
     """A digest of the scene's grading (a sieve table by its contents, wherever it lies) and material
-    (NOT_THE_SOIL aside)."""
+    (NOT_THE_SOIL aside, and the rolling dashpot where it is the step's default)."""
     gsd = dict(scene["gsd"])
     if gsd.get("table"):
         table = resolve_path(scene, gsd["table"])
         gsd["table"] = hashlib.sha256(table.read_bytes()).hexdigest() if table.is_file() else str(table)
-    material = {k: v for k, v in scene["material"].items() if k not in NOT_THE_SOIL}
+    # the rolling dashpot follows the time step unless the scene gives it, and limits are kept across steps
+    material = {k: v for k, v in scene["material"].items() if k not in NOT_THE_SOIL
+                and not (k == "rolling_damping" and "material.rolling_damping" not in scene.given)}
     return hashlib.sha256(json.dumps({"gsd": gsd, "material": material}, sort_keys=True,
                                      default=str).encode()).hexdigest()[:10]
 
