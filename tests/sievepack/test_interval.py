@@ -24,6 +24,8 @@ def test_the_committed_seeds_find_the_interval_honest_where_one_run_claims_it():
     # the periodic Table 2 cell's core is a slab thinner than its largest grain: no run claims an interval
     assert rows["graded"]["seeds"] >= 8 and rows["graded"]["claimed_se"] is None and rows["graded"]["unclaimed"] == 8
     assert rows["graded"]["ratio_before"] < I.BAND[0]  # what the earlier estimator claimed there was too wide
+    # the demo's deeper cell: every run claims an interval (its core box is 1.2 d_max thick)
+    assert rows["demo"]["seeds"] >= 8 and rows["demo"]["claimed_se"] is not None and not rows["demo"]["unclaimed"]
 
 
 def test_an_unknown_specimen_is_refused_in_one_line(capsys):
