@@ -148,6 +148,13 @@ def report(st: dict, rows: list[dict], spent_s: float | None) -> str:
         q, _ = _stats(rs, "order.solid_fraction_core")
         lines.append(f"| {cell} | {engine} | {p['mu_r']:g} | {len(rs)} | {_f(n)} | {_f(sd)} | {_f(hw)} | {_f(z, '.2f')} | "
                      f"{_f(q, '.3f')} | {np.mean([r['steps'] for r in rs]):.0f} | {np.mean([r['wall_s'] for r in rs]):.0f} |")
+    shared = sorted({(r["specimen"], _mu_r_of_row(st, r)) for r in rows if "inflated" in (r.get("wall_s_note") or "")})
+    cpu = sum(1 for r in rows if "CPU time" in (r.get("wall_s_note") or ""))
+    if shared or cpu:
+        lines += ["", f"Solver time: {cpu} LAMMPS runs shared the machine with other runs or were paused while it was measured; their rows count the "
+                  "solver's CPU time from its log (loop times x CPU use), not the wall clock"
+                  + ("; LIGGGHTS prints no CPU share, so these rows count a wall clock inflated by other runs: "
+                     + ", ".join(f"{sp} mu_r {mu:g}" for sp, mu in shared) if shared else "") + "."]
     spring = [p for p in st["points"] if not p["name"].startswith("mu_r-")]
     if spring:
         ref = [r for r in rows if r["specimen"] == "base-lammps" and r["point"] == f"mu_r-{SPRING_MU_R:g}" and r["seed"] == 1]
