@@ -53,15 +53,12 @@ def test_ctrl_c_exits_130_and_analyze_says_the_run_did_not_finish(tmp_path):
     out = tmp_path / "cut"
     cmd = [sys.executable, "-m", "sievepack.cli", "run", str(SMALL_SCENE), "--out", str(out), "--quiet",
            "--set", "insertion.interval_steps=20000"]
-    proc = subprocess.Popen(cmd, cwd=REPO, stderr=subprocess.PIPE, text=True)
-    # In the batches: the first batch's line, or 3 s after the solver's output file opened (a loaded machine
-    # can hold the solver's piped output back until the run ends, so the line alone came too late once)
-    deadline, opened = time.time() + 60, None
+    # SIGINT as a terminal's Ctrl-C delivers it: a suite started in the background of a non-interactive shell
+    # inherits SIGINT ignored, and so would the run (which then finished and exited 0)
+    proc = subprocess.Popen(cmd, cwd=REPO, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    deadline = time.time() + 60
     while time.time() < deadline and "SIEVEPACK BATCH 1" not in _text(out / "stdout.txt"):
-        if opened is None and (out / "stdout.txt").exists():
-            opened = time.time()
-        if opened is not None and time.time() - opened > 3:
-            break
         time.sleep(0.2)
     proc.send_signal(signal.SIGINT)
     err = proc.communicate(timeout=60)[1]
