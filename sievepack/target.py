@@ -219,8 +219,7 @@ def calibrate(scene_path, overrides: list[str], scene, porosity: float, progress
         return {"deposition_friction_deg": mu, "arrival_set": _gap_set(gap), "control": "gap", "value": gap,
                 "line": points, "reachable_porosity": reach(points), "calibration": points}
     points = _points(scene_path, cell, [([], d) for d in CALIBRATION_DEG], scene.source, progress)
-    if not arrival_free:
-        _usable(points, scene.source)
+    if not arrival_free:  # _points has refused a point without a value
         if interpolate(points, porosity, "deposition_friction_deg") is None and porosity > reach(points)[1] \
                 and rolling_free(scene):
             return _rolling_beyond(scene_path, cell, scene, porosity, points, progress)
