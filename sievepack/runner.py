@@ -157,7 +157,8 @@ def run_scene(scene_path=None, overrides=None, out=None, np_ranks: int = 1, forc
     if limits:  # the method's own limits of this soil, for D_r when the scene gives no laboratory ones
         extra = {**(extra or {}), "dem_limits": limits}
     t0 = time.perf_counter()
-    summary = _launch(cmd, run_dir, plan, progress, engine.env(), label)
+    with engine.session() as env:
+        summary = _launch(cmd, run_dir, plan, progress, env, label)
     wall = time.perf_counter() - t0
     manifest.update({"finished": datetime.now(timezone.utc).isoformat(timespec="seconds"), "wall_s": wall})
     (run_dir / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))

@@ -10,6 +10,7 @@ plan, never from the engine's name). Adding an engine is a module here and its t
 from __future__ import annotations
 
 import os
+from contextlib import contextmanager
 import shlex
 import sys
 from pathlib import Path
@@ -37,8 +38,10 @@ class Engine:
     def executable(self) -> str:
         raise NotImplementedError
 
-    def env(self) -> dict:
-        return dict(os.environ)
+    @contextmanager
+    def session(self):
+        """The environment one solver run starts in, for as long as the run lasts."""
+        yield dict(os.environ)
 
     def solver_paths(self) -> dict[str, str]:
         """Directories a batch script puts first on PATH and LD_LIBRARY_PATH so that the solver

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import shutil
+from contextlib import contextmanager
 from importlib.metadata import PackageNotFoundError, version
 
 from sievepack.engines import base
@@ -31,11 +32,12 @@ class Lammps(Engine):
             raise SievepackError("LAMMPS' 'lmp' is not installed; run `make setup` (PyPI package lammps[mpi])")
         return found
 
-    def env(self) -> dict:
+    @contextmanager
+    def session(self):
         env = dict(os.environ)
         if (base.VENV_LIB / "libmpi.so.12").exists():
             env["LD_LIBRARY_PATH"] = os.pathsep.join(p for p in (str(base.VENV_LIB), env.get("LD_LIBRARY_PATH")) if p)
-        return env
+        yield env
 
     def solver_paths(self) -> dict[str, str]:
         if not (base.VENV_BIN / "lmp").exists():

@@ -5,6 +5,8 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
+import tempfile
+from contextlib import contextmanager
 
 from sievepack.engines.base import Engine
 from sievepack.errors import SievepackError
@@ -29,11 +31,20 @@ class Liggghts(Engine):
         # sievepack's Slurm scripts) holds MPICH's mpirun, which cannot start it
         return "mpirun.openmpi" if shutil.which("mpirun.openmpi") else "mpirun"
 
-    def env(self) -> dict:
+    @contextmanager
+    def session(self):
         # a one-rank LIGGGHTS is an OpenMPI singleton, which by default starts a daemon of its own; two
         # started at once on a loaded machine can fail MPI_Init ("Unable to start a daemon on the local
-        # node", seen with calibration cells run side by side), and a singleton never spawns, so it needs none
-        return dict(os.environ, OMPI_MCA_ess_singleton_isolated="1")
+        # node", seen with calibration cells run side by side), and a singleton never spawns, so it needs none.
+        # Every OpenMPI job of one user also keeps its session files under one /tmp/ompi.<host>.<uid>, where
+        # a run that ends removes directories a run starting beside it is creating (MPI_Init failed on
+        # "/tmp/ompi.vm.0/jf.0/1" with a study running beside the suite), so each run gets its own. The path
+        # stays short: OpenMPI puts Unix sockets there, whose paths are limited to 108 bytes.
+        tmp = tempfile.mkdtemp(prefix="spk-ompi-", dir="/tmp" if os.path.isdir("/tmp") else None)
+        try:
+            yield dict(os.environ, OMPI_MCA_ess_singleton_isolated="1", OMPI_MCA_orte_tmpdir_base=tmp)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
 
     def mpirun(self) -> list[str]:
         if hasattr(os, "geteuid") and os.geteuid() == 0:

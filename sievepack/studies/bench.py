@@ -96,8 +96,9 @@ def _solve(run_dir: Path, engine: str, np_ranks: int, extra: list[str] | None = 
     phases of its log."""
     eng = ENGINES[engine]
     t0 = time.perf_counter()
-    proc = subprocess.run(eng.command(np_ranks) + (extra or []), cwd=run_dir, env=eng.env(), capture_output=True,
-                          text=True)
+    with eng.session() as env:
+        proc = subprocess.run(eng.command(np_ranks) + (extra or []), cwd=run_dir, env=env, capture_output=True,
+                              text=True)
     wall = time.perf_counter() - t0
     if proc.returncode != 0:
         raise RuntimeError(f"{run_dir}: {engine} failed: {proc.stdout[-500:]} {proc.stderr[-500:]}")

@@ -182,7 +182,22 @@ def test_a_sphere_thrown_up_bounces_off_the_lid_and_stays_in_play(tmp_path, engi
     first = deck / "batches" / "batch_1.lmp"
     first.write_text(first.read_text() + "group           thrown id 1\nvelocity        thrown set 0 0 10\n")
     eng = ENGINES[engine]
-    proc = subprocess.run(eng.command(1), cwd=deck, env=eng.env(), capture_output=True, text=True, timeout=300)
+    with eng.session() as env:
+        proc = subprocess.run(eng.command(1), cwd=deck, env=env, capture_output=True, text=True, timeout=300)
     summary = parse_log(proc.stdout)
     assert proc.returncode == 0 and summary.ended, proc.stdout[-2000:]
     assert summary.final_atoms == 60 and not summary.lost_atoms
+
+
+def test_liggghts_runs_side_by_side_keep_their_own_openmpi_session_files():
+    # OpenMPI jobs of one user share /tmp/ompi.<host>.<uid> unless told otherwise, and one ending there
+    # removed a directory another was starting in; each run's directory must be its own, short enough
+    # for OpenMPI's Unix sockets, and gone when the run ends
+    import os
+    from sievepack.engines import ENGINES
+
+    eng = ENGINES["liggghts"]
+    with eng.session() as a, eng.session() as b:
+        da, db = a["OMPI_MCA_orte_tmpdir_base"], b["OMPI_MCA_orte_tmpdir_base"]
+        assert da != db and os.path.isdir(da) and os.path.isdir(db) and len(da) < 40
+    assert not os.path.exists(da) and not os.path.exists(db)

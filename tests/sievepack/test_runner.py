@@ -60,8 +60,9 @@ def test_the_deck_run_by_hand_gives_the_same_specimen(small_run, tmp_path):
     shutil.copy(out / "in.deposit", hand / "in.deposit")
     shutil.copytree(out / "batches", hand / "batches")  # the deck creates each batch from these files
     engine = ENGINES[DEFAULT_ENGINE]
-    subprocess.run([engine.executable(), "-in", "in.deposit"], cwd=hand, env=engine.env(), check=True,
-                   capture_output=True, timeout=300)
+    with engine.session() as env:
+        subprocess.run([engine.executable(), "-in", "in.deposit"], cwd=hand, env=env, check=True,
+                       capture_output=True, timeout=300)
     a, b = last_frame(out / "atoms.dump"), last_frame(hand / "atoms.dump")
     assert len(a) == len(b) == result["n_particles"]
     from postproc.metrics import porosity_paper
