@@ -298,6 +298,49 @@ def porosity_uncertainty(x, y, z, r, box, d_mean: float, d_max: float) -> dict:
             "blocks": int(m.max()), "grids": len(grids), "block_m": first, "note": None}
 
 
+# In a periodic cell the core box spans the whole period in x and y, and blocks narrower than the period
+# overstate its error: the cell holds its spheres, so what one column of the period lacks its neighbours
+# hold, and the box's porosity fluctuates only with how the solid is shared out in height (measured: 8
+# seeds of the demo's cell spread 0.0025 where its blocks claimed 0.0041 on average; docs/interval.md).
+# Its error is read from slabs of the whole period instead: the core cut into k slabs, k = 2 to SLABS_MAX.
+SLABS_MAX = 8
+SLAB_BINS = 840           # profile bins across the core: every k of 2-8 cuts it into whole bins
+
+
+def slab_porosity_uncertainty(z, r, box, d_max: float) -> dict:
+    """Standard error and 95 % half-width of the porosity of a core box that spans a periodic cell's
+    whole period in x and y, from the spread of the porosities of its horizontal slabs.
+
+    Pass the wrapped spheres without images (the box is the whole period: every sphere's whole volume is
+    in it at its height). For k = 2 to SLABS_MAX the core is cut into k slabs of the whole period and the
+    variance of their porosities computed exactly (from porosity_profile); a least-squares line through
+    log(variance) against log(slab thickness), read at the core's thickness, gives the box's standard
+    error squared, as porosity_uncertainty does with blocks. A core thinner than d_max gets none (the
+    slabs would be layers of the coarse grains). Returns porosity_uncertainty's keys, ``blocks`` the
+    finest cut's slabs and ``grids`` the number of cuts.
+    """
+    (x0, x1), (y0, y1), (z1, z2) = box
+    thickness = z2 - z1
+    if thickness < BLOCK_MIN_DMAX * d_max:
+        return {"half_width": None, "standard_error": None, "exponent": None, "blocks": None, "grids": 0,
+                "block_m": None,
+                "note": (f"the core box is {thickness:.3g} m deep, less than the largest grain ({d_max:.3g} m): its "
+                         "slabs are layers of the coarse grains, and their spread cannot be scaled to the box, so one "
+                         "run gives no interval (replicate seeds do; a deeper bed gives a thicker core)")}
+    _, profile = porosity_profile(np.asarray(z, float), np.asarray(r, float), ((x0, x1), (y0, y1)), z1, z2,
+                                  thickness / SLAB_BINS)
+    cuts = np.arange(2, SLABS_MAX + 1)
+    var = np.array([profile[:SLAB_BINS].reshape(k, -1).mean(axis=1).var(ddof=1) for k in cuts])
+    first = [x1 - x0, y1 - y0, thickness / SLABS_MAX]
+    if np.any(var <= 0):  # a lattice whose layers the cuts follow
+        return {"half_width": 0.0, "standard_error": 0.0, "exponent": None, "blocks": SLABS_MAX, "grids": len(cuts),
+                "block_m": first, "note": None}
+    beta, icpt = np.polyfit(np.log(thickness / cuts), np.log(var), 1)
+    box_se = float(math.exp(0.5 * (icpt + beta * math.log(thickness))))
+    return {"half_width": COVERAGE_Z * box_se, "standard_error": box_se, "exponent": float(-(beta + 1) / 2),
+            "blocks": SLABS_MAX, "grids": len(cuts), "block_m": first, "note": None}
+
+
 def _sub_box(x, y, z, box, side: float):
     """The box, or where it holds more than BLOCK_SPHERES_MAX sphere centres a central box of its shape
     holding about that many (no side under two blocks of ``side``)."""

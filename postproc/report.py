@@ -380,6 +380,17 @@ def _stability_section(metrics: dict, pictures: dict) -> list[str]:
     return lines
 
 
+def _interval_definition(metrics: dict) -> str:
+    """How this run's interval was read, for the report's definition column."""
+    how = ("1.96 standard errors, read from the spread of the core box's horizontal slabs of the whole period (2 to "
+           f"{metrics.get('porosity_bulk_blocks') or '-'} of them) scaled by its fitted power law to the box's depth"
+           if metrics.get("porosity_bulk_interval_method") == "slabs" else
+           "1.96 standard errors, read from the spread of the core box's blocks at every grid (up to "
+           f"{metrics.get('porosity_bulk_blocks') or '-'} blocks, sides from half max(d_max, 3 d_mean)) scaled by its "
+           "fitted power law to one block the size of the box")
+    return how + "; sampling error only, not a bias the whole box shares; docs/metrics.md, The interval"
+
+
 def _porosity_section(metrics: dict, pictures: dict) -> list[str]:
     """The report's every porosity with its definition, and the density state."""
     lines = []
@@ -390,9 +401,7 @@ def _porosity_section(metrics: dict, pictures: dict) -> list[str]:
                       "counted); docs/metrics.md, Porosity"),
               _na_row("bulk porosity, 95 % half-width", "porosity_bulk_uncertainty",
                       metrics.get("porosity_bulk_uncertainty"), metrics.get("porosity_bulk_uncertainty_note"),
-                      f"t(0.975, m-1) s / sqrt(m) over the core box's m = {metrics.get('porosity_bulk_blocks', '-')} "
-                      "equal sub-blocks (sides at least max(1 d_max, 3 d_mean)); sampling error only, not a bias "
-                      "the whole box shares"),
+                      _interval_definition(metrics)),
               _na_row("Eq. 15, as the paper reads it", "porosity_paper", metrics.get("porosity_paper"),
                       metrics.get("porosity_paper_note"),
                       "1 - V_s / (h_ave A), h_ave the mean over columns about 3.3 d_mean wide of each column's "

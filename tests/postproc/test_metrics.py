@@ -207,6 +207,43 @@ def test_the_porosity_interval_covers_jittered_lattices_and_reads_its_scaling_fr
     assert p.mean() == pytest.approx(est, abs=1e-5)  # 24-point quadrature in the blocks
 
 
+def _random_spheres(rng, n, L, d=1.0):
+    """n spheres of diameter d added at random where they fit, in a cell periodic on all sides (a
+    stationary packing: replicates differ only by chance)."""
+    pos = np.empty((0, 3))
+    while len(pos) < n:
+        p = rng.uniform(0, L, 3)
+        gap = pos - p
+        gap -= L * np.round(gap / L)
+        if not len(pos) or np.min(np.einsum("ij,ij->i", gap, gap)) >= d * d:
+            pos = np.vstack([pos, p])
+    return pos
+
+
+def test_the_slab_interval_of_a_periodic_core_is_the_scatter_of_replicates():
+    # the replicate check of docs/interval.md in miniature: 30 random packings of one cell, the core a
+    # slab of the whole period; the seeds' spread against the mean standard error one run claims
+    L, box = 8.0, ((0, 8.0), (0, 8.0), (2.0, 6.0))
+    por, se = [], []
+    for seed in range(30):
+        pos = _random_spheres(np.random.default_rng(seed), 280, L)
+        r = np.full(len(pos), 0.5)
+        por.append(M.porosity_in_box(*M.periodic_images(pos[:, 0], pos[:, 1], pos[:, 2], r, box[:2]), box))
+        u = M.slab_porosity_uncertainty(pos[:, 2], r, box, d_max=1.0)
+        assert u["half_width"] == pytest.approx(M.COVERAGE_Z * u["standard_error"]) and u["grids"] == M.SLABS_MAX - 1
+        se.append(u["standard_error"])
+    assert 0.67 <= np.std(por, ddof=1) / np.mean(se) <= 1.5
+    # each slab's porosity exact: the profile the slabs are cut from averages to the box's porosity
+    _, profile = M.porosity_profile(pos[:, 2], r, box[:2], 2.0, 6.0, 4.0 / M.SLAB_BINS)
+    assert profile.mean() == pytest.approx(por[-1], abs=1e-9)
+
+
+def test_a_periodic_core_thinner_than_the_largest_grain_has_no_slab_interval():
+    pos, r, L = _cubic_lattice(6, 4)
+    u = M.slab_porosity_uncertainty(pos[:, 2], r, ((0, L), (0, L), (1.0, 1.8)), d_max=1.0)
+    assert u["half_width"] is None and u["standard_error"] is None and "replicate seeds" in u["note"]
+
+
 def test_a_box_too_small_for_blocks_has_no_interval_and_says_why():
     pos, r, L = _cubic_lattice(2, 2)
     u = M.porosity_uncertainty(pos[:, 0], pos[:, 1], pos[:, 2], r, ((0, 2), (0, 2), (0, 2)), d_mean=1.0, d_max=1.0)
