@@ -159,9 +159,11 @@ def write_report(study: dict, rows: list[dict], docs: Path) -> Path:
              "(`porosity_bulk_standard_error`; the 95 % half-width `porosity_bulk_uncertainty` is 1.96 of it). "
              f"Honest when the ratio lies in {BAND[0]}-{BAND[1]} (with n seeds the ratio scatters by about "
              "1/sqrt(2 (n - 1)) of itself).", "",
-             "Before: the batch-means estimate on blocks of max(d_max, 3 d_mean) (up to 4 per axis), as the runs "
-             "claimed it when they ran. Now: the spread of block means at every grid from half that block up, "
-             "scaled to one block by its fitted power law (docs/metrics.md, The interval).", "",
+             "Before: what the runs claimed when they ran (on the first three specimens the batch-means estimate on "
+             "blocks of max(d_max, 3 d_mean), up to 4 per axis; on the demo's cell the blocks' power law below). Now: "
+             "in a walled box, the spread of block means at every grid from half that block up, scaled to one block "
+             "by its fitted power law; in a periodic cell, whose core box is the whole period wide, the same read "
+             "from slabs of the whole period, 2 to 8 of them across the core (docs/metrics.md, The interval).", "",
              "| specimen | seeds | mean porosity | seed std | claimed s.e. before | ratio before | claimed s.e. now "
              "| ratio now | honest now | solver time (min) |",
              "|---|---|---|---|---|---|---|---|---|---|"]
