@@ -47,7 +47,8 @@ def load(path: Path = STUDY, scale: str = "full") -> dict:
     for name, sp in raw.get("specimens", {}).items():
         scene = str((path.parent / sp["scene"]).resolve()) if sp.get("scene") else None
         extra = quick.get("specimens", {}).get(name, {}).get("set", [])
-        specimens[name] = {"scene": scene, "title": sp.get("title", name), "set": list(sp.get("set", [])) + list(extra)}
+        specimens[name] = {"scene": scene, "title": sp.get("title", name), "set": list(sp.get("set", [])) + list(extra),
+                           "seeds": sp.get("seeds")}
     points = []
     for i, p in enumerate(raw.get("points", [])):
         for key in ("specimen", "name", "knob"):
@@ -55,9 +56,13 @@ def load(path: Path = STUDY, scale: str = "full") -> dict:
                 raise SievepackError(f"{path}: points[{i}] needs {key}")
         if p["specimen"] not in specimens:
             raise SievepackError(f"{path}: points[{i}].specimen = {p['specimen']!r} is not a [specimens] table")
-        overrides = list(quick.get("points", {}).get(p["name"], p.get("set", [])))
+        quick_sets = quick.get("points", {})
+        overrides = list(quick_sets.get(f"{p['specimen']}/{p['name']}", quick_sets.get(p["name"], p.get("set", []))))
+        # a point's seeds: its own, else its specimen's, else the study's (quick: the quick seeds for all)
+        seeds = quick.get("seeds") or p.get("seeds") or specimens[p["specimen"]]["seeds"] or st.get("seeds", [1, 2, 3])
         points.append({"specimen": p["specimen"], "name": p["name"], "knob": p["knob"], "set": overrides,
-                       "reference": p.get("reference", "reference"), "baseline": p.get("baseline", "default")})
+                       "reference": p.get("reference", "reference"), "baseline": p.get("baseline", "default"),
+                       "seeds": list(seeds)})
     for sp in specimens:
         names = [p["name"] for p in points if p["specimen"] == sp]
         if "reference" not in names or "default" not in names:
@@ -75,6 +80,11 @@ def load(path: Path = STUDY, scale: str = "full") -> dict:
     return {"name": st.get("name", "accuracy"), "scale": scale, "seeds": list(quick.get("seeds", st.get("seeds", [1, 2, 3]))),
             "metrics": list(st["metrics"]), "shown": list(st.get("shown", [])), "specimens": specimens,
             "points": points, "presets": presets}
+
+
+def seeds_of(study: dict, point: dict) -> list[int]:
+    """The seeds a point runs: its own where it names them, else the study's."""
+    return list(point.get("seeds") or study["seeds"])
 
 
 def run_dir(study: dict, point: dict, seed: int) -> Path:
@@ -144,7 +154,7 @@ def collect(study: dict, records: dict) -> tuple[list[dict], dict]:
     """Rows (and records) of the runs already finished, from their directories or records; nothing run."""
     rows, kept = [], {}
     for p in study["points"]:
-        for s in study["seeds"]:
+        for s in seeds_of(study, p):
             out, rec = run_dir(study, p, s), records.get(record_key(p, s))
             m = _metrics_if_done(out)
             if m is not None:
@@ -197,7 +207,7 @@ def summarise(study: dict, rows: list[dict]) -> list[dict]:
         ref = [r for r in rows if r["specimen"] == p["specimen"] and r["point"] == p["reference"]]
         row = {"specimen": p["specimen"], "point": p["name"], "knob": p["knob"], "set": " ".join(p["set"]),
                "engine": point_engine(study, p), "reference": p["reference"], "baseline": p["baseline"],
-               "seeds_done": sum(1 for r in pts if not r.get("failed")), "seeds_planned": len(study["seeds"]),
+               "seeds_done": sum(1 for r in pts if not r.get("failed")), "seeds_planned": len(seeds_of(study, p)),
                "stable": bool(pts) and all(r["stable"] for r in pts),
                "failed": "; ".join(sorted({r["failed"] for r in pts if r.get("failed")}))}
         for k in ("wall_s", "steps", "n_particles"):
@@ -239,10 +249,10 @@ def _cell(r: dict, k: str) -> str:
 # engine's first; a report quotes the entry of the scene's own engine. The engine's own trade: a LIGGGHTS
 # run damps no moments, and the default, LAMMPS, damps them as the paper does.
 TRADE_POINTS = {
-    "gsd.scale": [("graded", "fast-scale10", None), ("graded", "scale5", None)],
-    "stiffness": [("graded", "fast-E4.5e8", None), ("graded", "E4.5e8", None)],
-    "sides": [("graded", "fast-walls", None), ("graded", "walls", None)],
-    "time step": [("graded", "default", "dt0.2"), ("graded", "liggghts", "liggghts-dt0.2")],
+    "gsd.scale": [("demo", "scale10", None), ("graded", "fast-scale10", None), ("graded", "scale5", None)],
+    "stiffness": [("demo", "E4.5e8", None), ("graded", "fast-E4.5e8", None), ("graded", "E4.5e8", None)],
+    "sides": [("demo", "walls", None), ("graded", "fast-walls", None), ("graded", "walls", None)],
+    "time step": [("demo", "default", "dt0.2"), ("graded", "default", "dt0.2"), ("graded", "liggghts", "liggghts-dt0.2")],
     "release": [("base", "default", "above-bed")],
     "engine": [("graded", "default", "liggghts")],
 }
@@ -356,8 +366,8 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
              "the numerically converged specimen) and a *default* (the scene as a user runs "
              "it), on the default engine, LAMMPS, and the same pair on LIGGGHTS (`reference-liggghts`, `liggghts`). "
              "Every other point changes one knob from its baseline and is measured against its engine's reference: "
-             "the knobs were measured on LIGGGHTS, the default engine until 2026-12. A cell is the mean over seeds "
-             f"{', '.join(map(str, study['seeds']))}, +- the seed spread (half the range), and in brackets the error: "
+             "the knobs were measured on LIGGGHTS, the default engine until 2026-12. A cell is the mean over the point's "
+             "seeds (runs: done of planned), +- the seed spread (half the range), and in brackets the error: "
              "the distance of the mean from the reference's mean. An error no larger than the spreads is noise. "
              "Errors are taken on bulk measures: core porosity (`porosity_bulk`, the core box 2 d_max clear of "
              "floor, walls and surface), volume-weighted Voronoi porosity of the core spheres "
@@ -491,7 +501,9 @@ def main(argv: list[str] | None = None) -> int:
             rows, records = collect(study, records)
         else:
             # seed by seed: a study cut short has every point once before any point has its spread
-            todo = [(p, s) for s in study["seeds"] for p in selected(study, args.point)]
+            points = selected(study, args.point)
+            todo = [(p, s) for s in sorted({s for p in points for s in seeds_of(study, p)}) for p in points
+                    if s in seeds_of(study, p)]
             print(f"study-accuracy ({args.scale}): {len(todo)} runs, finished ones reused", file=sys.stderr)
             with ThreadPoolExecutor(max_workers=args.jobs) as pool, tqdm(total=len(todo), unit="run") as bar:
                 futures = [pool.submit(run_point, study, p, s, records) for p, s in todo]

@@ -81,8 +81,8 @@ def run(st: dict, jobs: int = 2) -> list[dict]:
     """Every point and seed, reused from its directory or record where it can be; records written as runs finish."""
     records = A.read_records(st)
     # seed by seed, as the accuracy study runs: a study cut short has every point once before any twice
-    seeds = sorted({s for p in st["points"] for s in p.get("seeds", st["seeds"])})
-    todo = [(p, s) for s in seeds for p in st["points"] if s in p.get("seeds", st["seeds"])]
+    seeds = sorted({s for p in st["points"] for s in A.seeds_of(st, p)})
+    todo = [(p, s) for s in seeds for p in st["points"] if s in A.seeds_of(st, p)]
     rows = []
 
     def one(item):

@@ -54,6 +54,23 @@ def test_the_study_file_loads_and_every_point_is_a_valid_scene():
     assert len(accuracy.load(accuracy.STUDY, "full")["seeds"]) >= 3
 
 
+def test_a_point_runs_its_own_seeds_else_its_specimens_and_quick_runs_one(tmp_path):
+    study = tmp_path / "s.toml"
+    study.write_text('[study]\nseeds = [1, 2, 3]\nmetrics = ["porosity_bulk"]\n'
+                     '[specimens.a]\nscene = ""\nseeds = [1, 2, 3, 4, 5, 6]\n[specimens.b]\nscene = ""\n'
+                     + "".join(f'[[points]]\nspecimen = "{sp}"\nname = "{n}"\nknob = "k"\n' + extra
+                               for sp, n, extra in [("a", "reference", "seeds = [1, 2]\n"), ("a", "default", ""),
+                                                    ("b", "reference", ""), ("b", "default", "")])
+                     + '[quick]\nseeds = [1]\n[quick.points]\n"a/default" = ["particles.count=99"]\n'
+                     'default = ["particles.count=77"]\n')
+    full = {(p["specimen"], p["name"]): p for p in accuracy.load(study)["points"]}
+    assert full["a", "reference"]["seeds"] == [1, 2] and full["a", "default"]["seeds"] == [1, 2, 3, 4, 5, 6]
+    assert full["b", "default"]["seeds"] == [1, 2, 3]
+    quick = {(p["specimen"], p["name"]): p for p in accuracy.load(study, "quick")["points"]}
+    assert all(p["seeds"] == [1] for p in quick.values())
+    assert quick["a", "default"]["set"] == ["particles.count=99"] and quick["b", "default"]["set"] == ["particles.count=77"]
+
+
 def test_a_preset_is_measured_by_a_point_that_sets_exactly_its_overrides(tmp_path):
     text = accuracy.STUDY.read_text().replace('set = ["time.dt_fraction=0.2", "stop.stability_ratio=0.01"]',
                                              'set = ["time.dt_fraction=0.3"]', 1)
