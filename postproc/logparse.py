@@ -40,6 +40,7 @@ class LogSummary:
     timestep_warnings: list = field(default_factory=list)
     nan: bool = False
     returncode: int = 0
+    cpu_s: float | None = None  # the solver's CPU time, all its processes (set by the runner, not the log)
     # Per phase: solver loop time (s), steps, runs, neighbour-list builds (dangerous ones: an atom
     # moved more than half the skin between builds) and the time in pair forces, neighbour lists,
     # communication and fixes (s; LIGGGHTS has no Modify line, its fixes are in "Other"). Phases:

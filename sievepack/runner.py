@@ -8,6 +8,7 @@ metrics.json. Failures keep every partial output and raise SievepackError saying
 from __future__ import annotations
 
 import json
+import os
 import platform
 import subprocess
 import sys
@@ -153,9 +154,10 @@ def run_scene(scene_path=None, overrides=None, out=None, np_ranks: int = 1, forc
         "host": platform.node(), "started": datetime.now(timezone.utc).isoformat(timespec="seconds"),
     }
     (run_dir / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))
+    extra = {**(extra or {}), "solver_ranks": np_ranks}
     limits = known_limits(scene) if scene["material"]["e_min"] is None else None
     if limits:  # the method's own limits of this soil, for D_r when the scene gives no laboratory ones
-        extra = {**(extra or {}), "dem_limits": limits}
+        extra["dem_limits"] = limits
     t0 = time.perf_counter()
     with engine.session() as env:
         summary = _launch(cmd, run_dir, plan, progress, env, label)
@@ -197,7 +199,10 @@ def _launch(cmd: list[str], run_dir: Path, plan: dict, progress, env: dict, labe
                 sink.write(line)
                 lines.append(line)
                 shown.line(line)
-            proc.wait()
+            # reaped here rather than by proc.wait() for its resource use: the solver's CPU time (its
+            # ranks and mpirun, all waited for) is what a run costs when others share the machine
+            _, status, usage = os.wait4(proc.pid, 0)
+            proc.returncode = os.waitstatus_to_exitcode(status)
         except KeyboardInterrupt:
             proc.terminate()
             try:
@@ -213,6 +218,7 @@ def _launch(cmd: list[str], run_dir: Path, plan: dict, progress, env: dict, labe
     shown.close()
     summary = parse_log("".join(lines))
     summary.returncode = proc.returncode
+    summary.cpu_s = usage.ru_utime + usage.ru_stime
     return summary
 
 
@@ -270,6 +276,7 @@ def judge(s: LogSummary, plan: dict, run_dir: Path, wall: float) -> dict:
         "dt": plan["dt"], "dt_critical": plan["time_scales"]["critical_s"], "time_scales": plan["time_scales"],
         "timestep_warnings": s.timestep_warnings, "batches": s.batches_done, "phases": s.phases,
         "particle_steps_per_s": (s.final_atoms or 0) * (s.final_step or 0) / wall if wall > 0 else None,
+        "solver_cpu_s": s.cpu_s,
     }
     if not s.stable:
         result["problem"] = (f"not stable after {plan['max_steps']} steps (S_c = {s.final_sc:.3g} > "

@@ -26,7 +26,7 @@ from tqdm import tqdm
 from sievepack.errors import USER_ERRORS, SievepackError
 from sievepack.scene import REPO, load_scene, preset_overrides, read_toml
 from sievepack.runner import run_or_reuse
-from sievepack.studies.records import (find_metrics, new_record, read as read_record_file, still_valid,
+from sievepack.studies.records import (find_metrics, new_record, quoted_time, read as read_record_file, still_valid,
                                        write as write_record_file)
 from sievepack.studies.study import metric_note, metric_value
 
@@ -101,7 +101,7 @@ def _row(study: dict, point: dict, seed: int, m: dict) -> dict:
     failed = str(m.get("failed", "")).replace(str(REPO) + os.sep, "")  # no machine's paths in the documents
     row = {"specimen": point["specimen"], "point": point["name"], "knob": point["knob"], "seed": seed,
            "stable": bool(m.get("stable")), "failed": failed, "wall_s": m.get("wall_s"), "steps": m.get("steps"),
-           "n_particles": m.get("n_particles")}
+           "n_particles": m.get("n_particles"), **quoted_time(m)}
     for key in study["metrics"] + study["shown"]:
         v = metric_value(m, key)
         row[key] = float(v) if isinstance(v, (int, float)) and math.isfinite(v) else None

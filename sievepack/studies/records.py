@@ -68,10 +68,28 @@ def new_record(run_dir: Path, **kept) -> dict | None:
             "recorded": time.strftime("%Y-%m-%d", time.localtime(finished))}
 
 
+# A run whose solver had under 1/SHARED of its ranks' CPUs waited for other work on the machine
+SHARED = 1.2
+
+
+def quoted_time(metrics: dict) -> dict:
+    """``wall_s`` as a study quotes a run's time, with ``wall_s_note`` when it is not the wall clock: a run
+    that shared the machine (its solver's CPU time over its ranks under 1/SHARED of its wall time) is
+    quoted by that CPU time, so that points run side by side or on a loaded machine compare by their work.
+    Runs recorded before the runner measured CPU time keep their wall time."""
+    wall, cpu, ranks = metrics.get("wall_s"), metrics.get("solver_cpu_s"), metrics.get("solver_ranks") or 1
+    if not wall or not cpu or wall <= SHARED * cpu / ranks or metrics.get("wall_s_note"):
+        return {}
+    return {"wall_s": cpu / ranks,
+            "wall_s_note": f"ran beside other work on the machine: wall_s is the solver's CPU time over its {ranks} "
+                           f"rank(s); the wall clock read {wall:.0f} s"}
+
+
 def portable_metrics(metrics: dict) -> dict:
     """A run's metrics.json as a record keeps it: no path of this machine (the sieve table's relative to
-    the repository)."""
+    the repository), and its time as quoted_time gives it."""
     kept = {k: v for k, v in metrics.items() if k not in MACHINE_KEYS}
+    kept.update(quoted_time(kept))
     gsd = kept.get("gsd")
     if isinstance(gsd, dict) and gsd.get("table"):
         table = Path(gsd["table"]).resolve()

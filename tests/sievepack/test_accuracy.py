@@ -177,3 +177,15 @@ def test_a_trades_interval_is_welchs_and_absent_under_two_seeds():
     assert accuracy.difference_interval(None, 3, 0.004, 3) is None
     wide = accuracy.difference_interval(0.01, 3, 0.001, 8)
     assert wide > accuracy.difference_interval(0.001, 8, 0.001, 8)
+
+
+def test_a_run_that_shared_the_machine_is_quoted_by_its_cpu_time():
+    # 100 s of wall clock for 40 s of CPU on one rank: it waited 60 s for others
+    shared = records.quoted_time({"wall_s": 100.0, "solver_cpu_s": 40.0, "solver_ranks": 1})
+    assert shared["wall_s"] == 40.0 and "wall clock read 100 s" in shared["wall_s_note"]
+    # two ranks busy all along, an old record with no CPU time, a time already corrected: left alone
+    assert records.quoted_time({"wall_s": 100.0, "solver_cpu_s": 195.0, "solver_ranks": 2}) == {}
+    assert records.quoted_time({"wall_s": 100.0}) == {}
+    assert records.quoted_time({"wall_s": 40.0, "solver_cpu_s": 10.0, "wall_s_note": "CPU time"}) == {}
+    row = accuracy._row(_study(), _study()["points"][0], 1, {"stable": True, "wall_s": 100.0, "solver_cpu_s": 40.0})
+    assert row["wall_s"] == 40.0 and row["wall_s_note"]

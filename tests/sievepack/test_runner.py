@@ -31,6 +31,8 @@ def test_small_scene_reaches_stability(small_run):
     metrics = json.loads((out / "metrics.json").read_text())
     for key in ("n_particles", "steps", "wall_s", "stable", "stability_ratio", "dt", "porosity_paper"):
         assert key in metrics
+    # the solver's own CPU time: most of the run's wall time on one rank, never much more of it
+    assert metrics["solver_ranks"] == 1 and 0.05 * metrics["wall_s"] < metrics["solver_cpu_s"] < 1.1 * metrics["wall_s"] + 1
 
 
 def test_recomputed_stability_ratio_matches_the_deck(small_run):
@@ -165,6 +167,8 @@ def test_two_mpi_ranks(tmp_path):
     assert Path(manifest["command"][0]).name == "mpirun" and "2" in manifest["command"]
     # the solver itself says it ran on two processes, not two one-process copies of the deck
     assert re.search(r"Loop time of \S+ on 2 procs", (tmp_path / "np2" / ENGINES[DEFAULT_ENGINE].log).read_text())
+    # its CPU time is the ranks' (mpirun alone would be a few per cent of the wall time)
+    assert result["solver_ranks"] == 2 and result["solver_cpu_s"] > 0.3 * result["wall_s"]
 
 
 def test_material_hooke_model_and_vtk_output(tmp_path):
