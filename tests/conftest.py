@@ -32,6 +32,10 @@ def write_csv(tmp_path):
 
 
 def pytest_collection_modifyitems(config, items):
+    # The solver's tests first: xdist hands tests out in this order, so the long ones start early and the
+    # quick pure ones fill in whichever worker frees up, and no worker sits idle while the other finishes
+    # a long run at the end (sorted stably: within each kind the files' order is kept)
+    items.sort(key=lambda item: 0 if ("solver" in item.keywords or "cluster" in item.keywords) else 1)
     if shutil.which("liggghts"):
         return
     skip = pytest.mark.skip(reason="liggghts is not installed (run `make test`, which installs it)")
