@@ -15,6 +15,7 @@ when the deck it would render has changed. Results: docs/rolling.md and docs/rol
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -118,6 +119,25 @@ def _stats(rows: list[dict], key: str):
     return float(np.mean(v)), (float(np.std(v, ddof=1)) if len(v) > 1 else None)
 
 
+def _paired(rows: list[dict], specimen: str, point: str, key: str = "porosity_bulk"):
+    """The change from mu_r 0 seed by seed: mean of p(mu_r, s) - p(0, s) over the seeds both have, its 95 %
+    half-width (t over the differences) and how many seeds. A seed draws the same grains and batches at
+    every mu_r, so a cell whose core is thin (a coarse grain more or less in it moves its porosity by 0.02)
+    shows mu_r's effect sharper in the differences than in the means."""
+    from scipy.stats import t as student_t  # deferred: scipy.stats is slow to import
+
+    def by_seed(name):
+        return {r["seed"]: r[key] for r in rows if r["specimen"] == specimen and r["point"] == name and r["stable"]
+                and r.get(key) is not None}
+
+    here, zero = by_seed(point), by_seed("mu_r-0")
+    d = [here[s] - zero[s] for s in sorted(set(here) & set(zero))]
+    if not d:
+        return None, None, 0
+    hw = float(student_t.ppf(0.975, len(d) - 1) * np.std(d, ddof=1) / math.sqrt(len(d))) if len(d) > 1 else None
+    return float(np.mean(d)), hw, len(d)
+
+
 def _f(x, spec=".4f"):
     return "n/a" if x is None else f"{x:{spec}}"
 
@@ -132,21 +152,28 @@ def report(st: dict, rows: list[dict], spent_s: float | None) -> str:
              "Bulk porosity is the core box's (2 d_max clear of floor and surface), mean over seeds, with the seed "
              "standard deviation and the mean of the runs' own 95 % half-widths. Coordination counts sphere pairs "
              "in contact; solid-like is the core's q6 fraction (docs/metrics.md, Order).", "",
-             "| cell | engine | mu_r | seeds | bulk porosity | seed std | run's 95 % half-width | coordination | "
-             "solid-like (core) | steps | solver (s) |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "The change from mu_r 0 is paired by seed: the mean over seeds of this mu_r's porosity minus mu_r 0's "
+             "for the same seed (the same grains and batches), +- its 95 % half-width (t over the differences).", "",
+             "| cell | engine | mu_r | seeds | bulk porosity | seed std | run's 95 % half-width | change from mu_r 0 "
+             "(paired) | coordination | solid-like (core) | steps | solver (s) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     mu_points = [p for p in st["points"] if p["name"].startswith("mu_r-")]
     for p in mu_points:
         cell, engine = p["specimen"].split("-")
         rs = [r for r in rows if r["specimen"] == p["specimen"] and r["point"] == p["name"] and r["stable"]]
         if not rs:
             why = FINDINGS.get((p["specimen"], p["name"]), "not measured: `make study-rolling` runs it")
-            lines.append(f"| {cell} | {engine} | {p['mu_r']:g} | 0 | {why} | | | | | | |")
+            lines.append(f"| {cell} | {engine} | {p['mu_r']:g} | 0 | {why} | | | | | | | |")
             continue
         n, sd = _stats(rs, "porosity_bulk")
         hw, _ = _stats(rs, "porosity_bulk_uncertainty")
         z, _ = _stats(rs, "coordination_mean")
         q, _ = _stats(rs, "order.solid_fraction_core")
-        lines.append(f"| {cell} | {engine} | {p['mu_r']:g} | {len(rs)} | {_f(n)} | {_f(sd)} | {_f(hw)} | {_f(z, '.2f')} | "
+        dm, dhw, dn = _paired(rows, p["specimen"], p["name"])
+        change = "-" if p["mu_r"] == 0 else "n/a: no seed run at both" if not dn else \
+            f"{dm:+.4f}" + (f" +- {dhw:.4f}" if dhw is not None else "") + f" ({dn})"
+        lines.append(f"| {cell} | {engine} | {p['mu_r']:g} | {len(rs)} | {_f(n)} | {_f(sd)} | {_f(hw)} | {change} | "
+                     f"{_f(z, '.2f')} | "
                      f"{_f(q, '.3f')} | {np.mean([r['steps'] for r in rs]):.0f} | {np.mean([r['wall_s'] for r in rs]):.0f} |")
     shared = sorted({(r["specimen"], _mu_r_of_row(st, r)) for r in rows if "inflated" in (r.get("wall_s_note") or "")})
     cpu = sum(1 for r in rows if "CPU time" in (r.get("wall_s_note") or ""))
