@@ -46,7 +46,7 @@ bench: setup
 clean-runs:
 	@echo "runs/ holds results; remove them by hand if you mean it: rm -r runs/NAME"
 
-# What accuracy costs in time, on two specimens (studies/accuracy.toml): docs/accuracy.md. Finished runs
+# What accuracy costs in time, on three specimens (studies/accuracy.toml): docs/accuracy.md. Finished runs
 # are reused, so an interrupted study resumes; SCALE=quick runs the whole pipeline in a few minutes.
 study-accuracy: setup
 	$(BIN)/python -m sievepack.studies.accuracy --scale $(SCALE) --jobs $(JOBS)

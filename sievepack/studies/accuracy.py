@@ -407,7 +407,7 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
     lines += _trades_section(trade_effects(summary))
     if study["presets"]:
         lines += ["## Presets", "", "`sievepack run --preset NAME` (sievepack/presets.toml). Measured as the study "
-                  "point each names, on both specimens; error against the reference.", "",
+                  "point each names, on every specimen; error against the reference.", "",
                   "| preset | point | specimen | wall (s) | x reference | core porosity error | solid-like error | "
                   "coordination error | grading error (pp) |", "|---|---|---|---|---|---|---|---|---|"]
         for name, point in study["presets"].items():
