@@ -101,7 +101,11 @@ def _trend_rows(study: dict, rows: list[dict]) -> list[tuple]:
         pts = [(at[r["value"]], r[metric]) for r in stable if r.get(metric) is not None]
         v = V.trend([p[0] for p in pts], [p[1] for p in pts], t["direction"], study["log_x"])
         slope = "n/a: " + v["why"] if v["slope"] is None else f"{v['slope']:+.3g} +- {v['interval_95']:.2g}"
-        out.append((study["name"], metric, against, f"{t['direction']} ({said})", slope, v["n"], v["verdict"]))
+        verdict = v["verdict"]
+        if stable and not pts:  # run, but the metric does not apply to these specimens: say why, not "not run"
+            why = next((r[metric + "_note"] for r in stable if r.get(metric + "_note")), "no reason recorded")
+            slope, verdict = f"n/a: no value at the {len(stable)} stable points ({why})", "not applicable"
+        out.append((study["name"], metric, against, f"{t['direction']} ({said})", slope, v["n"], verdict))
     for metric, expected in study["peaks"].items():
         v = V.peak_position([r.get(metric) for r in rows if r["stable"]], expected)
         ours = "n/a: not run yet" if v["mean"] is None else f"{v['mean']:.3f} +- {_fmt(v['std'], '.3f') or 'n/a'} (mean +- std)"
@@ -290,7 +294,9 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
              "The paper's Figures 2-10 are not given as numbers; their text states directions. Ours: the "
              "least-squares slope through every stable seed's point (per decade of the swept value where the study "
              "plots it on a log axis), +- its 95 % interval. Reproduced when the interval lies wholly on the paper's "
-             "side of zero; opposite when wholly on the other side; not resolved when it straddles zero.", "",
+             "side of zero; opposite when wholly on the other side; not resolved when it straddles zero; not "
+             "applicable when the points ran but the quantity does not exist for their specimens (the reason is "
+             "given); not measured when too few points have run.", "",
              "| study | quantity | against | the paper | our slope (+- 95 %) | points | verdict |",
              "|---|---|---|---|---|---|---|"]
     head += [f"| {t[0]} | `{t[1]}` | {t[2]} | {t[3]} | {t[4]} | {t[5]} | {t[6]} |" for t in trends]

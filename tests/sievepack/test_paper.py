@@ -69,3 +69,15 @@ def test_paper_report_with_nothing_run_says_so(tmp_path, monkeypatch):
     _isolate(tmp_path, monkeypatch)
     with pytest.raises(SievepackError, match="no study has a finished point yet"):
         P.build_paper("quick", out=tmp_path / "paper")
+
+
+def test_a_trend_whose_quantity_the_points_lack_says_why_not_that_nothing_ran():
+    # N 1000 of the ratio study: every point stable, but a bed 1.8 d_max deep has no core box
+    study = {"name": "study-ratio-n1000", "key": "gsd.mix_radii", "values": [[0.8, 1.0], [0.5, 1.0]], "x": [0.8, 0.5],
+             "log_x": False, "trends": {"porosity_core": {"paper": "porosity_vs_size_ratio", "direction": "rises"}},
+             "peaks": {}}
+    rows = [{"value": S.value_label(v), "seed": s, "stable": True, "porosity_core": None,
+             "porosity_core_note": "bed too thin for a measurement box"} for v in study["values"] for s in (1, 2)]
+    (row,) = P._trend_rows(study, rows)
+    assert row[-1] == "not applicable" and "no value at the 4 stable points (bed too thin" in row[4]
+    assert P._trend_rows(study, [])[0][-1] == "not measured"
