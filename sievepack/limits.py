@@ -78,7 +78,8 @@ def measure(scene_path=None, overrides: list[str] | None = None, match_lab: bool
         name, sets = item
         t0 = time.perf_counter()
         shown = "lines" if progress else False
-        return name, run_or_reuse(scene_path, sets, out.parent / name, progress=shown, label=f"{name} cell"), \
+        return name, run_or_reuse(scene_path, sets, out.parent / name, progress=shown, label=f"{name} cell",
+                                  plots=False), \
             time.perf_counter() - t0
 
     with ThreadPoolExecutor(max_workers=2) as pool:
@@ -133,7 +134,7 @@ def lab_match(scene_path, scene, cell: list[str], out, loose: dict, dense_arriva
             break
         sets = _settings(scene_path, cell, level)["loose"]
         m = run_or_reuse(scene_path, sets, out.parent / f"loose-mu_r{level:g}", progress="lines" if progress else False,
-                         label=f"loose cell, mu_r {level:g}")
+                         label=f"loose cell, mu_r {level:g}", plots=False)
         line.append((level, _run_record(scene, f"loose at mu_r {level:g}", m, 0.0, out.parent / f"loose-mu_r{level:g}",
                                         dense_arrival, level)["void_ratio"]))
     if not line[0][1] <= e_max_lab <= line[-1][1]:
@@ -149,7 +150,7 @@ def lab_match(scene_path, scene, cell: list[str], out, loose: dict, dense_arriva
 
     def matched(kv):
         return run_or_reuse(scene_path, kv[1], out.parent / f"{kv[0]}-matched", progress="lines" if progress else False,
-                            label=f"{kv[0]} cell at mu_r {mu_r:.3g}")
+                            label=f"{kv[0]} cell at mu_r {mu_r:.3g}", plots=False)
     with ThreadPoolExecutor(max_workers=2) as pool:
         for name, m in zip(settings, pool.map(matched, settings.items())):
             runs[name] = _run_record(scene, name, m, 0.0, out.parent / f"{name}-matched", dense_arrival, mu_r)

@@ -125,11 +125,12 @@ def prepare_run_dir(out: Path, force: bool) -> Path:
 
 def run_scene(scene_path=None, overrides=None, out=None, np_ranks: int = 1, force: bool = False,
               launcher: str | None = None, progress=True, analyze: bool = True,
-              extra: dict | None = None, label: str = "") -> dict:
+              extra: dict | None = None, label: str = "", plots: bool = True) -> dict:
     """Render, run, judge and measure one scene; returns the contents of metrics.json (``extra``, what
     the caller knows of the run, e.g. its `target` request, merged in before the analysis).
     ``progress``: True (bars on a terminal, else a line per phase), False (nothing) or a RunProgress
-    mode; ``label`` heads each progress line (a calibration cell among others)."""
+    mode; ``label`` heads each progress line (a calibration cell among others); ``plots``: False for a
+    run nobody looks at picture by picture (a calibration or limits cell), which saves 1.5-2 s of drawing."""
     scene = load_scene(scene_path, overrides)
     plan = deck_plan(scene)
     engine = ENGINES[plan["engine"]]
@@ -164,11 +165,11 @@ def run_scene(scene_path=None, overrides=None, out=None, np_ranks: int = 1, forc
     wall = time.perf_counter() - t0
     manifest.update({"finished": datetime.now(timezone.utc).isoformat(timespec="seconds"), "wall_s": wall})
     (run_dir / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))
-    return conclude(run_dir, plan, summary, wall, analyze, extra)
+    return conclude(run_dir, plan, summary, wall, analyze, extra, plots)
 
 
 def conclude(run_dir: Path, plan: dict, summary: LogSummary, wall: float, analyze: bool = True,
-             extra: dict | None = None) -> dict:
+             extra: dict | None = None, plots: bool = True) -> dict:
     """Judge a finished solver run and measure its specimen; writes and returns metrics.json.
 
     Shared by `sievepack run` and by `sievepack study --collect`, which concludes runs a
@@ -177,7 +178,7 @@ def conclude(run_dir: Path, plan: dict, summary: LogSummary, wall: float, analyz
     result = judge(summary, plan, run_dir, wall)
     result.update(extra or {})
     if analyze:
-        result.update(analyze_run(run_dir, json_out=None, plots=True, base=result, trades=measured_trades()))
+        result.update(analyze_run(run_dir, json_out=None, plots=plots, base=result, trades=measured_trades()))
     (run_dir / "metrics.json").write_text(json.dumps(result, indent=2))
     return result
 
@@ -294,7 +295,7 @@ def complete_point(run_dir: Path) -> dict | None:
 
 
 def run_or_reuse(scene, overrides: list[str], out: Path, np_ranks: int = 1, reuse=complete_point,
-                 progress=False, label: str = "") -> dict:
+                 progress=False, label: str = "", plots: bool = True) -> dict:
     """The metrics of one run: reused when ``reuse(out)`` finds them for the same scene, else run.
 
     A failure is a result too (a study's point, a calibration cell). A finished run made from a
@@ -305,6 +306,6 @@ def run_or_reuse(scene, overrides: list[str], out: Path, np_ranks: int = 1, reus
         return done
     try:
         return run_scene(scene, overrides, out=out, np_ranks=np_ranks, force=out.exists(), progress=progress,
-                         label=label)
+                         label=label, plots=plots)
     except USER_ERRORS as exc:
         return {"stable": False, "failed": str(exc)}

@@ -129,7 +129,7 @@ def _points(scene_path, cell: list[str], runs: list[tuple[list[str], float]], so
         out = calibration_dir(scene_path, cell + sets) / f"dep{deg:g}"
         label = f"calibration cell, mu_dep {deg:g} deg, {' '.join(sets) or 'the scene arrival'}"
         m = run_or_reuse(scene_path, cell + sets + [f"material.deposition_friction_deg={deg:g}"], out,
-                         progress="lines" if progress else False, label=label)
+                         progress="lines" if progress else False, label=label, plots=False)
         scene = load_scene(scene_path, cell + sets)
         return {"deposition_friction_deg": deg, "arrival": arrival.describe(scene), "arrival_set": sets,
                 "gap": scene["insertion"]["gap"], "rolling_friction": scene["material"]["rolling_friction"],
