@@ -70,7 +70,7 @@ def test_a_study_on_slurm_runs_each_point_on_the_ranks_asked_and_matches_a_local
     assert _ranks(point / log_name) == np_ranks
     local = run_scene(SMALL_SCENE, POINT_SET + [f"engine.name={engine}", "insertion.batch_percent=50",
                                                 "insertion.seed=1", f"scene.name={engine}-np{np_ranks}"],
-                      out=tmp_path / "local", np_ranks=np_ranks, progress=False)
+                      out=tmp_path / "local", np_ranks=np_ranks, progress=False, plots=False)
     remote = json.loads((point / "metrics.json").read_text())
     for key in ("n_particles", "steps", "stability_ratio", "h_ave_m", "coordination_mean"):
         assert remote[key] == pytest.approx(local[key], rel=1e-9), key

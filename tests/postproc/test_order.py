@@ -78,7 +78,7 @@ def test_a_real_deposit_is_a_random_packing(tmp_path):
 
     m = run_scene(SMALL_SCENE, ["gsd.radius=0.005", "box.width=0.08", "box.depth=0.08", "box.sides=periodic",
                                 "particles.count=1000", "insertion.drop_height=0.2", "insertion.interval_steps=4000"],
-                  out=tmp_path / "deep", progress=False)
+                  out=tmp_path / "deep", progress=False, plots=False)
     order = m["order"]
     assert m["stable"] and order["n_core"] > 300
     assert order["solid_fraction_core"] < CORE_WARNING_FRACTION and "warning" not in order

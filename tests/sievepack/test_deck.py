@@ -180,7 +180,7 @@ def test_a_violent_impact_is_refused_before_anything_is_written_naming_each_fix(
 
     t0 = time.perf_counter()
     with pytest.raises(SievepackError) as exc:
-        run_scene(REPO / "scenes" / "table2-real.toml", [], out=tmp_path / "r", progress=False)
+        run_scene(REPO / "scenes" / "table2-real.toml", [], out=tmp_path / "r", progress=False, plots=False)
     assert time.perf_counter() - t0 < 1.0  # refused from the scene alone, no solver started
     msg = str(exc.value)
     assert "above insertion.impact_limit = 0.6" in msg and "\n" not in msg
@@ -238,7 +238,7 @@ def test_batches_faster_than_they_land_are_released_over_the_bed_not_over_the_la
     plan = deck_plan(load_scene(None, STREAM))
     assert plan["ins"]["bed_speed"] == pytest.approx(0.5 * plan["fall_accel"] * plan["interval_steps"] * plan["dt"])
     assert deck_plan(load_scene(None, STREAM[:-2]))["ins"]["bed_speed"] is None  # each batch lands first: as before
-    m = run_scene(None, STREAM + [f"engine.name={engine}"], out=tmp_path / "r", progress=False)
+    m = run_scene(None, STREAM + [f"engine.name={engine}"], out=tmp_path / "r", progress=False, plots=False)
     assert m["stable"] and m["n_particles"] == 300
     log = parse_log((tmp_path / "r" / "stdout.txt").read_text())
     thermo = [ln.split() for ln in (tmp_path / "r" / "stdout.txt").read_text().splitlines()
@@ -260,7 +260,7 @@ def test_the_papers_stream_from_4_m_falls_4_m_onto_the_bed(tmp_path):
     # 5000 steps apart from 4 m, a batch has cleared its region by the next: each starts 4 m over the bed
     sets = ["particles.count=1000", "insertion.release=above_bed", "insertion.gap=4.0",
             "insertion.interval_s=0.45791161", "insertion.batch_percent=10", "time.dt_fraction=0.2"]
-    m = run_scene(None, sets, out=tmp_path / "r", progress=False)
+    m = run_scene(None, sets, out=tmp_path / "r", progress=False, plots=False)
     assert m["stable"]
     text = (tmp_path / "r" / "stdout.txt").read_text()
     rel = [(float(b), float(g)) for b, g in re.findall(r"SIEVEPACK RELEASE \d+ BED (\S+) REGION (\S+)", text)]

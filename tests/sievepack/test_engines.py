@@ -22,7 +22,7 @@ def both_engines(tmp_path_factory):
     out = {}
     for engine in ("liggghts", "lammps"):
         out[engine] = [run_scene(ENGINES_SCENE, [f"engine.name={engine}", f"insertion.seed={s}"],
-                                 out=base / f"{engine}-{s}", progress=False) for s in SEEDS]
+                                 out=base / f"{engine}-{s}", progress=False, plots=False) for s in SEEDS]
     return out
 
 
@@ -68,7 +68,7 @@ def test_lammps_pair_force_is_the_elastic_force_at_the_stop(both_engines):
 @pytest.mark.solver
 def test_lammps_deck_runs_on_two_ranks(tmp_path):
     m = run_scene(REPO / "scenes" / "small.toml", ["engine.name=lammps"], out=tmp_path / "np2", np_ranks=2,
-                  progress=False)
+                  progress=False, plots=False)
     assert m["stable"] and m["n_particles"] == 300
     assert json.loads((tmp_path / "np2" / "manifest.json").read_text())["command"][0].endswith("mpirun")
 
@@ -106,7 +106,8 @@ def test_rendered_lammps_deck_runs_by_hand_to_the_same_specimen(tmp_path):
     from postproc.metrics import porosity_paper
     from sievepack.engines import ENGINES
 
-    run = run_scene(REPO / "scenes" / "small.toml", ["engine.name=lammps"], out=tmp_path / "run", progress=False)
+    run = run_scene(REPO / "scenes" / "small.toml", ["engine.name=lammps"], out=tmp_path / "run", progress=False,
+                    plots=False)
     hand = render_scene(REPO / "scenes" / "small.toml", ["engine.name=lammps"], tmp_path / "hand")
     lmp = ENGINES["lammps"].executable()
     # as docs/command-line.md says: the venv's lmp as it is, with nothing on LD_LIBRARY_PATH

@@ -93,7 +93,7 @@ def test_bad_rolling_input_is_one_line_and_exit_2(sets, message, tmp_path, capsy
 ])
 def test_rolling_hard_cases_settle_and_keep_every_sphere(engine, sets, tmp_path):
     out = tmp_path / "r"
-    m = run_scene(SMALL_SCENE, [f"engine.name={engine}"] + sets, out=out, progress=False)
+    m = run_scene(SMALL_SCENE, [f"engine.name={engine}"] + sets, out=out, progress=False, plots=False)
     assert m["stable"] and m["n_particles"] == m["n_requested"]
     atoms = last_frame(out / "atoms.dump")
     assert np.all(np.isfinite(atoms.data))

@@ -77,14 +77,15 @@ def test_the_deck_run_by_hand_gives_the_same_specimen(small_run, tmp_path):
 def test_refuses_to_overwrite_a_run(small_run):
     out, _ = small_run
     with pytest.raises(SievepackError, match="a run directory exists already"):
-        run_scene(SMALL_SCENE, [], out=out, progress=False)
+        run_scene(SMALL_SCENE, [], out=out, progress=False, plots=False)
 
 
 def test_force_keeps_the_old_run_aside(tmp_path):
     out = tmp_path / "r"
     out.mkdir()
     (out / "precious.txt").write_text("keep")
-    run_scene(SMALL_SCENE, ["particles.count=60", "insertion.batch_percent=50"], out=out, force=True, progress=False)
+    run_scene(SMALL_SCENE, ["particles.count=60", "insertion.batch_percent=50"], out=out, force=True, progress=False,
+              plots=False)
     aside = [p for p in tmp_path.iterdir() if p.name.startswith("r.replaced-")]
     assert len(aside) == 1 and (aside[0] / "precious.txt").read_text() == "keep"
 
@@ -101,7 +102,7 @@ def test_never_stable_is_reported_with_exit_code_3(tmp_path, capsys):
 def test_one_dense_batch_is_inserted_whole(tmp_path):
     # Batches are drawn before the run, so even one batch of every sphere at solid fraction 0.2 arrives whole.
     result = run_scene(SMALL_SCENE, ["insertion.batch_percent=100", "insertion.volume_fraction=0.2"],
-                       out=tmp_path / "s", progress=False)
+                       out=tmp_path / "s", progress=False, plots=False)
     assert result["n_particles"] == 300 and result["batches"] == 1
 
 
@@ -126,7 +127,7 @@ def test_missing_spheres_fail_the_run(small_run, tmp_path):
 def test_an_exploding_time_step_is_caught(tmp_path):
     with pytest.raises(SievepackError, match=r"NaN|lost atoms|LIGGGHTS stopped|inserted"):
         run_scene(SMALL_SCENE, ["time.dt=2e-3", "time.force=true", "stop.max_steps=40000"],
-                  out=tmp_path / "x", progress=False)
+                  out=tmp_path / "x", progress=False, plots=False)
 
 
 def test_solver_error_lines_are_reported(tmp_path):
@@ -161,7 +162,7 @@ def test_a_run_too_small_for_its_grading_warns_before_it_starts(tmp_path, monkey
 
 
 def test_two_mpi_ranks(tmp_path):
-    result = run_scene(SMALL_SCENE, [], out=tmp_path / "np2", np_ranks=2, progress=False)
+    result = run_scene(SMALL_SCENE, [], out=tmp_path / "np2", np_ranks=2, progress=False, plots=False)
     assert result["stable"] and result["n_particles"] == 300
     manifest = json.loads((tmp_path / "np2" / "manifest.json").read_text())
     assert Path(manifest["command"][0]).name == "mpirun" and "2" in manifest["command"]
@@ -174,7 +175,7 @@ def test_two_mpi_ranks(tmp_path):
 def test_material_hooke_model_and_vtk_output(tmp_path):
     # LIGGGHTS' own: its material-based Hooke law and its VTK dump
     result = run_scene(SMALL_SCENE, ["engine.name=liggghts", "contact.model=hooke", "output.vtk=true"],
-                       out=tmp_path / "h", progress=False)
+                       out=tmp_path / "h", progress=False, plots=False)
     assert result["stable"] and result["n_particles"] == 300
     # Branch-weighted normal forces: the deck uses the pair virial, analyze the contact dump.
     assert result["stability_ratio_recomputed"] == pytest.approx(result["stability_ratio"], rel=1e-4)
@@ -184,7 +185,7 @@ def test_material_hooke_model_and_vtk_output(tmp_path):
 
 def test_stop_can_wait_for_every_sphere_to_touch_something(tmp_path):
     out = tmp_path / "a"
-    result = run_scene(SMALL_SCENE, ["stop.all_in_contact=true"], out=tmp_path / "a", progress=False)
+    result = run_scene(SMALL_SCENE, ["stop.all_in_contact=true"], out=tmp_path / "a", progress=False, plots=False)
     assert result["stable"] and result["spheres_without_contact"] == 0
     deck = (out / "in.deposit").read_text()
     assert '&& ${nfree} == 0" then "jump SELF stable"' in deck
@@ -232,7 +233,7 @@ def test_the_measured_peak_wall_overlap_meets_the_impact_estimate(engine, tmp_pa
     # Every sphere of the first batch lands straight on the floor, the estimate's third case, so
     # the largest overlap measured in any step must come close to it and never exceed it.
     m = run_scene(SMALL_SCENE, [f"engine.name={engine}", "output.peak_overlap=true"], out=tmp_path / engine,
-                  progress=False)
+                  progress=False, plots=False)
     imp = m["impact"]
     assert (tmp_path / engine / "peak_overlap.txt").exists()
     assert 0.7 * imp["predicted_peak"] < imp["measured_peak_wall"] <= imp["predicted_peak"]

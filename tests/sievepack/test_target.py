@@ -138,9 +138,10 @@ def test_the_deposition_friction_acts_and_is_restored(engine, tmp_path):
     from sievepack.runner import run_scene
 
     sets = [f"engine.name={engine}", "material.friction_deg=1"]
-    restored = run_scene(SMALL_SCENE, sets + ["material.deposition_friction_deg=60"], out=tmp_path / "r", progress=False)
+    restored = run_scene(SMALL_SCENE, sets + ["material.deposition_friction_deg=60"], out=tmp_path / "r", progress=False,
+                         plots=False)
     kept = run_scene(SMALL_SCENE, [f"engine.name={engine}", "material.friction_deg=60"], out=tmp_path / "k",
-                     progress=False)
+                     progress=False, plots=False)
     assert restored["stable"] and kept["stable"]
     assert restored["coordination_mean"] > kept["coordination_mean"] + 0.3
     assert "SIEVEPACK DEPOSITED" in (tmp_path / "r" / "stdout.txt").read_text()
