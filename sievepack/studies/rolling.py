@@ -175,6 +175,14 @@ def report(st: dict, rows: list[dict], spent_s: float | None) -> str:
         lines.append(f"| {cell} | {engine} | {p['mu_r']:g} | {len(rs)} | {_f(n)} | {_f(sd)} | {_f(hw)} | {change} | "
                      f"{_f(z, '.2f')} | "
                      f"{_f(q, '.3f')} | {np.mean([r['steps'] for r in rs]):.0f} | {np.mean([r['wall_s'] for r in rs]):.0f} |")
+    unclaimed = sorted({r["specimen"].split("-")[0] for r in rows if r.get("porosity_bulk_uncertainty") is None
+                        and r.get("porosity_bulk") is not None})
+    for cell in unclaimed:  # why a cell's runs claim no interval of their own, in a run's own words
+        said = [n for r in rows if r["specimen"].startswith(cell + "-")
+                and (n := (r.get("notes") or {}).get("porosity_bulk_uncertainty"))]
+        why = next((n for n in said if not n.startswith("the run claimed")), said[0] if said else "no reason recorded")
+        lines += ["", f"Run's 95 % half-width n/a on the {cell} cell: {why}. Its seed standard deviation and the "
+                  "change paired by seed are its intervals."]
     shared = sorted({(r["specimen"], _mu_r_of_row(st, r)) for r in rows if "inflated" in (r.get("wall_s_note") or "")})
     cpu = sum(1 for r in rows if "CPU time" in (r.get("wall_s_note") or ""))
     if shared or cpu:
