@@ -251,7 +251,7 @@ def _cell(r: dict, k: str) -> str:
 TRADE_POINTS = {
     "gsd.scale": [("demo", "scale10", None), ("graded", "fast-scale10", None), ("graded", "scale5", None)],
     "stiffness": [("demo", "E4.5e8", None), ("graded", "fast-E4.5e8", None), ("graded", "E4.5e8", None)],
-    "sides": [("demo", "walls", None), ("graded", "fast-walls", None), ("graded", "walls", None)],
+    "sides": [("demo", "walls", None), ("graded", "walls", None)],
     "time step": [("demo", "default", "dt0.2"), ("graded", "default", "dt0.2"), ("graded", "liggghts", "liggghts-dt0.2")],
     "release": [("base", "default", "above-bed")],
     "engine": [("graded", "default", "liggghts")],
