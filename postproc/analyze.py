@@ -106,9 +106,10 @@ def _bulk_metrics(out, x, y, z, r, footprint, core, periodic, d_mean, d_max) -> 
     out["porosity_core"] = M.porosity_in_box(*spheres, core)
     out["porosity_bulk"] = out["porosity_core"]
     out["porosity_bulk_source"] = "core box"
-    # a periodic cell's core box is its whole period wide (above): its error is read from slabs of it
-    unc = M.slab_porosity_uncertainty(z, r, core, d_max) if periodic else M.porosity_uncertainty(*spheres, core, d_mean,
-                                                                                                    d_max)
+    if periodic:  # the core box is the whole period wide (above): its error is read from slabs of it
+        unc = M.slab_porosity_uncertainty(z, r, core, d_max)
+    else:
+        unc = M.porosity_uncertainty(*spheres, core, d_mean, d_max)
     out["porosity_bulk_interval_method"] = "slabs" if periodic else "blocks"
     out["porosity_bulk_uncertainty"] = unc["half_width"]
     out["porosity_bulk_standard_error"] = unc["standard_error"]

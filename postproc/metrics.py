@@ -292,10 +292,18 @@ def porosity_uncertainty(x, y, z, r, box, d_mean: float, d_max: float) -> dict:
         return {"half_width": 0.0, "standard_error": 0.0, "exponent": None, "blocks": int(m.max()), "grids": len(grids),
                 "block_m": first, "note": None}
     # the block variance against the block volume, read at the box's volume
-    beta, icpt = np.polyfit(np.log(sub_volume / m), np.log(var), 1)
-    box_se = float(math.exp(0.5 * (icpt + beta * math.log(float(np.prod(lengths))))))
+    return _read_at_box(sub_volume / m, var, float(np.prod(lengths)), int(m.max()), len(grids), first)
+
+
+def _read_at_box(sizes, variances, box_size: float, pieces: int, cuts: int, first) -> dict:
+    """The interval from the variances of pieces of the box at several sizes (block volumes, slab
+    thicknesses): a least-squares line through log(variance) against log(size), read at the box's size,
+    is the box's standard error squared; ``exponent`` is the slope of the spread of the mean against the
+    number of pieces (0 for independent pieces)."""
+    beta, icpt = np.polyfit(np.log(sizes), np.log(variances), 1)
+    box_se = float(math.exp(0.5 * (icpt + beta * math.log(box_size))))
     return {"half_width": COVERAGE_Z * box_se, "standard_error": box_se, "exponent": float(-(beta + 1) / 2),
-            "blocks": int(m.max()), "grids": len(grids), "block_m": first, "note": None}
+            "blocks": pieces, "grids": cuts, "block_m": first, "note": None}
 
 
 # In a periodic cell the core box spans the whole period in x and y, and blocks narrower than the period
@@ -335,10 +343,7 @@ def slab_porosity_uncertainty(z, r, box, d_max: float) -> dict:
     if np.any(var <= 0):  # a lattice whose layers the cuts follow
         return {"half_width": 0.0, "standard_error": 0.0, "exponent": None, "blocks": SLABS_MAX, "grids": len(cuts),
                 "block_m": first, "note": None}
-    beta, icpt = np.polyfit(np.log(thickness / cuts), np.log(var), 1)
-    box_se = float(math.exp(0.5 * (icpt + beta * math.log(thickness))))
-    return {"half_width": COVERAGE_Z * box_se, "standard_error": box_se, "exponent": float(-(beta + 1) / 2),
-            "blocks": SLABS_MAX, "grids": len(cuts), "block_m": first, "note": None}
+    return _read_at_box(thickness / cuts, var, thickness, SLABS_MAX, len(cuts), first)
 
 
 def _sub_box(x, y, z, box, side: float):

@@ -24,6 +24,7 @@ import numpy as np
 
 from sievepack.scene import REPO, load_scene, preset_overrides
 from sievepack.studies import accuracy as A
+from sievepack.studies.verdicts import t975
 from sievepack.target import cell_overrides
 
 MU_R = (0.0, 0.05, 0.1, 0.2, 0.4, 1.0)
@@ -124,8 +125,6 @@ def _paired(rows: list[dict], specimen: str, point: str, key: str = "porosity_bu
     half-width (t over the differences) and how many seeds. A seed draws the same grains and batches at
     every mu_r, so a cell whose core is thin (a coarse grain more or less in it moves its porosity by 0.02)
     shows mu_r's effect sharper in the differences than in the means."""
-    from scipy.stats import t as student_t  # deferred: scipy.stats is slow to import
-
     def by_seed(name):
         return {r["seed"]: r[key] for r in rows if r["specimen"] == specimen and r["point"] == name and r["stable"]
                 and r.get(key) is not None}
@@ -134,7 +133,7 @@ def _paired(rows: list[dict], specimen: str, point: str, key: str = "porosity_bu
     d = [here[s] - zero[s] for s in sorted(set(here) & set(zero))]
     if not d:
         return None, None, 0
-    hw = float(student_t.ppf(0.975, len(d) - 1) * np.std(d, ddof=1) / math.sqrt(len(d))) if len(d) > 1 else None
+    hw = t975(len(d) - 1) * float(np.std(d, ddof=1)) / math.sqrt(len(d)) if len(d) > 1 else None
     return float(np.mean(d)), hw, len(d)
 
 
@@ -187,7 +186,8 @@ def report(st: dict, rows: list[dict], spent_s: float | None) -> str:
     cpu = sum(1 for r in rows if "CPU time" in (r.get("wall_s_note") or ""))
     if shared or cpu:
         lines += ["", f"Solver time: {cpu} LAMMPS runs shared the machine with other runs or were paused while it was measured; their rows count the "
-                  "solver's CPU time from its log (loop times x CPU use), not the wall clock"
+                  "solver's CPU time (from the runner, or for older runs from the log: loop times x CPU use), not the "
+                  "wall clock"
                   + ("; LIGGGHTS prints no CPU share, so these rows count a wall clock inflated by other runs: "
                      + ", ".join(f"{sp} mu_r {mu:g}" for sp, mu in shared) if shared else "") + "."]
     spring = [p for p in st["points"] if not p["name"].startswith("mu_r-")]
