@@ -1,8 +1,10 @@
 """Reading what LIGGGHTS printed: sievepack's markers, thermo history, warnings and errors.
 
 The deck prints one marker per event, each a line starting with ``SIEVEPACK``:
-``BATCH i OF n``, ``CHECK step S S_c X``, ``STABLE`` / ``NOT STABLE``, ``FINAL step S spheres N S_c X``
-and, last of all, ``END`` (the end-of-run marker: without it the run did not finish).
+``BATCH i OF n``, ``CHECK step S S_c X``, ``STABLE`` / ``NOT STABLE``, ``FINAL step S spheres N S_c X``;
+under the above-bed release ``RELEASE i BED Z REGION Z``, ``WAIT batch i top Z`` (the batch waits for a
+sphere above the tallest bed the domain holds) and ``CAP batch i top Z after W waits`` (it never came
+down: the run ends there); and, last of all, ``END`` (the end-of-run marker: without it the run did not finish).
 """
 from __future__ import annotations
 
@@ -12,6 +14,8 @@ from dataclasses import dataclass, field
 
 BATCH_RE = re.compile(r"^SIEVEPACK BATCH (\d+) OF (\d+)")
 CHECK_RE = re.compile(r"^SIEVEPACK CHECK step (\d+) S_c (\S+)")
+WAIT_RE = re.compile(r"^SIEVEPACK WAIT batch (\d+) top (\S+)")
+CAP_RE = re.compile(r"^SIEVEPACK CAP batch (\d+) top (\S+) after (\d+) waits")
 FINAL_RE = re.compile(r"^SIEVEPACK FINAL step (\d+) spheres (\d+) S_c (\S+)")
 LOST_RE = re.compile(r"Lost atoms: original (\d+) current (\d+)")
 LOOP_RE = re.compile(r"^Loop time of (\S+) on (\d+) procs for (\d+) steps")
@@ -34,6 +38,8 @@ class LogSummary:
     final_atoms: int | None = None
     final_sc: float | None = None
     ended: bool = False
+    waits: list = field(default_factory=list)  # (batch, the highest sphere top then, m): one per wait
+    cap: tuple | None = None  # (batch, top, waits): the bed stayed above the tallest the domain holds
     errors: list = field(default_factory=list)
     warnings: list = field(default_factory=list)
     lost_atoms: bool = False
@@ -80,6 +86,10 @@ def parse_log(text: str) -> LogSummary:
                 s.stable = False
             elif m := FINAL_RE.match(line):
                 s.final_step, s.final_atoms, s.final_sc = int(m.group(1)), int(m.group(2)), _float(m.group(3))
+            elif m := WAIT_RE.match(line):
+                s.waits.append((int(m.group(1)), _float(m.group(2))))
+            elif m := CAP_RE.match(line):
+                s.cap = (int(m.group(1)), _float(m.group(2)), int(m.group(3)))
             elif line == "SIEVEPACK END":
                 s.ended = True
             continue

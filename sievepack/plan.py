@@ -250,6 +250,12 @@ def insertion_plan(scene: Scene, sizes: SizeClasses, bed: Bed, contact: Contact,
     # speed the newest batch has gained by the next release.
     stream = ins["release"] == "above_bed" and interval * dt < math.sqrt(2.0 * release["fall_to_land"] / fall_accel)
     release["bed_speed"] = 0.5 * fall_accel * interval * dt if stream else None
+    if release["zbase_cap"] is not None:
+        # A sphere above the tallest bed the domain holds stays above it for at most the flight from there
+        # to the lid and back; a batch waits twice that, in MAX_WAITS waits, for it to come down.
+        flight = 2.0 * math.sqrt(2.0 * max(release["height"] - release["zbase_cap"], bed.d_max) / fall_accel)
+        release["max_waits"] = MAX_WAITS
+        release["wait_steps"] = int(math.ceil(2.0 * flight / MAX_WAITS / dt))
     # Free fall from the top of the insertion region to the floor (or the bed), as the wait after the last batch.
     fall_steps = int(math.ceil(math.sqrt(2.0 * release["fall_to_land"] / G) / dt))
     return Insertion(batch=batch, n_batches=n_batches, interval_steps=interval, fall_steps=fall_steps,
@@ -359,7 +365,8 @@ def serialise(scene: Scene, sizes: SizeClasses, bed: Bed, contact: Contact, step
         },
         "ins": {"xlo": xlo, "xhi": xhi, "ylo": ylo, "yhi": yhi, "zlo": zlo, "zhi": zhi, "seed": ins.seed,
                 "release": scene["insertion"]["release"], "gap": ins.release["gap"], "r_max": bed.r_max,
-                "zbase_cap": ins.release["zbase_cap"], "bed_speed": ins.release.get("bed_speed")},
+                "zbase_cap": ins.release["zbase_cap"], "bed_speed": ins.release.get("bed_speed"),
+                "wait_steps": ins.release.get("wait_steps"), "max_waits": ins.release.get("max_waits")},
         "impact": ins.impact,
         "density": mat["density"], "e_min": mat["e_min"], "e_max": mat["e_max"],
         "dist": _dist_context(sizes, scene["insertion"]["seed"]),
@@ -381,6 +388,7 @@ def serialise(scene: Scene, sizes: SizeClasses, bed: Bed, contact: Contact, step
     }
 
 ABOVE_BED_MIN_THICKNESS = 1.1  # largest diameters: the thinnest batch region of the above-bed release
+MAX_WAITS = 16  # the waits of an above-bed batch for a sphere thrown above the tallest bed the domain holds
 BED_ALLOWANCE = 1.25  # the tallest bed an above-bed release leaves room for, over the estimate at POROSITY_GUESS
 
 
@@ -422,7 +430,8 @@ def _release_geometry(scene: Scene, n: int, bed_height: float, thickness: float,
         bed_top = BED_ALLOWANCE * bed_height + d_max
         height = box["height"] if box["height"] is not None else bed_top + zhi + HEADROOM_DIAMETERS * d_max
         top, min_drop = bed_top + zhi, None
-        zbase_cap = bed_top
+        # the tallest bed the domain holds under its region and headroom (bed_top when box.height is not set)
+        zbase_cap = height - zhi - HEADROOM_DIAMETERS * d_max
         # a coarse centre starts at most r_max below the region's top and stops r_max above the fine
         # sphere it lands on; with that fine sphere in a dip up to d_max below the bed's top, it falls zhi
         fall = zhi

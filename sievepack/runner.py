@@ -258,6 +258,12 @@ def judge(s: LogSummary, plan: dict, run_dir: Path, wall: float) -> dict:
     if s.returncode != 0 or not s.ended:
         raise SievepackError(f"{where}: {solver} exited with status {s.returncode} before the end "
                              f"of the deck (see stdout.txt; partial outputs kept)")
+    cap = plan.get("ins", {}).get("zbase_cap")
+    if s.cap:
+        b, top, waits = s.cap
+        raise SievepackError(f"{where}: batch {b} of {plan['n_batches']} was not created: a sphere stayed at "
+                             f"{top:.4g} m, above the tallest bed the domain holds ({cap:.4g} m), "
+                             f"through {waits} waits; the bed is taller than expected: raise box.height (partial outputs kept)")
     if s.nan:
         raise SievepackError(f"{where}: NaN in the thermo output or S_c: the run blew up; lower the time step "
                              f"(time.dt_fraction) and check the scene")
@@ -278,6 +284,9 @@ def judge(s: LogSummary, plan: dict, run_dir: Path, wall: float) -> dict:
         "timestep_warnings": s.timestep_warnings, "batches": s.batches_done, "phases": s.phases,
         "particle_steps_per_s": (s.final_atoms or 0) * (s.final_step or 0) / wall if wall > 0 else None,
         "solver_cpu_s": s.cpu_s,
+        # above-bed release: waits for a sphere thrown above the tallest bed the domain holds, and their steps
+        "release_waits": None if cap is None else len(s.waits),
+        "release_wait_steps": None if cap is None else len(s.waits) * plan["ins"]["wait_steps"],
     }
     if not s.stable:
         result["problem"] = (f"not stable after {plan['max_steps']} steps (S_c = {s.final_sc:.3g} > "

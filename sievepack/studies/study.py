@@ -454,7 +454,8 @@ def _paper_key(v) -> str:
 
 def write_outputs(study: dict, rows, summary, out: Path) -> None:
     with open(out / "summary.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0].keys()))
+        # every row's keys: a note (why a value does not apply) is only in the rows it applies to
+        w = csv.DictWriter(fh, fieldnames=list(dict.fromkeys(k for r in rows for k in r)))
         w.writeheader()
         w.writerows(rows)
     fmt = lambda x, f=".3f": "" if x is None or (isinstance(x, float) and math.isnan(x)) else format(x, f)  # noqa: E731

@@ -72,6 +72,24 @@ def test_unsafe_user_time_step_is_refused_before_the_solver(tmp_path):
     assert not (tmp_path / "u").exists()  # refused before anything was written or run
 
 
+def test_a_batch_waits_for_a_sphere_thrown_above_the_tallest_bed_the_domain_holds(tmp_path):
+    # The README's sand with 600 spheres: coarse grains landing on a bed two grains deep throw fines up
+    # past the height the domain holds a bed to. Created there at that height, batch 5 overlapped one
+    # (kinetic energy 0.38 -> 9.9 J) and a sphere left the domain; now each batch waits for them.
+    out = tmp_path / "thrown"
+    result = run_scene(REPO / "scenes" / "my-sand.toml", ["particles.count=600"], out=out, progress=False,
+                       analyze=False)
+    assert result["stable"] and result["n_particles"] == 600
+    plan = json.loads((out / "plan.json").read_text())
+    cap = plan["ins"]["zbase_cap"]
+    text = (out / "stdout.txt").read_text()
+    log = parse_log(text)
+    assert log.waits and all(top >= cap for _, top in log.waits)  # it waited, and only while one was above
+    assert result["release_waits"] == len(log.waits)
+    beds = [float(line.split()[4]) for line in text.splitlines() if line.startswith("SIEVEPACK RELEASE")]
+    assert len(beds) == plan["n_batches"] and max(beds) < cap  # no batch made at or over the height
+
+
 HARD_GRADED = REPO / "scenes" / "hard-graded.toml"
 GRADINGS = {
     # the paper's Table 2: size ratio 16, 14 classes

@@ -124,6 +124,16 @@ def test_missing_spheres_fail_the_run(small_run, tmp_path):
                         "time_scales": {"critical_s": 1}}, tmp_path, 1.0)
 
 
+def test_a_bed_above_the_tallest_the_domain_holds_fails_the_run(small_run, tmp_path):
+    out, _ = small_run
+    # The real log with the marker an above-bed deck prints when a batch waited its last wait in vain.
+    summary = parse_log((out / "stdout.txt").read_text() + "SIEVEPACK CAP batch 3 top 0.25 after 16 waits\n")
+    assert summary.cap == (3, 0.25, 16)
+    with pytest.raises(SievepackError, match=r"batch 3 of 5 was not created: a sphere stayed at 0\.25 m, above the "
+                                             r"tallest bed the domain holds \(0\.2 m\), through 16 waits; .* raise box\.height"):
+        judge(summary, {"engine": DEFAULT_ENGINE, "n": 300, "n_batches": 5, "ins": {"zbase_cap": 0.2}}, tmp_path, 1.0)
+
+
 def test_an_exploding_time_step_is_caught(tmp_path):
     with pytest.raises(SievepackError, match=r"NaN|lost atoms|LIGGGHTS stopped|inserted"):
         run_scene(SMALL_SCENE, ["time.dt=2e-3", "time.force=true", "stop.max_steps=40000"],

@@ -99,3 +99,16 @@ def test_a_point_made_from_another_scene_is_redone_not_reused(tmp_path):
     second = S.run_or_reuse(small, ["insertion.seed=2"], tmp_path / "p")  # the study file changed since
     assert second["stable"] and second["wall_s"] != first["wall_s"]
     assert len(list(tmp_path.glob("p.replaced-*"))) == 1  # the old run is kept aside
+
+
+def test_the_summary_table_holds_a_note_only_some_points_have(tmp_path):
+    # A bed too shallow for a core box gives its point a porosity note the others lack; the table
+    # written at the end of a study must hold both rather than fail after every run is done.
+    st = S.load_study(REPO / "studies" / "ratio-n1000.toml", "full")
+    rows = [{"value": 1, "seed": 1, "stable": True, "failed": None, "porosity_paper": 0.4},
+            {"value": 2, "seed": 1, "stable": True, "failed": None, "porosity_paper": None,
+             "porosity_paper_note": "not applicable: the bed has no core box"}]
+    summary = S.summarise(st, rows)
+    S.write_outputs(st, rows, summary, tmp_path)
+    table = list(csv.DictReader(open(tmp_path / "summary.csv")))
+    assert table[1]["porosity_paper_note"].startswith("not applicable") and table[0]["porosity_paper_note"] == ""
