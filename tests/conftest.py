@@ -1,5 +1,9 @@
 import os
+import re
+import shlex
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -45,6 +49,37 @@ def pytest_collection_modifyitems(config, items):
 
 
 SMALL_SCENE = REPO / "scenes" / "small.toml"
+
+# A README run at the suite's size, in a directory of the test's: 600 spheres on one rank (the README's
+# --np 2 is for its 7000 spheres; --np 1 comes last, so it wins). At 600 the sand's bed is two grains
+# deep and coarse grains throw fines above the tallest bed the domain holds, so the same run is the
+# hard case of a batch that waits (tests/sievepack/test_hard_cases.py).
+QUICK_RUN = ["--set", "particles.count=600", "--quiet", "--np", "1"]
+
+
+def readme_commands():
+    """Every command line of the README's sh blocks."""
+    for block in re.findall(r"^```sh\n(.*?)^```", (REPO / "README.md").read_text(), re.S | re.M):
+        yield from (line for line in block.splitlines() if line.strip())
+
+
+def run_readme_command(line: str, out: Path) -> subprocess.CompletedProcess:
+    argv = shlex.split(line, comments=True)
+    if argv[1] == "run":
+        argv += QUICK_RUN + ["--out", str(out)]
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
+    return subprocess.run(argv, cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
+
+
+@pytest.fixture(scope="session")
+def readme_run(tmp_path_factory):
+    """The README's `sievepack run` line at QUICK_RUN, run once for the tests that read it (both are in
+    the xdist group "readme-run", so one worker runs it)."""
+    if not shutil.which("liggghts"):
+        pytest.skip("liggghts is not installed")
+    (line,) = [c for c in readme_commands() if c.split()[:2] == ["sievepack", "run"] and "# long:" not in c]
+    out = tmp_path_factory.mktemp("readme") / "run"
+    return out, run_readme_command(line, out)
 
 
 @pytest.fixture(scope="session")

@@ -1,24 +1,15 @@
 """The README and the manual in docs/: links that resolve, commands that run, a key page that cannot drift."""
-import os
 import re
-import shlex
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
-from conftest import REPO
+from conftest import REPO, readme_commands, run_readme_command
 from sievepack import scene_keys
 
 PAGES = [REPO / "README.md"] + sorted((REPO / "docs").rglob("*.md"))
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)\)")
 README = (REPO / "README.md").read_text()
 README_LINES_MAX = 250
-# a README command at quick scale: a run gets a bed that deposits in seconds, in a directory of the test's
-# A 1000-sphere cell, on one rank: the README's --np 2 is for its 7000 spheres; at 1000 two ranks
-# took 52 s of both cores beside the suite's other worker, one rank 27 s of one (--np 1 comes last, so it wins).
-QUICK_RUN = ["--set", "particles.count=1000", "--quiet", "--np", "1"]
 
 
 def _blocks(lang: str) -> list[str]:
@@ -57,28 +48,21 @@ def test_the_readmes_scene_is_the_shipped_one():
     assert block in shipped
 
 
-def _commands():
-    for block in _blocks("sh"):
-        for line in block.splitlines():
-            if line.strip():
-                yield line
-
-
 def test_every_readme_command_is_run_here_or_marked_long_with_its_time():
-    for line in _commands():
+    for line in readme_commands():
         if line.split()[0] == "make":
             assert re.search(r"# long: .*measured", line), f"{line!r}: mark a make target long, with its measured time"
 
 
 @pytest.mark.solver
-@pytest.mark.parametrize("line", [c for c in _commands() if not re.search(r"# long:", c)])
-def test_a_readme_command_runs(line, tmp_path):
-    argv = shlex.split(line, comments=True)
-    assert argv[0] == "sievepack", f"{line!r}: only sievepack commands are run here"
-    if argv[1] == "run":
-        argv += QUICK_RUN + ["--out", str(tmp_path / "run")]
-    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
-    proc = subprocess.run(argv, cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
+@pytest.mark.xdist_group("readme-run")
+@pytest.mark.parametrize("line", [c for c in readme_commands() if not re.search(r"# long:", c)])
+def test_a_readme_command_runs(line, tmp_path, request):
+    assert line.split()[0] == "sievepack", f"{line!r}: only sievepack commands are run here"
+    if line.split()[1] == "run":  # run once for this test and the hard case that reads it (conftest.readme_run)
+        out, proc = request.getfixturevalue("readme_run")
+    else:
+        out, proc = tmp_path / "run", run_readme_command(line, tmp_path / "run")
     assert proc.returncode == 0, proc.stderr[-2000:]
-    if argv[1] == "run":
-        assert (tmp_path / "run" / "report.md").exists() and (tmp_path / "run" / "specimen.data").exists()
+    if line.split()[1] == "run":
+        assert (out / "report.md").exists() and (out / "specimen.data").exists()

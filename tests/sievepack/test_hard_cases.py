@@ -72,13 +72,14 @@ def test_unsafe_user_time_step_is_refused_before_the_solver(tmp_path):
     assert not (tmp_path / "u").exists()  # refused before anything was written or run
 
 
-def test_a_batch_waits_for_a_sphere_thrown_above_the_tallest_bed_the_domain_holds(tmp_path):
+@pytest.mark.xdist_group("readme-run")
+def test_a_batch_waits_for_a_sphere_thrown_above_the_tallest_bed_the_domain_holds(readme_run):
     # The README's sand with 600 spheres: coarse grains landing on a bed two grains deep throw fines up
     # past the height the domain holds a bed to. Created there at that height, batch 5 overlapped one
     # (kinetic energy 0.38 -> 9.9 J) and a sphere left the domain; now each batch waits for them.
-    out = tmp_path / "thrown"
-    result = run_scene(REPO / "scenes" / "my-sand.toml", ["particles.count=600"], out=out, progress=False,
-                       analyze=False)
+    out, proc = readme_run
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    result = json.loads((out / "metrics.json").read_text())
     assert result["stable"] and result["n_particles"] == 600
     plan = json.loads((out / "plan.json").read_text())
     cap = plan["ins"]["zbase_cap"]
