@@ -214,7 +214,11 @@ def test_above_bed_release_starts_each_batch_over_the_bed_in_both_engines(tmp_pa
                            tmp_path / engine)
         deck = (out / "in.deposit").read_text()
         assert "variable        ztop equal $((count(all)>0)*(bound(all,zmax)+" in deck
-        assert "variable        zbase equal $((v_ztop<" in deck  # capped at the tallest bed the domain holds
+        # frozen once nothing is above the tallest bed the domain holds: until then the batch waits
+        plan = deck_plan(load_scene(REPO / "scenes" / "hard-graded.toml", [f"engine.name={engine}", "insertion.gap=0.01"]))
+        cap = "%.10g" % plan["ins"]["zbase_cap"]
+        assert f'if              "${{ztop}} >= {cap} && ${{waits}} < 16" then' in deck
+        assert deck.index("label           release_wait") < deck.index("variable        zbase equal ${ztop}")
         assert deck.index("variable        zbase") < deck.index("include         batches/batch_${batch}.lmp")
         batch = (out / "batches" / "batch_2.lmp").read_text()
         lines = [ln for ln in batch.splitlines() if ln.startswith("create_atoms")]
@@ -246,13 +250,19 @@ def test_batches_faster_than_they_land_are_released_over_the_bed_not_over_the_la
     # the bed's top as the next release reads it: the last line of each batch's run
     bed_tops = [float(prev[-1]) for prev, ln in zip(thermo, thermo[1:]) if ln[0] == "SIEVEPACK"]
     final_top = m["floor_z_m"] + m["h_ave_m"]
-    # each within the bed the run ends with (the batch then in flight is 0.3 m above it), and rising with it
+    # each within the bed the run ends with (the batch then in flight is 0.3 m above it; a sphere thrown up
+    # from a rough top may read as it, at most a diameter or two over the mean height), and rising with it
     assert log.batches_done == 10 and len(bed_tops) == 10
-    assert max(bed_tops) < final_top + 2 * 0.01 and bed_tops[-1] > bed_tops[0]
-    # and no batch starts inside one still falling: where they come this fast they stack in the air
+    assert max(bed_tops) < final_top + 4 * 0.01 and bed_tops[-1] > bed_tops[0]
+    # and no batch starts inside one still falling: where they come this fast they stack in the air, each
+    # region over the last, until the stack reaches the tallest bed the domain holds; then the next waits
+    # for it to fall (before the wait, that batch was made at the cap, inside the one before)
     text = (tmp_path / "r" / "stdout.txt").read_text()
-    regions = [float(v) for v in re.findall(r"SIEVEPACK RELEASE \d+ BED \S+ REGION (\S+)", text)]
-    assert len(regions) == 10 and all(b >= a - 1e-9 for a, b in zip(regions, regions[1:]))
+    events = re.findall(r"SIEVEPACK (?:RELEASE (\d+) BED \S+ REGION (\S+)|WAIT batch (\d+))", text)
+    regions = {int(b): float(z) for b, z, _ in events if b}
+    waited = {int(w) for _, _, w in events if w}
+    assert sorted(regions) == list(range(1, 11)) and waited and m["release_waits"] >= len(waited)
+    assert all(regions[b] >= regions[b - 1] - 1e-9 or b in waited for b in range(2, 11))
 
 
 @pytest.mark.solver
