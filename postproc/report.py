@@ -151,8 +151,10 @@ def _measured(effects: dict | None, specimens: dict, engine: str = "lammps") -> 
     where = specimens.get(effect.get("specimen"), "the accuracy study's specimen")
     cost = (f", for {work:.2f}x its sphere-steps ({ratio:.2f}x its wall time as recorded)" if work and ratio else
             f", for {ratio:.2f}x its wall time" if ratio else "")
+    old = (f"; {effect['superseded_runs']} of its runs made by an earlier deck of the same scene, shown until "
+           "rerun" if effect.get("superseded_runs") else "")
     return (f"measured against {against} ({effect['seeds']} seed{'s' if effect['seeds'] != 1 else ''}, on {name}, "
-            f"{where}, docs/accuracy.md), the trade changes " + ", ".join(parts) + cost)
+            f"{where}, docs/accuracy.md{old}), the trade changes " + ", ".join(parts) + cost)
 
 
 PAPER_DT_FRACTION = 0.1  # Table 3's step, as a fraction of the critical one (the paper preset)

@@ -26,8 +26,8 @@ from tqdm import tqdm
 from sievepack.errors import USER_ERRORS, SievepackError
 from sievepack.scene import REPO, load_scene, preset_overrides, read_toml
 from sievepack.runner import run_or_reuse
-from sievepack.studies.records import (find_metrics, new_record, quoted_time, read as read_record_file, still_valid,
-                                       write as write_record_file)
+from sievepack.studies.records import (SUPERSEDED_MARK, SUPERSEDED_NOTE, find_metrics, new_record, quoted_time,
+                                       read as read_record_file, still_valid, superseded, write as write_record_file)
 from sievepack.studies.study import metric_note, metric_value
 
 STUDY = REPO / "studies" / "accuracy.toml"
@@ -129,11 +129,13 @@ def record_key(point: dict, seed: int) -> str:
     return f"{point['specimen']}/{point['name']}-s{seed}"
 
 
+def _scene(study: dict, point: dict, seed: int):
+    return load_scene(study["specimens"][point["specimen"]]["scene"], _overrides(study, point, seed))
+
+
 def _still_valid(study: dict, point: dict, seed: int, rec: dict | None) -> bool:
     """A record stands for the run the study would make now (records.still_valid)."""
-    if not rec:
-        return False
-    return still_valid(rec, load_scene(study["specimens"][point["specimen"]]["scene"], _overrides(study, point, seed)))
+    return bool(rec) and still_valid(rec, _scene(study, point, seed))
 
 
 def run_point(study: dict, point: dict, seed: int, records: dict) -> tuple[dict, dict | None]:
@@ -151,30 +153,32 @@ def run_point(study: dict, point: dict, seed: int, records: dict) -> tuple[dict,
 
 
 def collect(study: dict, records: dict) -> tuple[list[dict], dict]:
-    """Rows (and records) of the runs already finished, from their directories or records; nothing run."""
-    rows, kept = [], {}
+    """Rows of the runs already finished, from their directories or records, and every record to keep;
+    nothing run. A record made by an earlier deck of the same scene (records.superseded) is kept and its
+    row shown with ``superseded`` (its date) until the point is rerun; no record read is dropped."""
+    rows, kept = [], dict(records)
     for p in study["points"]:
         for s in seeds_of(study, p):
-            out, rec = run_dir(study, p, s), records.get(record_key(p, s))
+            key = record_key(p, s)
+            out, rec = run_dir(study, p, s), records.get(key)
             m = _metrics_if_done(out)
             if m is not None:
                 rows.append(_row(study, p, s, m))
-                rec = new_record(out, row=rows[-1])
+                if (made := new_record(out, row=rows[-1])):
+                    kept[key] = made
             elif _still_valid(study, p, s, rec):
                 rows.append(rec["row"])
-            elif (rec := _from_other_study(study, p, s)):
-                rows.append(rec["row"])
-            else:
-                continue
-            if rec:
-                kept[record_key(p, s)] = rec
+            elif (other := _from_other_study(study, p, s)):
+                rows.append(other["row"])
+                kept[key] = other
+            elif rec and superseded(rec, _scene(study, p, s)):
+                rows.append({**rec["row"], "superseded": rec.get("recorded") or "unknown"})
     return rows, kept
 
 
 def _from_other_study(study: dict, point: dict, seed: int) -> dict | None:
     """This point's row and record from another study's run of the same scene and deck (records.find_metrics)."""
-    scene = load_scene(study["specimens"][point["specimen"]]["scene"], _overrides(study, point, seed))
-    other = find_metrics(scene, exclude=records_path(study))
+    other = find_metrics(_scene(study, point, seed), exclude=records_path(study))
     if not other:
         return None
     row = _row(study, point, seed, other["metrics"])
@@ -208,6 +212,7 @@ def summarise(study: dict, rows: list[dict]) -> list[dict]:
         row = {"specimen": p["specimen"], "point": p["name"], "knob": p["knob"], "set": " ".join(p["set"]),
                "engine": point_engine(study, p), "reference": p["reference"], "baseline": p["baseline"],
                "seeds_done": sum(1 for r in pts if not r.get("failed")), "seeds_planned": len(seeds_of(study, p)),
+               "superseded": sum(1 for r in pts if r.get("superseded")),
                "stable": bool(pts) and all(r["stable"] for r in pts),
                "failed": "; ".join(sorted({r["failed"] for r in pts if r.get("failed")}))}
         for k in ("wall_s", "steps", "n_particles"):
@@ -288,6 +293,8 @@ def trade_effects(summary: list[dict]) -> dict:
                 continue
             effect = {"point": point, "against": made["point"], "specimen": specimen, "set": r["set"],
                       "engine": r["engine"], "seeds": min(r["seeds_done"], made["seeds_done"]),
+                      # runs of either point made by an earlier deck of the scene (records.superseded)
+                      "superseded_runs": r.get("superseded", 0) + made.get("superseded", 0),
                       "time_ratio": made["wall_s"] / r["wall_s"] if r["wall_s"] else None,
                       # the same ratio in sphere-steps: what the wall times measure, free of the load the
                       # machine was under when each run was recorded
@@ -327,9 +334,12 @@ def _trades_section(effects: dict) -> list[str]:
         for engine, e in by_engine.items():
             work = f"{1 / e['work_ratio']:.2f}x" if e.get("work_ratio") else "-"
             wall = f"{1 / e['time_ratio']:.2f}x" if e.get("time_ratio") else "-"
-            lines.append(f"| {trade} | {engine} | {e['specimen']}/{e['against']} | {e['point']} | {e['seeds']} | "
+            mark = SUPERSEDED_MARK if e.get("superseded_runs") else ""
+            lines.append(f"| {trade} | {engine} | {e['specimen']}/{e['against']} | {e['point']}{mark} | {e['seeds']} | "
                          f"{cell(e.get('porosity_bulk'), 3)} | {cell(e.get('coordination_mean'), 2)} | "
                          f"{cell(e.get('order.solid_fraction_core'), 3)} | {work}; {wall} |")
+    if any(e.get("superseded_runs") for by_engine in effects.values() for e in by_engine.values()):
+        lines += ["", SUPERSEDED_NOTE]
     return lines + [""]
 
 
@@ -387,11 +397,14 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
                 lines.append(f"| {r['point']} | {r['engine']} | {r['knob']} | `{r['set'] or '-'}` | 0/{r['seeds_planned']} | "
                              "not yet run |" + " |" * (len(keys) + 3))
                 continue
-            lines.append(f"| {r['point']} | {r['engine']} | {r['knob']} | `{r['set'] or '-'}` | {r['seeds_done']}/{r['seeds_planned']} | "
+            old = f" ({r['superseded']}{SUPERSEDED_MARK})" if r["superseded"] else ""
+            lines.append(f"| {r['point']} | {r['engine']} | {r['knob']} | `{r['set'] or '-'}` | {r['seeds_done']}/{r['seeds_planned']}{old} | "
                          f"{_fmt(r['wall_s'], '.0f')} | {_fmt(r['time_vs_reference'], '.2f')} | {_fmt(r['steps'], '.0f')} | "
                          + " | ".join(_cell(r, k) for k in keys) + f" | {'yes' if r['stable'] else 'NO'} |")
             if r["failed"]:
                 lines.append(f"| | | failed: {r['failed'][:300]} |" + " |" * (len(keys) + 6))
+        if any(r["superseded"] for r in rows):
+            lines += ["", f"Runs (n{SUPERSEDED_MARK}): n of them " + SUPERSEDED_NOTE[3:]]
         na: dict[tuple[str, str], list[str]] = {}  # (metric, reason) -> the points it applies to
         for r in rows:
             for k, why in r["not_applicable"].items():

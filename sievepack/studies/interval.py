@@ -126,6 +126,8 @@ def table(study: dict, kept: dict) -> list[dict]:
     rows = []
     for specimen, spec in study["specimens"].items():
         recs = [kept[k] for s in study["seeds"] if (k := f"{specimen}/s{s}") in kept]
+        # a record of an earlier deck of the same scene is counted, and marked (records.superseded)
+        old = sum(1 for s in study["seeds"] if records.superseded(kept.get(f"{specimen}/s{s}"), scene_of(study, specimen, s)))
         ms = [r["metrics"] for r in recs]
         old_se = [r["before"]["porosity_bulk_standard_error"] for r in recs
                   if (r.get("before") or {}).get("porosity_bulk_standard_error") is not None]
@@ -136,7 +138,8 @@ def table(study: dict, kept: dict) -> list[dict]:
         mean_se = float(np.mean(se)) if se else None
         ratio = std / mean_se if std is not None and mean_se else None
         before = float(np.mean(old_se)) if old_se else None
-        rows.append({"specimen": specimen, "title": spec["title"], "seeds": len(p), "mean": float(np.mean(p)) if p else None,
+        rows.append({"specimen": specimen, "title": spec["title"], "seeds": len(p), "superseded": old,
+                     "mean": float(np.mean(p)) if p else None,
                      "seed_std": std, "claimed_se": mean_se, "ratio": ratio, "claimed_se_before": before,
                      "ratio_before": std / before if std is not None and before else None,
                      "unclaimed": sum(1 for m in ms if m.get("porosity_bulk") is not None
@@ -170,11 +173,14 @@ def write_report(study: dict, rows: list[dict], docs: Path) -> Path:
     for r in rows:
         honest = ("n/a: no interval claimed" if r["claimed_se"] is None else "n/a" if r["honest"] is None else
                   ("yes" if r["honest"] else "no"))
-        lines.append(f"| {r['title']} | {r['seeds']} | {fmt(r['mean'])} | {fmt(r['seed_std'])} | "
+        seeds = f"{r['seeds']}" + (f" ({r['superseded']}{records.SUPERSEDED_MARK})" if r.get("superseded") else "")
+        lines.append(f"| {r['title']} | {seeds} | {fmt(r['mean'])} | {fmt(r['seed_std'])} | "
                      f"{fmt(r['claimed_se_before'])} | {fmt(r['ratio_before'], '.2f')} | {fmt(r['claimed_se'])} | "
                      f"{fmt(r['ratio'], '.2f')} | {honest} | {r['solver_s'] / 60:.0f} |")
     lines += [""] + [f"- {r['title']}: {r['unclaimed']} of {r['seeds']} runs claim no interval now: {r['note']}"
                      for r in rows if r["unclaimed"]]
+    if any(r.get("superseded") for r in rows):
+        lines += ["", f"Seeds (n{records.SUPERSEDED_MARK}): n of them " + records.SUPERSEDED_NOTE[3:]]
     docs.mkdir(parents=True, exist_ok=True)
     out = docs / "interval.md"
     out.write_text("\n".join(lines) + "\n")

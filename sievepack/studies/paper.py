@@ -22,8 +22,8 @@ from postproc.logparse import parse_log
 from sievepack.errors import USER_ERRORS, SievepackError
 from sievepack.runner import judge
 from sievepack.scene import REPO
-from sievepack.studies import verdicts as V
-from sievepack.studies.study import (PAPER_RESULTS, _row, load_study, paper_values, point_name, point_record_of,
+from sievepack.studies import records, verdicts as V
+from sievepack.studies.study import (PAPER_RESULTS, _row, load_study, paper_values, point_name, point_record_of, point_scene,
                                      read_records, record_key, study_dir, summarise, value_label, write_records)
 
 STUDY_FILES = ["batch", "count", "count-bed", "height", "height-bed", "ratio-n1000", "ratio-n2000", "ratio",
@@ -52,14 +52,19 @@ def _gather(study: dict) -> tuple[list[dict], dict, dict]:
     finished points (from the run directories there are, else from git)."""
     out = study_dir(study)
     kept = read_records(study)
-    rows, found, wall, starts, ends, ranks = [], {}, 0.0, [], [], set()
+    rows, found, wall, starts, ends, ranks, old = [], {}, 0.0, [], [], set(), 0
     for v in study["values"]:
         for s in study["seeds"]:
             rec = point_record_of(study, v, s, kept)
+            earlier = None if rec else kept.get(record_key(v, s))
+            if earlier and records.superseded(earlier, point_scene(study, v, s)):
+                rec = earlier  # an earlier deck's run of the same scene: shown, marked, until rerun
+                old += 1
             m = rec["metrics"] if rec else {"stable": False, "failed": _why_missing(out / record_key(v, s))}
             rows.append(_row(study, v, s, m))
             if not rec:
                 continue
+            rows[-1]["superseded"] = rec is earlier
             found[record_key(v, s)] = rec
             wall += m.get("wall_s") or 0.0
             ranks.add(rec.get("np_ranks", 1))
@@ -69,8 +74,14 @@ def _gather(study: dict) -> tuple[list[dict], dict, dict]:
     for r in rows:
         r["value"] = value_label(r["value"])
     span = (max(ends) - min(starts)).total_seconds() if starts else 0.0
-    return rows, {"solver_s": wall, "span_s": span, "done": len(found), "total": len(rows),
+    return rows, {"solver_s": wall, "span_s": span, "done": len(found) - old, "superseded": old, "total": len(rows),
                   "ranks": sorted(ranks)}, found
+
+
+def _older(book: dict) -> str:
+    """The points shown from an earlier deck's records (records.superseded), as a count's suffix."""
+    n = book.get("superseded", 0)
+    return f" (and {n}{records.SUPERSEDED_MARK} from an earlier deck)" if n else ""
 
 
 def _why_missing(point: Path) -> str:
@@ -206,7 +217,7 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
         for r in rows:
             all_rows.append({"study": study["name"], **r})
         lines = [f"## {study['name']}: {study['key']}", "",
-                 f"{book['done']} of {book['total']} points complete ({len(study['seeds'])} seeds per value); "
+                 f"{book['done']} of {book['total']} points complete{_older(book)} ({len(study['seeds'])} seeds per value); "
                  f"solver time {book['solver_s'] / 60:.1f} min.", ""]
         numeric = all(isinstance(r["value"], (int, float)) for r in summary)
         for metric in study["metrics"]:
@@ -228,7 +239,7 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
                                        study["definitions"].get(metric, "docs/metrics.md, Metrics"), r["stable"],
                                        r.get(metric + "_note")))
         trends += _trend_rows(study, rows)
-        if study["overlay"] and book["done"]:
+        if study["overlay"] and (book["done"] or book["superseded"]):
             if study["overlay"] == "rdf":
                 png = rdf_overlay_plot(out / f"{study['name']}-rdf.png", _rdf_curves(study, found))
             else:
@@ -252,19 +263,21 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
 
     solver = sum(runs.values())
     done = sum(b["done"] for b in bookkeeping.values())
+    older = {"superseded": sum(b["superseded"] for b in bookkeeping.values())}
     total = sum(b["total"] for b in bookkeeping.values())
     head = [f"# sievepack against Dang & Meguid, Section 4 ({scale} scale)", "",
             f"Built {time.strftime('%Y-%m-%d %H:%M')} on {platform.node()} from the study records in git "
-            f"(docs/{out.name}/records/, no solver run by the build). {done} of {total} points complete; "
+            f"(docs/{out.name}/records/, no solver run by the build). {done} of {total} points complete{_older(older)}; "
             f"solver time summed over their {len(runs)} distinct runs {solver / 3600:.2f} h (a run two studies share, "
             "such as the batch study's 2 % points that are the count study's N = 5000, counts once; the table "
             "below counts it in each). "
             f"Paper values: {PAPER_RESULTS.name if PAPER_RESULTS.exists() else 'not found'} "
             "(only the numbers printed in the paper's text; Figures 2-10 are not given as data).", "",
             "| study | points complete | solver time (h, summed over runs) | ranks per run |", "|---|---|---|---|",
-            *[f"| {name} | {b['done']} of {b['total']} | {b['solver_s'] / 3600:.2f} | "
+            *[f"| {name} | {b['done']} of {b['total']}{_older(b)} | {b['solver_s'] / 3600:.2f} | "
               f"{', '.join(map(str, b['ranks'])) or 'n/a: none run'} |" for name, b in bookkeeping.items()],
-            "",
+            "", *([records.SUPERSEDED_NOTE + " Their values are in every table and verdict below, as their "
+                   "study's count says.", ""] if older["superseded"] else []),
             f"Run with `make paper SCALE={scale} JOBS=2` (each study's points two at a time, one rank each, on 2 cores: "
             "the wall-clock time is about half the summed solver time). Every point is recorded in "
             f"docs/{out.name}/records/STUDY.json as it finishes; commit those files and the next session, on any "

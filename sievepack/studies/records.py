@@ -55,6 +55,21 @@ def still_valid(rec: dict | None, scene) -> bool:
     return bool(rec) and same_physics(rec["scene"], scene) and rec.get("deck_sha256") == scene_digest(scene)
 
 
+def superseded(rec: dict | None, scene) -> bool:
+    """A record of this very scene made by an earlier deck of it: not reused (its study reruns the point)
+    but kept, and shown by the reports marked SUPERSEDED_MARK, until the point is rerun."""
+    return bool(rec) and same_physics(rec["scene"], scene) and rec.get("deck_sha256") != scene_digest(scene)
+
+
+SUPERSEDED_MARK = "\u2020"  # a dagger
+SUPERSEDED_NOTE = (
+    "\u2020: made by an earlier deck of the same scene (records.superseded): the deck's commands have changed "
+    "since (on 2026-12-21 an above-bed batch began to wait for a sphere thrown above the tallest bed the domain "
+    "holds, where it had been created at that height). Kept and shown, not reused: its study reruns the point. "
+    "A run in which no batch met that height is the same under both decks: every such record rerun so far "
+    "came back identical to the last digit (docs/studies.md, Records made before a deck change).")
+
+
 def new_record(run_dir: Path, **kept) -> dict | None:
     """The record of the finished run in ``run_dir`` with what the study keeps of it (``kept``); None when
     the run left no resolved scene or deck (a scene refused before it ran)."""

@@ -24,6 +24,7 @@ import numpy as np
 
 from sievepack.scene import REPO, load_scene, preset_overrides
 from sievepack.studies import accuracy as A
+from sievepack.studies.records import SUPERSEDED_MARK, SUPERSEDED_NOTE
 from sievepack.studies.verdicts import t975
 from sievepack.target import cell_overrides
 
@@ -171,9 +172,13 @@ def report(st: dict, rows: list[dict], spent_s: float | None) -> str:
         dm, dhw, dn = _paired(rows, p["specimen"], p["name"])
         change = "-" if p["mu_r"] == 0 else "n/a: no seed run at both" if not dn else \
             f"{dm:+.4f}" + (f" +- {dhw:.4f}" if dhw is not None else "") + f" ({dn})"
-        lines.append(f"| {cell} | {engine} | {p['mu_r']:g} | {len(rs)} | {_f(n)} | {_f(sd)} | {_f(hw)} | {change} | "
+        old = sum(1 for r in rs if r.get("superseded"))
+        seeds = f"{len(rs)}" + (f" ({old}{SUPERSEDED_MARK})" if old else "")
+        lines.append(f"| {cell} | {engine} | {p['mu_r']:g} | {seeds} | {_f(n)} | {_f(sd)} | {_f(hw)} | {change} | "
                      f"{_f(z, '.2f')} | "
                      f"{_f(q, '.3f')} | {np.mean([r['steps'] for r in rs]):.0f} | {np.mean([r['wall_s'] for r in rs]):.0f} |")
+    if any(r.get("superseded") for r in rows):
+        lines += ["", f"Seeds (n{SUPERSEDED_MARK}): n of them " + SUPERSEDED_NOTE[3:]]
     unclaimed = sorted({r["specimen"].split("-")[0] for r in rows if r.get("porosity_bulk_uncertainty") is None
                         and r.get("porosity_bulk") is not None})
     for cell in unclaimed:  # why a cell's runs claim no interval of their own, in a run's own words

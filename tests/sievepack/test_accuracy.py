@@ -139,6 +139,30 @@ def test_a_run_record_stands_for_a_run_only_while_its_scene_and_deck_are_unchang
     assert records.deck_digest(deck) != records.deck_digest(deck.replace("run", "run ", 1) + "run 1\n")
 
 
+def test_a_record_of_an_earlier_deck_is_kept_and_shown_marked_but_never_reused(tmp_path, monkeypatch):
+    # A deck change (a new command, say) makes every record of the scene stale at once: the study reruns
+    # them, but until it has, the reports show them marked and no file loses them.
+    from sievepack.deck import render_scene
+
+    study = accuracy.load(accuracy.STUDY, "quick")
+    monkeypatch.setattr(accuracy, "run_dir", lambda st, p, s: tmp_path / "none" / f"{p['name']}-{s}")
+    point = next(p for p in study["points"] if p["specimen"] == "base" and p["name"] == "default")
+    out = render_scene(None, accuracy._overrides(study, point, 1), out=tmp_path / "run")
+    rec = records.new_record(out, row=_row("default", 1, 0.36))
+    earlier = {**rec, "deck_sha256": "0" * 64}
+    scene = accuracy._scene(study, point, 1)
+    assert records.superseded(earlier, scene) and not records.still_valid(earlier, scene)
+    assert not records.superseded(rec, scene)  # the deck it would render now: valid, not superseded
+    assert not records.superseded(earlier, accuracy._scene(study, point, 2))  # another seed is another scene
+    key = accuracy.record_key(point, 1)
+    rows, kept = accuracy.collect({**study, "points": [point]}, {key: earlier, "gone/point-s1": {"scene": ""}})
+    assert [r["porosity_bulk"] for r in rows] == [0.36] and rows[0]["superseded"]
+    assert kept[key] is earlier and "gone/point-s1" in kept  # nothing read is dropped
+    summary = accuracy.summarise({**study, "points": [point]}, rows)
+    assert summary[0]["superseded"] == 1
+    assert not accuracy._still_valid(study, point, 1, earlier)  # so run_point reruns it
+
+
 def test_a_trade_is_the_point_that_makes_it_against_the_point_that_undoes_it():
     def row(point, porosity, wall, baseline="default", engine="lammps", specimen="graded"):
         return {"specimen": specimen, "point": point, "baseline": baseline, "engine": engine, "set": point,
