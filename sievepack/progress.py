@@ -14,7 +14,7 @@ import time
 
 from tqdm import tqdm
 
-from postproc.logparse import BATCH_RE, CHECK_RE
+from postproc.logparse import BATCH_RE, CHECK_RE, WAIT_RE
 
 DEPOSITED = "SIEVEPACK DEPOSITED"
 STABLE = "SIEVEPACK STABLE"
@@ -52,7 +52,9 @@ class RunProgress:
         self.fall_steps = plan["fall_steps"]
         self.threshold = plan["stability_threshold"]
         self.check_every = plan["check_every"]
-        self.phase, self.bar, self.checks = "batches", None, []
+        self.phase, self.bar, self.checks, self.waited = "batches", None, [], set()
+        # the landing's steps count from the last batch's end: waits before a batch move it later
+        self.wait_steps = (plan.get("ins") or {}).get("wait_steps") or 0
         self.t0 = self.t_phase = time.perf_counter()
         self.step = 0
         if self.mode == "bars":
@@ -86,6 +88,15 @@ class RunProgress:
                 self.bar.update(b - self.bar.n)
             if b == self.n_batches:
                 self._next_phase("landing", self.fall_steps)
+        elif m := WAIT_RE.match(text):
+            b, top = int(m.group(1)), float(m.group(2))
+            self.landing_start += self.wait_steps
+            status = f"batch {b} waits for a sphere thrown up to {top:.3g} m to come down"
+            if self.bar is not None:
+                self.bar.set_postfix_str(status, refresh=False)
+            elif b not in self.waited:  # one line per batch that waits
+                self._say(status)
+            self.waited.add(b)
         elif m := CHECK_RE.match(text):
             step, sc = int(m.group(1)), float(m.group(2))
             if self.phase == "landing":  # the first check comes one check interval into the settling

@@ -38,6 +38,18 @@ def test_off_a_terminal_each_phase_is_one_line():
     assert lines[-1] == "cell: settling: S_c at or below 0.01 at step 2800"
 
 
+def test_a_batch_that_waits_says_so_once_and_the_landing_counts_from_after_its_waits():
+    out = io.StringIO()
+    shown = RunProgress({**PLAN, "ins": {"wait_steps": 200}}, mode="lines", stream=out)
+    for line in ["SIEVEPACK BATCH 1 OF 2", "SIEVEPACK WAIT batch 2 top 0.31", "SIEVEPACK WAIT batch 2 top 0.27",
+                 "SIEVEPACK BATCH 2 OF 2"]:
+        shown.line(line)
+    shown.close()
+    lines = out.getvalue().splitlines()
+    assert lines[0] == "batch 2 waits for a sphere thrown up to 0.31 m to come down" and len(lines) == 2
+    assert lines[1].startswith("batches done at step 2400")
+
+
 def test_quiet_shows_nothing():
     out = io.StringIO()
     shown = RunProgress(PLAN, mode="off", stream=out)
