@@ -89,7 +89,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
     "box": {
         "width": (1.0, "float", _within(1e-6, 1e3), "footprint along x, m"),
         "depth": (0.3, "float", _within(1e-6, 1e3), "footprint along y, m"),
-        "height": (None, "float", _within(1e-6, 1e4), "domain height, m, closed by a lid (default: one largest diameter above the insertion region)"),
+        "height": (None, "float", _within(1e-6, 1e4), "domain height, m, closed by a lid (default: one largest diameter above the insertion region); under the above-bed release it also sets the tallest bed a batch is released over (a batch waits while a sphere is above it)"),
         "sides": ("walls", "choice:walls|periodic", None, "side boundaries: frictional walls or periodic"),
     },
     "gsd": {
