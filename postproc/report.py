@@ -147,17 +147,21 @@ def _measured(effects: dict | None, specimens: dict, engine: str = "lammps") -> 
         elif key == "porosity_bulk":
             parts.append(f"core porosity not yet measured (the point's specimen has no bulk value; {MEASURE_TRADES})")
     ratio, work = effect.get("time_ratio"), effect.get("work_ratio")
-    against = f"`{effect['set']}`" if effect.get("set") else "the default scene"
+    against = "against " + (f"`{effect['set']}`" if effect.get("set") else "the default scene")
+    if effect.get("trading_set"):  # both points' overrides, so the reader sees which knob moved
+        against = f"as `{effect['trading_set']}` {against}"
     where = specimens.get(effect.get("specimen"), "the accuracy study's specimen")
     cost = (f", for {work:.2f}x its sphere-steps ({ratio:.2f}x its wall time as recorded)" if work and ratio else
             f", for {ratio:.2f}x its wall time" if ratio else "")
     old = (f"; {effect['superseded_runs']} of its runs made by an earlier deck of the same scene, shown until "
            "rerun" if effect.get("superseded_runs") else "")
-    return (f"measured against {against} ({effect['seeds']} seed{'s' if effect['seeds'] != 1 else ''}, on {name}, "
+    return (f"measured {against} ({effect['seeds']} seed{'s' if effect['seeds'] != 1 else ''}, on {name}, "
             f"{where}, docs/accuracy.md{old}), the trade changes " + ", ".join(parts) + cost)
 
 
 PAPER_DT_FRACTION = 0.1  # Table 3's step, as a fraction of the critical one (the paper preset)
+PAPER_STABILITY_RATIO = 0.01  # Eq. 10's threshold (Section 3)
+PAPER_DAMPING = 0.2  # Table 1's local damping
 
 
 def trades(scene: dict, measured: dict | None = None) -> list[str]:
@@ -173,7 +177,9 @@ def trades(scene: dict, measured: dict | None = None) -> list[str]:
         out.append(f"sizes x{scale:g} (`gsd.scale`): the time step grows as the size and a fall's duration as its "
                    f"square root, so about {scale ** 0.5:.1f}x fewer steps than the real sizes. Under the linear law "
                    "overlaps at a given speed and the packing's geometry do not depend on size; gravity's share of "
-                   "the contact force does; finer sizes: " + _measured(effects.get("gsd.scale"), specimens, engine))
+                   "the contact force does; finer sizes: " + _measured(effects.get("gsd.scale"), specimens, engine)
+                   + ("; finer still: " + _measured(effects["gsd.scale x5"], specimens, engine)
+                      if engine in effects.get("gsd.scale x5", {}) else ""))
     youngs = (mat.get("youngs_modulus") or PAPER_YOUNGS) * (mat.get("stiffness_scale") or 1.0)
     if abs(youngs / PAPER_YOUNGS - 1.0) > 1e-9:
         f = youngs / PAPER_YOUNGS
@@ -185,6 +191,22 @@ def trades(scene: dict, measured: dict | None = None) -> list[str]:
         out.append(f"time step {fraction:g} of the critical one (`time.dt_fraction`), {fraction / PAPER_DT_FRACTION:.3g}x "
                    f"the paper's {PAPER_DT_FRACTION:g}: {fraction / PAPER_DT_FRACTION:.3g}x fewer steps; the paper's step: "
                    + _measured(effects.get("time step"), specimens, engine))
+    if g.get("classes") is not None:
+        out.append(f"{g['classes']} size classes (`gsd.classes`), where by default the fewest classes whose staircase is "
+                   "within `gsd.tolerance` of the table are taken: each class one diameter, so fewer classes grade the "
+                   "soil in coarser steps; 4 classes against the table's: "
+                   + _measured(effects.get("size classes"), specimens, engine))
+    threshold = (scene.get("stop") or {}).get("stability_ratio")
+    if threshold is not None and threshold > PAPER_STABILITY_RATIO * (1 + 1e-9):
+        out.append(f"S_c threshold {threshold:g} (`stop.stability_ratio`), {threshold / PAPER_STABILITY_RATIO:.3g}x the "
+                   f"paper's {PAPER_STABILITY_RATIO:g}: the run stops earlier, on a bed still settling; 0.05 against "
+                   "0.01: " + _measured(effects.get("S_c threshold"), specimens, engine))
+    damping = mat.get("damping")
+    if damping is not None and abs(damping - PAPER_DAMPING) > 1e-9:
+        out.append(f"local damping {damping:g} (`material.damping`), not the paper's {PAPER_DAMPING:g}: "
+                   f"{'less' if damping < PAPER_DAMPING else 'more'} energy taken from each sphere's motion per "
+                   "step, so falls land harder or softer and the bed settles in other times; damping 0.1: "
+                   + _measured(effects.get("damping"), specimens, engine))
     if ins.get("release") == "above_bed":
         out.append("released on the bed (`insertion.release = above_bed`), not from the paper's fixed height: short "
                    "falls, gentle arrivals, fewer steps; the fixed 4 m release: "

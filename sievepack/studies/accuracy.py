@@ -254,13 +254,22 @@ def _cell(r: dict, k: str) -> str:
 # engine's first; a report quotes the entry of the scene's own engine. The engine's own trade: a LIGGGHTS
 # run damps no moments, and the default, LAMMPS, damps them as the paper does.
 TRADE_POINTS = {
-    "gsd.scale": [("demo", "scale10", None), ("graded", "fast-scale10", None), ("graded", "scale5", None)],
+    "gsd.scale": [("demo", "scale10", None), ("graded", "fast-scale10", None), ("graded", "scale10", None)],
+    "gsd.scale x5": [("demo", "scale5", None), ("graded", "scale5", None)],
     "stiffness": [("demo", "E4.5e8", None), ("graded", "fast-E4.5e8", None), ("graded", "E4.5e8", None)],
-    "sides": [("demo", "walls", None), ("graded", "walls", None)],
+    "sides": [("demo", "walls", None), ("base", "default", "lammps-periodic"), ("graded", "walls", None)],
     "time step": [("demo", "default", "dt0.2"), ("graded", "default", "dt0.2"), ("graded", "liggghts", "liggghts-dt0.2")],
     "release": [("base", "default", "above-bed")],
     "engine": [("graded", "default", "liggghts")],
+    # a knob a scene turns away from the paper's: the point that turns it makes the trade, its baseline undoes it
+    "size classes": [("demo", "dt0.2", "K4"), ("graded", "liggghts", "K4")],
+    "S_c threshold": [("demo", "dt0.2", "sc0.05"), ("base", "default", "lammps-sc0.05"), ("base", "liggghts", "sc0.05")],
+    "damping": [("demo", "dt0.2", "damping0.1"), ("base", "default", "lammps-damping0.1"),
+                ("base", "liggghts", "damping0.1")],
 }
+
+
+TRADE_SEEDS = 3  # seeds a trade needs to be quoted from its first specimen (fewer: an entry with more is)
 
 
 def difference_interval(s_a, n_a: int, s_b, n_b: int) -> float | None:
@@ -289,10 +298,14 @@ def trade_effects(summary: list[dict]) -> dict:
             made = rows.get((specimen, made_by or (r or {}).get("baseline", "default")))
             if not made or not r or not r["seeds_done"] or not made["seeds_done"]:
                 continue
-            if r["engine"] in out.get(trade, {}):
+            held = out.get(trade, {}).get(r["engine"])
+            seeds = min(r["seeds_done"], made["seeds_done"])
+            # the first entry with the study's 3 seeds stands; until one has them, the one with the most
+            if held and (held["seeds"] >= TRADE_SEEDS or held["seeds"] >= seeds):
                 continue
             effect = {"point": point, "against": made["point"], "specimen": specimen, "set": r["set"],
-                      "engine": r["engine"], "seeds": min(r["seeds_done"], made["seeds_done"]),
+                      "trading_set": made["set"],
+                      "engine": r["engine"], "seeds": seeds,
                       # runs of either point made by an earlier deck of the scene (records.superseded)
                       "superseded_runs": r.get("superseded", 0) + made.get("superseded", 0),
                       "time_ratio": made["wall_s"] / r["wall_s"] if r["wall_s"] else None,
@@ -375,8 +388,11 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
              "stricter, 0.001 on the mono bed, 0.003 on the graded one, whose bouncing fines keep S_c above 0.002: "
              "the numerically converged specimen) and a *default* (the scene as a user runs "
              "it), on the default engine, LAMMPS, and the same pair on LIGGGHTS (`reference-liggghts`, `liggghts`). "
-             "Every other point changes one knob from its baseline and is measured against its engine's reference: "
-             "the knobs were measured on LIGGGHTS, the default engine until 2026-12. A cell is the mean over the point's "
+             "Every other point changes one knob from its baseline and is measured against its engine's reference. "
+             "On the default engine the knobs are measured on the demo's cell (the graded accuracy specimen: its "
+             "core is deep enough for a bulk value) and on the mono base scene; the 7000-sphere graded cell's "
+             "knob rows are LIGGGHTS', measured when it was the default engine (until 2026-12), against their "
+             "own LIGGGHTS baseline. A cell is the mean over the point's "
              "seeds (runs: done of planned), +- the seed spread (half the range), and in brackets the error: "
              "the distance of the mean from the reference's mean. An error no larger than the spreads is noise. "
              "Errors are taken on bulk measures: core porosity (`porosity_bulk`, the core box 2 d_max clear of "

@@ -115,6 +115,14 @@ def test_a_scene_that_departs_from_the_paper_says_what_it_trades():
     fast = " | ".join(trades({"time": {"dt_fraction": 0.2}}))
     assert "time step 0.2 of the critical one (`time.dt_fraction`), 2x the paper's 0.1: 2x fewer steps" in fast
     assert trades({"time": {"dt_fraction": 0.1}}) == [] and trades({"time": {"dt_fraction": 0.2, "dt": 1e-5}}) == []
+    # the knobs a scene may turn from the paper's: listed only when turned
+    assert trades({"gsd": {"classes": None}, "stop": {"stability_ratio": 0.01}, "material": {"damping": 0.2}}) == []
+    (k,) = trades({"gsd": {"classes": 4}})
+    (sc,) = trades({"stop": {"stability_ratio": 0.05}})
+    (damp,) = trades({"material": {"damping": 0.3}})
+    assert k.startswith("4 size classes (`gsd.classes`)") and "not yet measured on LAMMPS" in k
+    assert sc.startswith("S_c threshold 0.05 (`stop.stability_ratio`), 5x the paper's 0.01")
+    assert damp.startswith("local damping 0.3 (`material.damping`), not the paper's 0.2: more energy taken")
 
 
 def test_forces_only_damping_is_a_trade_of_liggghts_alone():
@@ -146,6 +154,13 @@ def test_a_trade_quotes_what_the_accuracy_study_measured_of_it():
     text = " | ".join(trades(scene, measured))
     assert "+0.004" not in text and "measured only on LIGGGHTS, not on LAMMPS, this scene's engine" in text
     assert "+0.004" in " | ".join(trades({**scene, "engine": {"name": "liggghts"}}, measured))
+    # a knob's trade names both points' overrides; the scale's finer step is quoted beside the first
+    knob = {**effect, "set": "time.dt_fraction=0.2", "trading_set": "time.dt_fraction=0.2 gsd.classes=4"}
+    (line,) = trades({"gsd": {"classes": 4}}, {"specimens": {}, "trades": {"size classes": {"lammps": knob}}})
+    assert "measured as `time.dt_fraction=0.2 gsd.classes=4` against `time.dt_fraction=0.2` (3 seeds" in line
+    both = {"gsd.scale": {"lammps": effect}, "gsd.scale x5": {"lammps": {**effect, "set": "gsd.scale=5"}}}
+    (line,) = trades({"gsd": {"scale": 20.0}}, {"specimens": {}, "trades": both})
+    assert "; finer still: measured against `gsd.scale=5`" in line
 
 
 def test_the_report_says_which_measured_size_effects_apply():

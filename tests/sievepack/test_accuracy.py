@@ -190,6 +190,21 @@ def test_a_trade_is_the_point_that_makes_it_against_the_point_that_undoes_it():
     assert t["release"]["lammps"]["specimen"] == "base"
     assert t["release"]["lammps"]["porosity_bulk"]["difference"] == pytest.approx(0.024)
     assert "gsd.scale" not in t and "liggghts" not in t["time step"]  # not run: no effect claimed
+    # a knob turned from the paper's (here fewer size classes) makes the trade; its baseline undoes it
+    t = accuracy.trade_effects(summary + [row("dt0.2", 0.326, 300.0, specimen="demo"),
+                                          row("K4", 0.331, 240.0, baseline="dt0.2", specimen="demo")])
+    k4 = t["size classes"]["lammps"]
+    assert (k4["point"], k4["against"], k4["set"], k4["trading_set"]) == ("dt0.2", "K4", "dt0.2", "K4")
+    assert k4["porosity_bulk"]["difference"] == pytest.approx(0.005) and k4["time_ratio"] == pytest.approx(0.8)
+    # a trade's first specimen with too few seeds gives way to a later one with more, until it has 3
+    walls = row("walls", 0.330, 3000.0, baseline="dt0.2", specimen="demo")
+    periodic = row("lammps-periodic", 0.362, 150.0, specimen="base")
+    t = accuracy.trade_effects(summary + [row("dt0.2", 0.326, 300.0, specimen="demo"), {**walls, "seeds_done": 1},
+                                          {**periodic, "seeds_done": 3}])
+    assert t["sides"]["lammps"]["specimen"] == "base" and t["sides"]["lammps"]["seeds"] == 2
+    t = accuracy.trade_effects(summary + [row("dt0.2", 0.326, 300.0, specimen="demo"), {**walls, "seeds_done": 3},
+                                          {**periodic, "seeds_done": 3}])
+    assert t["sides"]["lammps"]["specimen"] == "demo"
     table = accuracy._trades_section(t)
     assert "| release | lammps | base/above-bed | default | 2 | +0.024 (spread 0.001) |" in "\n".join(table)
 
