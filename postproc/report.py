@@ -122,19 +122,23 @@ ENGINE_NAMES = {"liggghts": "LIGGGHTS", "lammps": "LAMMPS"}
 MEASURE_TRADES = "`make study-accuracy` measures it"
 
 
-def _measured(effects: dict | None, specimens: dict, engine: str = "lammps") -> str:
+def _measured(trade: str, measured: dict | None, engine: str = "lammps") -> str:
     """One trade's effect on the specimen as the accuracy study measured it on the scene's own engine
-    (``effects``: the trade's entries in docs/accuracy-trades.json, by engine), or why there is none (a
+    (``measured``: docs/accuracy-trades.json), or why there is none and the command that measures it (a
     trade measured on the other engine is not quoted: its baseline is another law)."""
     name = ENGINE_NAMES.get(engine, engine)
-    effects = effects or {}
+    measured = measured or {}
+    effects = (measured.get("trades") or {}).get(trade) or {}
+    specimens = measured.get("specimens") or {}
+    command = ((measured.get("commands") or {}).get(trade) or {}).get(engine)
+    how = f"`{command}` measures it" if command else MEASURE_TRADES
     effect = effects.get(engine)
     if not effects:
-        return f"its effect on the packing is not yet measured on {name}, this scene's engine ({MEASURE_TRADES})"
+        return f"its effect on the packing is not yet measured on {name}, this scene's engine ({how})"
     if effect is None:
         other = ", ".join(ENGINE_NAMES.get(e, e) for e in effects)
         return (f"its effect on the packing is measured only on {other}, not on {name}, this scene's engine "
-                f"({MEASURE_TRADES}; docs/accuracy.md has the other engine's rows)")
+                f"({how}; docs/accuracy.md has the other engine's rows)")
     parts = []
     for key, label, digits in (("porosity_bulk", "core porosity", 3), ("order.solid_fraction_core", "solid-like "
                                "fraction", 3), ("coordination_mean", "coordination", 2)):
@@ -145,7 +149,7 @@ def _measured(effects: dict | None, specimens: dict, engine: str = "lammps") -> 
             interval = f" +- {e['interval_95']:.{digits}f} (95 %)" if e.get("interval_95") is not None else ""
             parts.append(f"{label} by {e['difference']:+.{digits}f}{interval} ({spread})")
         elif key == "porosity_bulk":
-            parts.append(f"core porosity not yet measured (the point's specimen has no bulk value; {MEASURE_TRADES})")
+            parts.append(f"core porosity not yet measured (the point's specimen has no bulk value; {how})")
     ratio, work = effect.get("time_ratio"), effect.get("work_ratio")
     against = "against " + (f"`{effect['set']}`" if effect.get("set") else "the default scene")
     if effect.get("trading_set"):  # both points' overrides, so the reader sees which knob moved
@@ -169,7 +173,6 @@ def trades(scene: dict, measured: dict | None = None) -> list[str]:
     where the accuracy study measured it (``measured``: docs/accuracy-trades.json), to the specimen."""
     out = []
     effects = (measured or {}).get("trades", {})
-    specimens = (measured or {}).get("specimens", {})
     g, mat, ins, box, time_ = (scene.get(k, {}) for k in ("gsd", "material", "insertion", "box", "time"))
     engine = (scene.get("engine") or {}).get("name") or "lammps"
     scale = g.get("scale") or 1.0
@@ -177,50 +180,50 @@ def trades(scene: dict, measured: dict | None = None) -> list[str]:
         out.append(f"sizes x{scale:g} (`gsd.scale`): the time step grows as the size and a fall's duration as its "
                    f"square root, so about {scale ** 0.5:.1f}x fewer steps than the real sizes. Under the linear law "
                    "overlaps at a given speed and the packing's geometry do not depend on size; gravity's share of "
-                   "the contact force does; finer sizes: " + _measured(effects.get("gsd.scale"), specimens, engine)
-                   + ("; finer still: " + _measured(effects["gsd.scale x5"], specimens, engine)
+                   "the contact force does; finer sizes: " + _measured("gsd.scale", measured, engine)
+                   + ("; finer still: " + _measured("gsd.scale x5", measured, engine)
                       if engine in effects.get("gsd.scale x5", {}) else ""))
     youngs = (mat.get("youngs_modulus") or PAPER_YOUNGS) * (mat.get("stiffness_scale") or 1.0)
     if abs(youngs / PAPER_YOUNGS - 1.0) > 1e-9:
         f = youngs / PAPER_YOUNGS
         out.append(f"E = {youngs:.3g} Pa, {f:.3g}x the paper's 15 MPa: {f ** 0.5:.2f}x "
                    f"{'more' if f > 1 else 'fewer'} steps (the time step goes as 1/sqrt(E)); stiffer still: "
-                   + _measured(effects.get("stiffness"), specimens, engine))
+                   + _measured("stiffness", measured, engine))
     fraction = time_.get("dt_fraction")
     if time_.get("dt") is None and fraction and fraction > PAPER_DT_FRACTION * (1 + 1e-9):
         out.append(f"time step {fraction:g} of the critical one (`time.dt_fraction`), {fraction / PAPER_DT_FRACTION:.3g}x "
                    f"the paper's {PAPER_DT_FRACTION:g}: {fraction / PAPER_DT_FRACTION:.3g}x fewer steps; the paper's step: "
-                   + _measured(effects.get("time step"), specimens, engine))
+                   + _measured("time step", measured, engine))
     if g.get("classes") is not None:
         out.append(f"{g['classes']} size classes (`gsd.classes`), where by default the fewest classes whose staircase is "
                    "within `gsd.tolerance` of the table are taken: each class one diameter, so fewer classes grade the "
                    "soil in coarser steps; 4 classes against the table's: "
-                   + _measured(effects.get("size classes"), specimens, engine))
+                   + _measured("size classes", measured, engine))
     threshold = (scene.get("stop") or {}).get("stability_ratio")
     if threshold is not None and threshold > PAPER_STABILITY_RATIO * (1 + 1e-9):
         out.append(f"S_c threshold {threshold:g} (`stop.stability_ratio`), {threshold / PAPER_STABILITY_RATIO:.3g}x the "
                    f"paper's {PAPER_STABILITY_RATIO:g}: the run stops earlier, on a bed still settling; 0.05 against "
-                   "0.01: " + _measured(effects.get("S_c threshold"), specimens, engine))
+                   "0.01: " + _measured("S_c threshold", measured, engine))
     damping = mat.get("damping")
     if damping is not None and abs(damping - PAPER_DAMPING) > 1e-9:
         out.append(f"local damping {damping:g} (`material.damping`), not the paper's {PAPER_DAMPING:g}: "
                    f"{'less' if damping < PAPER_DAMPING else 'more'} energy taken from each sphere's motion per "
                    "step, so falls land harder or softer and the bed settles in other times; damping 0.1: "
-                   + _measured(effects.get("damping"), specimens, engine))
+                   + _measured("damping", measured, engine))
     if ins.get("release") == "above_bed":
         out.append("released on the bed (`insertion.release = above_bed`), not from the paper's fixed height: short "
                    "falls, gentle arrivals, fewer steps; the fixed 4 m release: "
-                   + _measured(effects.get("release"), specimens, engine))
+                   + _measured("release", measured, engine))
     if (scene.get("engine") or {}).get("name") == "liggghts" and mat.get("damping_model") == "local" \
             and mat.get("damping"):
         out.append("local damping on forces only: LIGGGHTS 3.8 has no fix that damps a sphere's moment, where the "
                    "paper's YADE (and LAMMPS' `damping/cundall`) damps both, so grains roll more freely and a wide "
                    "grading packs denser (docs/physics.md, Two engines); the full law on LAMMPS: "
-                   + _measured(effects.get("engine"), specimens, "lammps"))  # the trade is the engine itself
+                   + _measured("engine", measured, "lammps"))  # the trade is the engine itself
     if box.get("sides") == "periodic":
         out.append("periodic sides, where the paper has frictionless walls: no wall layers, so the whole footprint "
                    "is bulk, and a walled box must be 4 d_max wide where a periodic cell may be 2, so the same depth "
-                   "takes 4x the spheres at 2 d_max; walls: " + _measured(effects.get("sides"), specimens, engine))
+                   "takes 4x the spheres at 2 d_max; walls: " + _measured("sides", measured, engine))
     return out
 
 

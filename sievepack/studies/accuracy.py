@@ -323,6 +323,26 @@ def trade_effects(summary: list[dict]) -> dict:
     return out
 
 
+def trade_commands(study: dict, effects: dict) -> dict:
+    """For each trade and engine with no effect measured (or one of fewer than TRADE_SEEDS seeds), the
+    command that runs the points of its first entry on that engine; a report names it."""
+    names = {(p["specimen"], p["name"]): p for p in study["points"]}
+    out = {}
+    for trade, entries in TRADE_POINTS.items():
+        for specimen, point, made_by in entries:
+            undo = names.get((specimen, point))
+            if undo is None:
+                continue
+            made = names.get((specimen, made_by or undo["baseline"]))
+            engine = point_engine(study, undo)
+            held = effects.get(trade, {}).get(engine)
+            if engine in out.get(trade, {}) or (held and held["seeds"] >= TRADE_SEEDS):
+                continue
+            points = " ".join(f"--point {specimen}/{q['name']}" for q in (undo, made) if q)
+            out.setdefault(trade, {})[engine] = f"python -m sievepack.studies.accuracy {points}"
+    return out
+
+
 def _trades_section(effects: dict) -> list[str]:
     """The trades table: what a run's report quotes under "What this scene trades", per engine."""
     lines = ["## The trades a scene makes", "",
@@ -359,10 +379,13 @@ def _trades_section(effects: dict) -> list[str]:
 def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | None, jobs: int = 1,
                  records: dict | None = None) -> list[Path]:
     docs.mkdir(parents=True, exist_ok=True)
+    effects = trade_effects(summary)
     (docs / "accuracy-trades.json").write_text(json.dumps(
         {"source": "docs/accuracy.md (make study-accuracy)",
          "specimens": {k: v["title"] for k, v in study["specimens"].items()},
-         "scale": study["scale"], "trades": trade_effects(summary)}, indent=2))
+         "scale": study["scale"], "trades": effects,
+         # per trade and engine not yet measured on 3 seeds: what runs it (a run's report names it)
+         "commands": trade_commands(study, effects)}, indent=2))
     with open(docs / "accuracy.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(summary[0].keys()))
         w.writeheader()
@@ -433,7 +456,7 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
         png = docs / f"accuracy-{sp}.png"
         lines += ["", f"![Pareto: error against wall time, {sp}]({png.name})" if png in plots else
                   "No Pareto plot yet: it needs the reference and one more point.", ""]
-    lines += _trades_section(trade_effects(summary))
+    lines += _trades_section(effects)
     if study["presets"]:
         lines += ["## Presets", "", "`sievepack run --preset NAME` (sievepack/presets.toml). Measured as the study "
                   "point each names, on every specimen; error against the reference.", "",

@@ -154,6 +154,10 @@ def test_a_trade_quotes_what_the_accuracy_study_measured_of_it():
     text = " | ".join(trades(scene, measured))
     assert "+0.004" not in text and "measured only on LIGGGHTS, not on LAMMPS, this scene's engine" in text
     assert "+0.004" in " | ".join(trades({**scene, "engine": {"name": "liggghts"}}, measured))
+    # a trade not measured names the command that measures it, where the study file gives one
+    measured["commands"] = {"stiffness": {"lammps": "python -m sievepack.studies.accuracy --point demo/E4.5e8"}}
+    assert "stiffer still: its effect on the packing is not yet measured on LAMMPS, this scene's engine " \
+           "(`python -m sievepack.studies.accuracy --point demo/E4.5e8` measures it)" in " | ".join(trades(scene, measured))
     # a knob's trade names both points' overrides; the scale's finer step is quoted beside the first
     knob = {**effect, "set": "time.dt_fraction=0.2", "trading_set": "time.dt_fraction=0.2 gsd.classes=4"}
     (line,) = trades({"gsd": {"classes": 4}}, {"specimens": {}, "trades": {"size classes": {"lammps": knob}}})

@@ -209,6 +209,17 @@ def test_a_trade_is_the_point_that_makes_it_against_the_point_that_undoes_it():
     assert "| release | lammps | base/above-bed | default | 2 | +0.024 (spread 0.001) |" in "\n".join(table)
 
 
+def test_a_trade_not_measured_names_the_points_that_measure_it():
+    study = accuracy.load()
+    commands = accuracy.trade_commands(study, {})
+    assert commands["sides"]["lammps"] == "python -m sievepack.studies.accuracy --point demo/walls --point demo/dt0.2"
+    assert commands["size classes"]["lammps"].endswith("--point demo/dt0.2 --point demo/K4")
+    assert commands["sides"]["liggghts"].endswith("--point graded/walls --point graded/liggghts")
+    measured = {"sides": {"lammps": {"seeds": 3}}, "release": {"lammps": {"seeds": 2}}}
+    commands = accuracy.trade_commands(study, measured)
+    assert "lammps" not in commands["sides"] and "lammps" in commands["release"]  # 3 seeds: nothing to run
+
+
 def test_a_trades_interval_is_welchs_and_absent_under_two_seeds():
     # equal spreads and seeds: t(0.975, 2 n - 2) sqrt(2 s^2 / n)
     assert accuracy.difference_interval(0.004, 3, 0.004, 3) == pytest.approx(2.776 * (2 * 0.004 ** 2 / 3) ** 0.5, rel=1e-3)
