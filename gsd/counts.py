@@ -186,6 +186,12 @@ def batch_counts(counts, batch_sizes) -> np.ndarray:
     to the class furthest behind its share of the spheres inserted so far, ties to the larger
     class (classes are ascending in size), so coarse spheres are never left for the end. After
     any batch every class is within about one sphere of its share (1.04 at worst in tests).
+
+    Slot by slot, class k's j-th sphere of a batch has deficit share_k done - (placed_k + j) (plus a
+    tie-break), falling by one with each sphere it gets, so filling the slots one at a time takes the
+    batch's largest deficits of all classes in turn: a batch is filled by one sort of its candidates
+    (largest first, the lower class first on an exact tie, as a slot-by-slot argmax would), the same
+    counts in a few milliseconds where the slot loop took 80 ms at 7700 spheres.
     """
     counts = np.asarray(counts, np.int64)
     sizes = np.asarray(batch_sizes, np.int64)
@@ -197,11 +203,19 @@ def batch_counts(counts, batch_sizes) -> np.ndarray:
     out = np.zeros((len(sizes), len(counts)), np.int64)
     done = 0
     tie = np.arange(len(counts)) * 1e-9  # prefer the larger class on equal deficit
+    classes = np.arange(len(counts))
     for b, size in enumerate(sizes):
-        done += int(size)
-        for _ in range(int(size)):
-            deficit = np.where(placed < counts, share * done - placed + tie, -np.inf)
-            k = int(np.argmax(deficit))
-            placed[k] += 1
-            out[b, k] += 1
+        size = int(size)
+        done += size
+        if size == 0:
+            continue
+        # each class's candidates: its next min(size, what is left of it) spheres, by deficit
+        j = np.arange(size)[None, :]
+        room = j < (counts - placed)[:, None]
+        deficit = (share * done)[:, None] - (placed[:, None] + j) + tie[:, None]
+        values, owner = deficit[room], np.broadcast_to(classes[:, None], room.shape)[room]
+        taken = owner[np.lexsort((owner, -values))[:size]]
+        got = np.bincount(taken, minlength=len(counts))
+        placed += got
+        out[b] = got
     return out

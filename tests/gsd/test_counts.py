@@ -70,6 +70,34 @@ def test_batches_hold_the_counts_and_every_prefix_keeps_the_shares(counts, batch
     assert lag.max() < 1.5
 
 
+def _slot_by_slot(counts, sizes):
+    """The rule as batch_counts states it, one slot at a time: the class furthest behind its share."""
+    counts = np.asarray(counts, np.int64)
+    share, placed, done = counts / counts.sum(), np.zeros(len(counts), np.int64), 0
+    out = np.zeros((len(sizes), len(counts)), np.int64)
+    for b, size in enumerate(sizes):
+        done += size
+        for _ in range(size):
+            k = int(np.argmax(np.where(placed < counts, share * done - placed + np.arange(len(counts)) * 1e-9, -np.inf)))
+            placed[k] += 1
+            out[b, k] += 1
+    return out
+
+
+@settings(max_examples=60, deadline=None)
+@given(counts=st.lists(st.integers(0, 60), min_size=1, max_size=14).filter(lambda c: sum(c) > 0),
+       cuts=st.lists(st.floats(0, 1), max_size=10))
+def test_batches_are_filled_as_slot_by_slot_and_exact_ties_go_alike(counts, cuts):
+    # one sort per batch must give the slot loop's counts exactly: they are in every deck, whose digest
+    # decides whether a study's committed record still stands (equal counts make exact ties)
+    n = sum(counts)
+    edges = sorted({0, n, *(int(c * n) for c in cuts)})
+    sizes = np.diff(edges).tolist()
+    assert batch_counts(counts, sizes).tolist() == _slot_by_slot(counts, sizes).tolist()
+    assert batch_counts([7] * len(counts), [len(counts)] * 7).tolist() == \
+        _slot_by_slot([7] * len(counts), [len(counts)] * 7).tolist()
+
+
 def test_a_rare_coarse_class_is_not_left_to_the_last_batch():
     # Three coarse spheres over ten batches: one each third, the first in batch 2 (shares 0.6, 0.9 before it).
     per = batch_counts([900, 97, 3], [100] * 10)
