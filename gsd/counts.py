@@ -11,6 +11,8 @@ and :func:`batch_counts` shares the counts out over deposition batches.
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from gsd.errors import GsdInputError
@@ -149,10 +151,18 @@ def smallest_n(m, w, tolerance_pp: float, retained_percent: float = 100.0) -> in
 
     The bound falls roughly as 1/N but not monotonically (integers), so N is found by
     doubling and then bisection: the N returned meets the tolerance, and N - 1 does not.
+    About 20 class_counts searches (a second on a graded table): every plan of a scene under its
+    tolerance asks, so the answer is kept per grading for the process (a pure function of its inputs).
     """
     if not tolerance_pp > 0:
         raise GsdInputError(f"tolerance must be a positive number of percentage points, got {tolerance_pp:g}")
-    m = np.asarray(m, float)
+    m, w = np.ascontiguousarray(m, float), np.ascontiguousarray(w, float)
+    return _smallest_n(m.tobytes(), w.tobytes(), float(tolerance_pp), float(retained_percent))
+
+
+@functools.lru_cache(maxsize=256)
+def _smallest_n(m_bytes: bytes, w_bytes: bytes, tolerance_pp: float, retained_percent: float) -> int:
+    m, w = np.frombuffer(m_bytes), np.frombuffer(w_bytes)
     lo = int((np.asarray(m) > 0).sum())
     if passing_bound_pp(m, w, lo, retained_percent) <= tolerance_pp:
         return lo
