@@ -55,7 +55,14 @@ def _cell_volumes(lammps, pos, r, box, periodic_xy) -> np.ndarray:
         lid = lmp.numpy.extract_atom("id")[:n]
         radius = lmp.numpy.extract_atom("radius")
         radius[:n] = np.asarray(r, float)[lid - 1]
-        lmp.commands_list(["variable r atom radius", "compute cells all voronoi/atom radius v_r", "run 0"])
+        # Across a periodic side a cell is cut by the images of the spheres beyond it, which are LAMMPS'
+        # ghosts: with no pair style there are none unless asked for, and every cell at a side then ran
+        # on to the container's face (a 7700-sphere Table 2 cell's cells added up to 1.21x its box, and
+        # read porosity 0.435 where its spheres fill 0.317). A cell reaches at most 2.2 d_max from its
+        # centre (local_porosity): ghosts that far out cut every cell as the unbounded tessellation does.
+        ghosts = [f"comm_modify cutoff {GHOST_DMAX * 2.0 * float(np.max(r)):.17g}"] if periodic_xy else []
+        lmp.commands_list(ghosts + ["variable r atom radius", "compute cells all voronoi/atom radius v_r", "run 0"])
+        lid = np.array(lmp.numpy.extract_atom("id")[:n])  # read again: the run may have reordered the atoms
         vol = np.array(lmp.numpy.extract_compute("cells", lammps.LMP_STYLE_ATOM, lammps.LMP_TYPE_ARRAY)[:n, 0])
         out = np.empty(n)
         out[lid - 1] = vol
@@ -65,6 +72,7 @@ def _cell_volumes(lammps, pos, r, box, periodic_xy) -> np.ndarray:
 
 
 VORONOI_HALO_DMAX = 3.0  # spheres farther than this outside the core box cannot shape a core sphere's cell
+GHOST_DMAX = 2.5  # periodic images kept this far beyond a periodic side (the 2.2 d_max bound, and a margin)
 
 
 def local_porosity(pos, r, box, core, periodic_xy: bool = False) -> dict:

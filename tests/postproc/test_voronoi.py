@@ -18,6 +18,25 @@ def test_radical_voronoi_local_porosity_of_fcc_is_exact():
     assert out["porosity_std"] < 1e-12
 
 
+def test_a_periodic_sides_cells_are_cut_by_the_images_across_it():
+    # an FCC crystal whose x and y sides are periodic: the cells at a side are a^3/4 like every other, and
+    # all of them tile the box (without the images across the sides they ran on to its faces: 1.2x the box)
+    a, n = 0.02 * np.sqrt(2), 5
+    base = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
+    pts = np.array([(np.array([i, j, k]) + b) * a for i in range(n) for j in range(n) for k in range(n)
+                    for b in base]) + a / 4
+    r = np.full(len(pts), 0.01)
+    side = n * a
+    vol = cell_volumes(pts, r, ((0, side),) * 3, periodic_xy=True)
+    assert vol.sum() == pytest.approx(side ** 3, rel=1e-9)
+    inner = (pts[:, 2] > a) & (pts[:, 2] < side - a)  # away from the two walls in z
+    assert np.allclose(vol[inner], a ** 3 / 4, rtol=1e-9)
+    at_side = inner & ((pts[:, 0] < a / 2) | (pts[:, 1] < a / 2))
+    assert at_side.sum() > 20
+    out = local_porosity(pts, r, ((0, side),) * 3, ((0, side), (0, side), (a, side - a)), periodic_xy=True)
+    assert out["porosity_cells"] == pytest.approx(1 - np.pi / (3 * np.sqrt(2)), abs=1e-12)
+
+
 def test_radical_voronoi_cells_tile_the_box_for_mixed_sizes():
     rng = np.random.default_rng(3)
     pts, radii = [], []
