@@ -159,6 +159,11 @@ def _measured(trade: str, measured: dict | None, engine: str = "lammps") -> str:
             f", for {ratio:.2f}x its wall time" if ratio else "")
     old = (f"; {effect['superseded_runs']} of its runs made by an earlier deck of the same scene, shown until "
            "rerun" if effect.get("superseded_runs") else "")
+    for e in effect.get("also", []):  # the same trade measured on another specimen
+        pb = e.get("porosity_bulk")
+        interval = f" +- {pb['interval_95']:.3f}" if pb and pb.get("interval_95") is not None else ""
+        cost += (f"; on {specimens.get(e['specimen'], e['specimen'])} ({e['seeds']} seed{'s' if e['seeds'] != 1 else ''}"
+                 f"), core porosity by " + (f"{pb['difference']:+.3f}{interval}" if pb else "n/a (no bulk value)"))
     return (f"measured {against} ({effect['seeds']} seed{'s' if effect['seeds'] != 1 else ''}, on {name}, "
             f"{where}, docs/accuracy.md{old}), the trade changes " + ", ".join(parts) + cost)
 

@@ -293,19 +293,15 @@ def trade_effects(summary: list[dict]) -> dict:
     rows = {(r["specimen"], r["point"]): r for r in summary}
     out = {}
     for trade, entries in TRADE_POINTS.items():
+        found: dict[str, list[dict]] = {}  # engine -> the effect of each of its entries measured, in order
         for specimen, point, made_by in entries:
             r = rows.get((specimen, point))
             made = rows.get((specimen, made_by or (r or {}).get("baseline", "default")))
             if not made or not r or not r["seeds_done"] or not made["seeds_done"]:
                 continue
-            held = out.get(trade, {}).get(r["engine"])
-            seeds = min(r["seeds_done"], made["seeds_done"])
-            # the first entry with the study's 3 seeds stands; until one has them, the one with the most
-            if held and (held["seeds"] >= TRADE_SEEDS or held["seeds"] >= seeds):
-                continue
             effect = {"point": point, "against": made["point"], "specimen": specimen, "set": r["set"],
                       "trading_set": made["set"],
-                      "engine": r["engine"], "seeds": seeds,
+                      "engine": r["engine"], "seeds": min(r["seeds_done"], made["seeds_done"]),
                       # runs of either point made by an earlier deck of the scene (records.superseded)
                       "superseded_runs": r.get("superseded", 0) + made.get("superseded", 0),
                       "time_ratio": made["wall_s"] / r["wall_s"] if r["wall_s"] else None,
@@ -319,7 +315,14 @@ def trade_effects(summary: list[dict]) -> dict:
                                  "spread_point": r[k + "_spread"],
                                  "interval_95": difference_interval(made.get(k + "_std"), made.get(k + "_n", 0),
                                                                     r.get(k + "_std"), r.get(k + "_n", 0))}
-            out.setdefault(trade, {})[r["engine"]] = effect
+            found.setdefault(r["engine"], []).append(effect)
+        for engine, effects in found.items():
+            # the first entry with the study's 3 seeds stands; until one has them, the (first) one with the most;
+            # the others measured on that engine are quoted beside it, briefly: another specimen may differ
+            chosen = next((e for e in effects if e["seeds"] >= TRADE_SEEDS), None) or max(effects, key=lambda e: e["seeds"])
+            others = [{**{k: e[k] for k in ("specimen", "point", "against", "seeds")},
+                       "porosity_bulk": e.get("porosity_bulk")} for e in effects if e is not chosen]
+            out.setdefault(trade, {})[engine] = {**chosen, **({"also": others} if others else {})}
     return out
 
 

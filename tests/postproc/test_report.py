@@ -165,6 +165,11 @@ def test_a_trade_quotes_what_the_accuracy_study_measured_of_it():
     both = {"gsd.scale": {"lammps": effect}, "gsd.scale x5": {"lammps": {**effect, "set": "gsd.scale=5"}}}
     (line,) = trades({"gsd": {"scale": 20.0}}, {"specimens": {}, "trades": both})
     assert "; finer still: measured against `gsd.scale=5`" in line
+    # the same trade on another specimen, beside the one quoted
+    effect["also"] = [{"specimen": "demo", "point": "walls", "against": "dt0.2", "seeds": 1,
+                       "porosity_bulk": {"difference": -0.013, "spread_default": None, "spread_point": None}}]
+    line = " | ".join(trades(scene, {"specimens": {"demo": "the demo's cell"}, "trades": {"gsd.scale": {"lammps": effect}}}))
+    assert "0.70x its wall time; on the demo's cell (1 seed), core porosity by -0.013" in line
 
 
 def test_the_report_says_which_measured_size_effects_apply():

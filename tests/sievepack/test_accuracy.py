@@ -202,6 +202,9 @@ def test_a_trade_is_the_point_that_makes_it_against_the_point_that_undoes_it():
     t = accuracy.trade_effects(summary + [row("dt0.2", 0.326, 300.0, specimen="demo"), {**walls, "seeds_done": 1},
                                           {**periodic, "seeds_done": 3}])
     assert t["sides"]["lammps"]["specimen"] == "base" and t["sides"]["lammps"]["seeds"] == 2
+    (other,) = t["sides"]["lammps"]["also"]  # the demo's one seed is quoted beside it
+    assert (other["specimen"], other["seeds"]) == ("demo", 1)
+    assert other["porosity_bulk"]["difference"] == pytest.approx(0.326 - 0.330)
     t = accuracy.trade_effects(summary + [row("dt0.2", 0.326, 300.0, specimen="demo"), {**walls, "seeds_done": 3},
                                           {**periodic, "seeds_done": 3}])
     assert t["sides"]["lammps"]["specimen"] == "demo"
