@@ -5,11 +5,16 @@ import pytest
 from postproc.voronoi import cell_volumes, local_porosity
 
 
+def _fcc(n: int, a: float) -> np.ndarray:
+    """Centres of an n x n x n FCC crystal of lattice constant a, a quarter cell in from the origin."""
+    base = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
+    return np.array([(np.array([i, j, k]) + b) * a for i in range(n) for j in range(n) for k in range(n)
+                     for b in base]) + a / 4
+
+
 def test_radical_voronoi_local_porosity_of_fcc_is_exact():
     a, n = 0.02 * np.sqrt(2), 5
-    base = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
-    pts = np.array([(np.array([i, j, k]) + b) * a for i in range(n) for j in range(n) for k in range(n)
-                    for b in base]) + a / 4
+    pts = _fcc(n, a)
     r = np.full(len(pts), 0.01)
     side = n * a
     out = local_porosity(pts, r, ((0, side),) * 3, ((a, side - a),) * 3)
@@ -22,9 +27,7 @@ def test_a_periodic_sides_cells_are_cut_by_the_images_across_it():
     # an FCC crystal whose x and y sides are periodic: the cells at a side are a^3/4 like every other, and
     # all of them tile the box (without the images across the sides they ran on to its faces: 1.2x the box)
     a, n = 0.02 * np.sqrt(2), 5
-    base = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
-    pts = np.array([(np.array([i, j, k]) + b) * a for i in range(n) for j in range(n) for k in range(n)
-                    for b in base]) + a / 4
+    pts = _fcc(n, a)
     r = np.full(len(pts), 0.01)
     side = n * a
     vol = cell_volumes(pts, r, ((0, side),) * 3, periodic_xy=True)
