@@ -29,8 +29,13 @@ solver:
 	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends liggghts >/dev/null; }
 	@command -v liggghts >/dev/null 2>&1 || { echo "liggghts is still missing after apt-get" >&2; exit 1; }
 
+# The tests' files go to tmpfs where the machine has one: this machine's ext4 is mounted with
+# `discard`, where the suite's thousands of small dumps and their deletion cost seconds of wall time
+# (docs/benchmarks.md, The test suite). One directory per clone, which pytest clears at each start.
+TEST_TMP := $(shell d=/dev/shm; [ -d $$d ] && [ -w $$d ] && echo --basetemp=$$d/sievepack-tests-$$(echo '$(CURDIR)' | md5sum | cut -c1-8))
+
 test: setup
-	$(BIN)/python -m pytest -q -n 2 --dist loadgroup
+	$(BIN)/python -m pytest -q -n 2 --dist loadgroup $(TEST_TMP)
 
 # The Slurm path on a real single-node Slurm (tests/cluster/slurm-up.sh installs and starts it; the
 # tests skip, saying why, where it cannot start). `make test` runs these too.
