@@ -37,13 +37,16 @@ def write_csv(tmp_path):
 
 # The longest tests, by function, as `pytest --durations` measured them (s, 2026-12-21, 2 workers): started
 # first, so that no worker is left running one of them alone at the end (longest first packs two workers best).
-LONGEST = {"test_wide_gradings_keep_every_sphere_over_five_seeds": 50, "test_same_scene_same_specimen_in_both_engines": 39,
-           "test_a_targeted_run_meets_its_void_ratio_and_an_unreachable_one_is_refused_at_once": 35,
-           "test_a_readme_command_runs": 35, "test_limits_with_rolling_resistance_and_matched_to_the_laboratory": 27,
-           "test_a_task_with_fewer_ranks_or_serial_copies_fails_loudly": 26,
-           "test_with_the_friction_fixed_the_arrival_alone_reaches_the_target": 25,
-           "test_paper_report_from_a_quick_study": 21, "test_the_limits_bracket_a_deposit_of_the_soil_and_later_runs_read_them": 20,
-           "test_a_study_on_slurm_runs_each_point_on_the_ranks_asked_and_matches_a_local_run": 18}
+LONGEST = {"test_limits_with_rolling_resistance_and_matched_to_the_laboratory": 69,
+           "test_wide_gradings_keep_every_sphere_over_five_seeds": 59,
+           "test_a_targeted_run_meets_its_void_ratio_and_an_unreachable_one_is_refused_at_once": 49,
+           "test_same_scene_same_specimen_in_both_engines": 44,
+           "test_a_task_with_fewer_ranks_or_serial_copies_fails_loudly": 38,
+           "test_the_limits_bracket_a_deposit_of_the_soil_and_later_runs_read_them": 32,
+           "test_a_readme_command_runs": 28, "test_paper_report_from_a_quick_study": 25,
+           "test_with_the_friction_fixed_the_arrival_alone_reaches_the_target": 23,
+           "test_one_run_on_slurm_is_analysed_as_a_local_run": 21,
+           "test_a_study_on_slurm_runs_each_point_on_the_ranks_asked_and_matches_a_local_run": 17}
 
 
 def pytest_collection_modifyitems(config, items):

@@ -115,6 +115,8 @@ def test_a_task_with_fewer_ranks_or_serial_copies_fails_loudly(slurm, tmp_path, 
     rows = {r["value"]: r for r in S.collect(study)["rows"]}
     assert rows[25]["stable"]
     assert not rows[50]["stable"] and "ran on 1 processes, the deck asks for 2" in rows[50]["failed"]
+    # stopped when the solver printed its grid, long before the deck's end: the allocation is not spent on copies
+    assert "SIEVEPACK END" not in (script.parent / "50-s1" / "stdout.txt").read_text()
     # the whole array on one task while each deck asks for two: refused before the solver starts
     again = S.emit_slurm(study, np_ranks=2)
     _wait(_submit(again, "--ntasks=1"))
