@@ -228,7 +228,9 @@ def trades(scene: dict, measured: dict | None = None) -> list[str]:
     if box.get("sides") == "periodic":
         out.append("periodic sides, where the paper has frictionless walls: no wall layers, so the whole footprint "
                    "is bulk, and a walled box must be 4 d_max wide where a periodic cell may be 2, so the same depth "
-                   "takes 4x the spheres at 2 d_max; walls: " + _measured("sides", measured, engine))
+                   "takes 4x the spheres at 2 d_max; walls: " + _measured("sides", measured, engine)
+                   + ("; a period twice as wide (4.1 d_max against 2.1): " + _measured("cell width", measured, engine)
+                      if engine in effects.get("cell width", {}) else ""))
     return out
 
 

@@ -170,6 +170,12 @@ def test_a_trade_quotes_what_the_accuracy_study_measured_of_it():
                        "porosity_bulk": {"difference": -0.013, "spread_default": None, "spread_point": None}}]
     line = " | ".join(trades(scene, {"specimens": {"demo": "the demo's cell"}, "trades": {"gsd.scale": {"lammps": effect}}}))
     assert "0.70x its wall time; on the demo's cell (1 seed), core porosity by -0.013" in line
+    # a periodic scene quotes the period's width beside its sides, where the width is measured on its engine
+    assert "a period twice as wide" not in line
+    wide = {**effect, "set": "time.dt_fraction=0.2 box.width=0.4", "trading_set": "time.dt_fraction=0.2"}
+    line = " | ".join(trades(scene, {"specimens": {}, "trades": {"cell width": {"lammps": wide}}}))
+    assert "a period twice as wide (4.1 d_max against 2.1): measured as `time.dt_fraction=0.2` against " \
+           "`time.dt_fraction=0.2 box.width=0.4`" in line
 
 
 def test_the_report_says_which_measured_size_effects_apply():
