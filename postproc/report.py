@@ -173,11 +173,18 @@ PAPER_STABILITY_RATIO = 0.01  # Eq. 10's threshold (Section 3)
 PAPER_DAMPING = 0.2  # Table 1's local damping
 
 
+def _beside(label: str, trade: str, measured: dict | None, engine: str) -> str:
+    """"; LABEL: " and a second trade's measurement, quoted after a first one's; nothing where the study has
+    not measured it on the scene's engine (the first trade's clause already says what is missing)."""
+    if engine not in (measured or {}).get("trades", {}).get(trade, {}):
+        return ""
+    return f"; {label}: " + _measured(trade, measured, engine)
+
+
 def trades(scene: dict, measured: dict | None = None) -> list[str]:
     """What the scene changes from the paper's material and protocol, each with what it does to time and,
     where the accuracy study measured it (``measured``: docs/accuracy-trades.json), to the specimen."""
     out = []
-    effects = (measured or {}).get("trades", {})
     g, mat, ins, box, time_ = (scene.get(k, {}) for k in ("gsd", "material", "insertion", "box", "time"))
     engine = (scene.get("engine") or {}).get("name") or "lammps"
     scale = g.get("scale") or 1.0
@@ -186,8 +193,7 @@ def trades(scene: dict, measured: dict | None = None) -> list[str]:
                    f"square root, so about {scale ** 0.5:.1f}x fewer steps than the real sizes. Under the linear law "
                    "overlaps at a given speed and the packing's geometry do not depend on size; gravity's share of "
                    "the contact force does; finer sizes: " + _measured("gsd.scale", measured, engine)
-                   + ("; finer still: " + _measured("gsd.scale x5", measured, engine)
-                      if engine in effects.get("gsd.scale x5", {}) else ""))
+                   + _beside("finer still", "gsd.scale x5", measured, engine))
     youngs = (mat.get("youngs_modulus") or PAPER_YOUNGS) * (mat.get("stiffness_scale") or 1.0)
     if abs(youngs / PAPER_YOUNGS - 1.0) > 1e-9:
         f = youngs / PAPER_YOUNGS
@@ -229,8 +235,7 @@ def trades(scene: dict, measured: dict | None = None) -> list[str]:
         out.append("periodic sides, where the paper has frictionless walls: no wall layers, so the whole footprint "
                    "is bulk, and a walled box must be 4 d_max wide where a periodic cell may be 2, so the same depth "
                    "takes 4x the spheres at 2 d_max; walls: " + _measured("sides", measured, engine)
-                   + ("; a period twice as wide (4.1 d_max against 2.1): " + _measured("cell width", measured, engine)
-                      if engine in effects.get("cell width", {}) else ""))
+                   + _beside("a period twice as wide (4.1 d_max against 2.1)", "cell width", measured, engine))
     return out
 
 
