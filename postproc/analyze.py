@@ -346,7 +346,8 @@ def unfinished(run_dir: Path) -> str:
 
 
 def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None, trades: dict | None = None) -> dict:
-    """Metrics of a finished run directory; writes metrics.json (merged with ``base``) and plots/.
+    """Metrics of a finished run directory; writes metrics.json (merged with ``base``), report.md and, with
+    ``plots``, the figures in plots/.
 
     ``trades``: what the accuracy study measured of the scene's trades (docs/accuracy-trades.json),
     quoted by the report; it is not a metric of this run and stays out of metrics.json.
@@ -395,6 +396,8 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None, tr
     if base is None and own.exists():  # a standalone analyze keeps the run's own verdict fields
         result = {**_read_json(own), **result}
     manifest = _read_json(run_dir / "manifest.json") if (run_dir / "manifest.json").exists() else None
+    # not drawing: the report shows the figures an earlier analysis of this run drew, if any
+    figures = {png.stem: png for png in sorted((run_dir / "plots").glob("*.png"))}
     if plots:
         from postproc.plots import run_plots  # matplotlib, only when there are pictures to draw
         history = None
@@ -402,8 +405,8 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None, tr
             history = parse_log((run_dir / "stdout.txt").read_text()).history
         figures = run_plots(run_dir / "plots", result, arrays, history, plan, atoms, footprint, 0.0)
         result["plots"] = [str(p) for p in figures.values()]
-        result["report"] = str(run_dir / "report.md")
-        _write_report(run_dir / "report.md", result, plan, manifest, figures, run_dir / "paraview.vtk", trades)
+    result["report"] = str(run_dir / "report.md")
+    _write_report(run_dir / "report.md", result, plan, manifest, figures, run_dir / "paraview.vtk", trades)
     out.write_text(json.dumps(result, indent=2))
     return result
 
@@ -491,12 +494,13 @@ def analyze_spheres(path, box=None, json_out=None, plots=True, contacts_path=Non
             raise PostprocError(f"{target}: exists already; pass --json OUT to write elsewhere "
                                  f"(results are never overwritten)")
     metrics["vtk"] = str(write_specimen_vtk(vtk, frame, contacts))
+    figures = {}
     if plots:
         from postproc.plots import run_plots  # matplotlib, only when there are pictures to draw
         figures = run_plots(plot_dir, metrics, arrays, None, None, frame, footprint, zmin)
         metrics["plots"] = [str(p) for p in figures.values()]
-        metrics["report"] = str(report)
-        _write_report(report, metrics, None, None, figures, vtk)
+    metrics["report"] = str(report)
+    _write_report(report, metrics, None, None, figures, vtk)
     out.write_text(json.dumps(metrics, indent=2))
     return metrics
 

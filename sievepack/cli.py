@@ -19,6 +19,7 @@ from sievepack.errors import USER_ERRORS, Interrupted, SievepackError
 from sievepack.scene import SCHEMA, preset_overrides
 
 DEFAULT_RULE = SCHEMA["gsd"]["rule"][0]
+NO_PLOTS = "no figures (plots/); metrics.json and report.md as always; `sievepack analyze RUN_DIR` draws them later"
 
 
 def _add_table_args(p: argparse.ArgumentParser) -> None:
@@ -102,7 +103,7 @@ def _cmd_run(args) -> int:
     overrides = preset_overrides(args.preset) + args.set
     run = run_targeted if target_porosity(load_scene(args.scene, overrides)) else run_scene
     result = run(args.scene, overrides, out=args.out, np_ranks=args.np, force=args.force,
-                 launcher=args.launcher, progress=not args.quiet)
+                 launcher=args.launcher, progress=not args.quiet, plots=not args.no_plots)
     print(json.dumps({k: result[k] for k in ("run_dir", "n_particles", "steps", "wall_s", "stable",
                                               "stability_ratio", "porosity_bulk", "porosity_bulk_uncertainty", "porosity_paper",
                                               "coordination_mean") if k in result}, indent=2))
@@ -172,7 +173,8 @@ def _cmd_study(args) -> int:
     if args.collect:
         result = S.collect(args.study, scale=args.scale)
     else:
-        result = S.run_study(args.study, scale=args.scale, jobs=args.jobs, progress=not args.quiet)
+        result = S.run_study(args.study, scale=args.scale, jobs=args.jobs, progress=not args.quiet,
+                             plots=not args.no_plots)
     print(f"wrote {result['dir']}/report.md and summary.csv")
     return 0 if all(r["stable"] for r in result["rows"]) else 3
 
@@ -285,6 +287,7 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--launcher", help="command prefix for --np > 1 (default 'mpirun -np {np}')")
     u.add_argument("--force", action="store_true", help="replace an existing run directory")
     u.add_argument("--quiet", action="store_true", help="no progress bar")
+    u.add_argument("--no-plots", action="store_true", help=NO_PLOTS)
     _cluster_options(u, "render the run and write RUN_DIR/run.sbatch instead of running it")
 
     st = sub.add_parser("study", help="run a parametric study file (studies/*.toml) and report it")
@@ -292,6 +295,7 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--scale", choices=["full", "quick"], default="full", help="quick: the study's [quick] settings")
     st.add_argument("--jobs", type=int, default=1, help="solver runs at once")
     st.add_argument("--quiet", action="store_true", help="no progress bar")
+    st.add_argument("--no-plots", action="store_true", help=NO_PLOTS + " (the study's own figures are drawn)")
     _cluster_options(st, "render the points and write a Slurm array script instead")
     st.add_argument("--np", type=int, default=1, help="with --emit: MPI ranks (Slurm tasks) per point")
     st.add_argument("--collect", action="store_true", help="judge and measure points a cluster ran; write the report")
@@ -322,7 +326,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="walled container of --spheres (default for a dump: its box bounds)")
     a.add_argument("--contacts", help="sievepack contact dump (dump local) belonging to a --spheres dump")
     a.add_argument("--json", help="where to write metrics.json")
-    a.add_argument("--no-plots", action="store_true")
+    a.add_argument("--no-plots", action="store_true", help=NO_PLOTS)
     a.add_argument("--contact-tolerance", type=float, default=1e-4, metavar="T",
                    help="--spheres without --contacts: spheres (and walls) closer than (r_i + r_j)(1 + T) touch "
                         "(default 1e-4, which absorbs coordinates rounded to 6 digits)")

@@ -147,5 +147,6 @@ def quick_batch(tmp_path_factory):
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(study, "study_dir", lambda st: home / "runs" / st["name"])
         mp.setattr(study, "records_path", lambda st: home / "records" / f"{st['name']}.json")
-        result = study.run_study(REPO / "studies" / "batch.toml", scale="quick", jobs=2, progress=False)
+        result = study.run_study(REPO / "studies" / "batch.toml", scale="quick", jobs=2, progress=False,
+                                  plots=False)
     return home / "runs", result

@@ -376,7 +376,7 @@ def _finish(study: dict, rows: list[dict], out: Path) -> dict:
     return {"dir": str(out), "rows": rows, "summary": summary}
 
 
-def run_study(path, scale: str = "full", jobs: int = 1, progress: bool = True) -> dict:
+def run_study(path, scale: str = "full", jobs: int = 1, progress: bool = True, plots: bool = True) -> dict:
     study = load_study(path, scale)
     if jobs < 1:
         raise SievepackError(f"--jobs must be at least 1, got {jobs}")
@@ -395,7 +395,7 @@ def run_study(path, scale: str = "full", jobs: int = 1, progress: bool = True) -
         if rec:
             return v, s, rec["metrics"], rec
         point = out / record_key(v, s)
-        m = run_or_reuse(study["scene"], _point_overrides(study, v, s), point)
+        m = run_or_reuse(study["scene"], _point_overrides(study, v, s), point, plots=plots)
         done = complete_point(point)
         return v, s, m, (point_record(point, done) if done else None)
 

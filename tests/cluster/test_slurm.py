@@ -132,7 +132,7 @@ def test_one_run_on_slurm_is_analysed_as_a_local_run(slurm, tmp_path, capsys):
     _wait(_submit(out / "run.sbatch"))
     assert main(["analyze", str(out), "--no-plots"]) == 0
     remote = json.loads((out / "metrics.json").read_text())
-    local = run_scene(SMALL_SCENE, [], out=tmp_path / "local", np_ranks=2, progress=False)
+    local = run_scene(SMALL_SCENE, [], out=tmp_path / "local", np_ranks=2, progress=False, plots=False)
     assert remote["stable"] and _ranks(out / "log.lammps") == 2
     for key in ("n_particles", "steps", "h_ave_m", "coordination_mean", "stability_ratio"):
         assert remote[key] == pytest.approx(local[key], rel=1e-9), key

@@ -145,7 +145,7 @@ def test_analyze_generated_spheres_and_boxes(text, box, tolerance, tmp_path_fact
         args.append(f"--contact-tolerance={tolerance!r}")
     before = _snapshot(root)
     code, err = _call(args)
-    outputs = [root / "s.metrics.json", root / "s.vtk"]
+    outputs = [root / "s.metrics.json", root / "s.vtk", root / "s.report.md"]  # --no-plots: no figures, the rest
     _check(code, err, before, _snapshot(root), allowed=outputs)
     if code == 0:
-        assert (root / "s.metrics.json").is_file()
+        assert (root / "s.metrics.json").is_file() and (root / "s.report.md").is_file()

@@ -38,7 +38,7 @@ CASES = {
 def test_hard_case_stays_stable(name, tmp_path):
     scene, overrides = CASES[name]
     out = tmp_path / name
-    result = run_scene(scene, overrides, out=out, progress=False)
+    result = run_scene(scene, overrides, out=out, progress=False, plots=False)
     n = result["n_requested"]
     assert result["stable"], result.get("problem")
     assert result["stability_ratio"] <= result["stability_threshold"]

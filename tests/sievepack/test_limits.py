@@ -37,7 +37,7 @@ def test_the_limits_bracket_a_deposit_of_the_soil_and_later_runs_read_them(tmp_p
     assert found["e_min"] < found["e_max"]
     # the paper's material deposited as the scene does lies between the two, and its report says against what
     m = run_scene(SMALL_SCENE, ["box.sides=periodic", "box.width=0.16", "box.depth=0.16", "particles.count=600"] + FAST,
-                  out=tmp_path / "r", progress=False)
+                  out=tmp_path / "r", progress=False, plots=False)
     state = m["density_state"]
     assert 0 <= state["relative_density"] <= 1 and "sievepack limits" in state["relative_density_source"]
     e = m["porosity_bulk"] / (1 - m["porosity_bulk"])

@@ -91,12 +91,14 @@ def test_force_keeps_the_old_run_aside(tmp_path):
 
 
 def test_never_stable_is_reported_with_exit_code_3(tmp_path, capsys):
-    code = main(["run", str(SMALL_SCENE), "--out", str(tmp_path / "u"), "--quiet",
+    code = main(["run", str(SMALL_SCENE), "--out", str(tmp_path / "u"), "--quiet", "--no-plots",
                  "--set", "stop.stability_ratio=1e-9", "--set", "stop.max_steps=30000"])
     assert code == 3
     err = capsys.readouterr().err
     assert "not stable after 30000 steps" in err and "Traceback" not in err
     assert json.loads((tmp_path / "u" / "metrics.json").read_text())["stable"] is False
+    # --no-plots: the report without its figures, and saying how to draw them
+    assert not (tmp_path / "u" / "plots").exists() and "No figures" in (tmp_path / "u" / "report.md").read_text()
 
 
 def test_one_dense_batch_is_inserted_whole(tmp_path):

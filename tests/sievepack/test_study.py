@@ -94,9 +94,9 @@ def test_slurm_array_script_runs_the_rendered_decks_and_collect_reports_them(tmp
 @pytest.mark.solver
 def test_a_point_made_from_another_scene_is_redone_not_reused(tmp_path):
     small = REPO / "scenes" / "small.toml"
-    first = S.run_or_reuse(small, [], tmp_path / "p")
+    first = S.run_or_reuse(small, [], tmp_path / "p", plots=False)
     assert S.run_or_reuse(small, [], tmp_path / "p")["wall_s"] == first["wall_s"]  # same scene: reused
-    second = S.run_or_reuse(small, ["insertion.seed=2"], tmp_path / "p")  # the study file changed since
+    second = S.run_or_reuse(small, ["insertion.seed=2"], tmp_path / "p", plots=False)  # the study file changed since
     assert second["stable"] and second["wall_s"] != first["wall_s"]
     assert len(list(tmp_path.glob("p.replaced-*"))) == 1  # the old run is kept aside
 

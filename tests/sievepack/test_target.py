@@ -155,7 +155,7 @@ def calibration_home(tmp_path_factory):
 
 
 def _targeted(engine, sets, out):
-    args = ["run", str(SMALL_SCENE), "--quiet", "--out", str(out)]
+    args = ["run", str(SMALL_SCENE), "--quiet", "--no-plots", "--out", str(out)]
     return main(args + [a for s in CELL + [f"engine.name={engine}"] + sets for a in ("--set", s)])
 
 
