@@ -616,16 +616,20 @@ N_TREND = "core porosity 0.342 / 0.360 / 0.366 at N 2000 / 5000 / 10000, 29 % / 
 N_BIASED_BELOW = 5000
 
 
-def size_effects(scene: dict, metrics: dict) -> list[str]:
-    """Which of the measured size effects apply to this scene, each with what was measured."""
+def size_effects(scene: dict, metrics: dict, measured: dict | None = None) -> list[str]:
+    """Which of the measured size effects apply to this scene, each with what was measured (``measured``:
+    docs/accuracy-trades.json, as for :func:`trades`)."""
     out = []
     box, ins, parts = (scene.get(k) or {} for k in ("box", "insertion", "particles"))
     depth, height = metrics.get("bed_depth_dmax"), metrics.get("h_ave_m")
     if box.get("sides") == "periodic" and metrics.get("footprint_m") and depth and height:
         width = min(hi - lo for lo, hi in metrics["footprint_m"]) / (height / depth)  # in d_max
-        out.append(f"periodic cell {width:.2g} d_max wide: on Table 2 (LAMMPS) cells of 2.1 and 4.1 d_max read "
-                   "the same core porosity within their spread (0.316-0.321 against 0.315, docs/benchmarks.md, The "
-                   "demo); under 2 d_max a cell is refused (a grain and its own image would squeeze one sphere)")
+        engine = (scene.get("engine") or {}).get("name") or "lammps"
+        widened = ("a period twice as wide, measured on Table 2, is quoted under What this scene trades"
+                   if engine in (measured or {}).get("trades", {}).get("cell width", {}) else
+                   f"a wider period is not measured on {engine} (`make study-accuracy`, point demo/width0.4)")
+        out.append(f"periodic cell {width:.2g} d_max wide: {widened}; under 2 d_max a cell is refused (a grain "
+                   "and its own image would squeeze one sphere)")
     if ins.get("release", "fixed") == "fixed" and parts.get("count"):
         n = parts["count"]
         regime = (f"this scene's N {n} is in the regime the study found biased (under {N_BIASED_BELOW}: a thin bed "
@@ -643,7 +647,7 @@ def _scene_section(manifest: dict | None, measured_trades: dict | None, metrics:
         traded = trades(manifest["scene"], measured_trades)
         if traded:
             lines += ["", "## What this scene trades", ""] + [f"- {t}" for t in traded]
-        effects = size_effects(manifest["scene"], metrics or {})
+        effects = size_effects(manifest["scene"], metrics or {}, measured_trades)
         if effects:
             lines += ["", "## Is the specimen big enough", ""] + [f"- {t}" for t in effects]
         lines += ["", "## Scene", "", "| key | value |", "|---|---|"]

@@ -184,7 +184,9 @@ def test_the_report_says_which_measured_size_effects_apply():
     cell = {"box": {"sides": "periodic"}, "insertion": {"release": "above_bed"}, "particles": {"count": 7000}}
     bed = {"footprint_m": [[0, 0.2], [0, 0.2]], "h_ave_m": 0.6, "bed_depth_dmax": 6.3}  # d_max 0.095 m
     (line,) = size_effects(cell, bed)
-    assert line.startswith("periodic cell 2.1 d_max wide")
+    assert line.startswith("periodic cell 2.1 d_max wide") and "not measured on lammps" in line
+    (line,) = size_effects(cell, bed, {"trades": {"cell width": {"lammps": {}}}})
+    assert "twice as wide, measured on Table 2, is quoted under What this scene trades" in line
     thin = {"box": {"sides": "walls"}, "insertion": {"release": "fixed"}, "particles": {"count": 2000}}
     (line,) = size_effects(thin, bed)
     assert "does not converge" in line and "N 2000 is in the regime the study found biased" in line
