@@ -120,6 +120,23 @@ def _bulk_metrics(out, x, y, z, r, footprint, core, periodic, d_mean, d_max) -> 
         out["porosity_bulk_uncertainty_note"] = unc["note"]
 
 
+def _eq15_landed(out, x, y, z, r, footprint, z0, flying) -> None:
+    """Eq. 15 as the paper reads it, with the columns' tops of the spheres not in flight (into ``out``).
+
+    A sphere in flight lifts its column's top by its height above the bed: on the ratio study's 2:4 mix,
+    16-25 small spheres still bouncing at the S_c stop read 0.08-0.11 looser than the landed bed. The solid
+    volume and the columns (EQ15_COLUMN_D mean diameters of all spheres) are porosity_paper's."""
+    if out.get("porosity_paper") is None:
+        out["porosity_paper_landed"] = None
+        out["porosity_paper_landed_note"] = out.get("porosity_paper_note") or "Eq. 15 not applicable"
+        return
+    kept = ~flying
+    h = M.surface_height(x[kept], y[kept], z[kept], r[kept], footprint, z0, "columns",
+                         cell=M.EQ15_COLUMN_D * 2.0 * float(np.mean(r)))
+    area = float(np.prod([hi - lo for lo, hi in footprint]))
+    out["porosity_paper_landed"] = 1.0 - out["solid_volume_m3"] / (h * area)
+
+
 def _structure_metrics(out, arrays, frame, footprint, z0, periodic, contacts, plan, rdf_dr, tolerance) -> None:
     """The metrics after the core box: bond order, profile, contacts, fabric, RDF, S_c (into ``out``, ``arrays``)."""
     x, y, z, r = frame["x"], frame["y"], frame["z"], frame["radius"]
@@ -164,6 +181,7 @@ def _structure_metrics(out, arrays, frame, footprint, z0, periodic, contacts, pl
     flying = (zw == 0) & (z - r > z0 + out["h_ave_m"])
     out["spheres_in_flight"] = int(np.sum(flying))
     out["in_flight_mass_fraction"] = float(np.sum(r[flying] ** 3) / np.sum(r ** 3)) if n else 0.0
+    _eq15_landed(out, x, y, z, r, footprint, z0, flying)
     out["fabric"] = M.fabric_tensor(normals)
     top = z0 + out["h_ave_m"]
     g = M.rdf(pos, r, footprint, z0, top, dr=rdf_dr, periodic=periodic)

@@ -445,6 +445,10 @@ def _porosity_section(metrics: dict, pictures: dict) -> list[str]:
                       metrics.get("porosity_paper_note"),
                       "1 - V_s / (h_ave A), h_ave the mean over columns about 3.3 d_mean wide of each column's "
                       "highest sphere top (postproc/metrics.py, EQ15_COLUMN_D)"),
+              _na_row("Eq. 15 as the paper reads it, spheres in flight left out", "porosity_paper_landed",
+                      metrics.get("porosity_paper_landed"), metrics.get("porosity_paper_landed_note"),
+                      "as above, the columns' tops read without the spheres in flight (spheres_in_flight below): "
+                      "the bed they would land on"),
               _na_row("Eq. 15, fine grid of sphere tops", "porosity_by_surface.tops.porosity",
                       _get(metrics, "porosity_by_surface.tops.porosity"),
                       _get(metrics, "porosity_by_surface.tops.note"),
