@@ -601,12 +601,12 @@ def _grading_section(metrics: dict, pictures: dict) -> list[str]:
 
 
 def _pictures_section(pictures: dict) -> list[str]:
-    """The report's the section and plan pictures and the ParaView file."""
+    """The report's section and plan pictures and the ParaView file."""
     lines = []
     lines += ["", "## Pictures", ""]
     if "section" not in pictures:
-        lines += ["No figures: the run was made with `--no-plots`; `sievepack analyze RUN_DIR` on this run's directory "
-                  "draws them."]
+        lines += ["No figures were drawn (`--no-plots`; the limits' and a target's calibration cells skip them too): "
+                  "`sievepack analyze` of this run without `--no-plots` draws them."]
     lines += _picture(pictures, "section", "vertical section at mid-depth, each cut sphere at its cut radius")
     lines += _picture(pictures, "plan", "plan view of the top slab")
     if "vtk" in pictures:
