@@ -464,13 +464,18 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
     lines += _trades_section(effects)
     if study["presets"]:
         lines += ["## Presets", "", "`sievepack run --preset NAME` (sievepack/presets.toml). Measured as the study "
-                  "point each names, on every specimen; error against the reference.", "",
-                  "| preset | point | specimen | wall (s) | x reference | core porosity error | solid-like error | "
-                  "coordination error | grading error (pp) |", "|---|---|---|---|---|---|---|---|---|"]
+                  "point each names, on every specimen; error against the reference, over the reference's runs "
+                  "done (one run has no spread: its error is not yet told apart from a seed's scatter).", "",
+                  "| preset | point | specimen | reference runs | wall (s) | x reference | core porosity error | "
+                  "solid-like error | coordination error | grading error (pp) |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         for name, point in study["presets"].items():
             for r in summary:
                 if r["point"] == point:
-                    lines.append(f"| {name} | {point} | {r['specimen']} | {_fmt(r['wall_s'], '.0f')} | "
+                    ref = next((q for q in summary if q["specimen"] == r["specimen"] and q["point"] == r["reference"]),
+                               None)
+                    runs = f"{ref['seeds_done']}/{ref['seeds_planned']}" if ref else "-"
+                    lines.append(f"| {name} | {point} | {r['specimen']} | {runs} | {_fmt(r['wall_s'], '.0f')} | "
                                  f"{_fmt(r['time_vs_reference'], '.2f')} | {_fmt(r.get('porosity_bulk_error'))} | "
                                  f"{_fmt(r.get('order.solid_fraction_core_error'))} | "
                                  f"{_fmt(r.get('coordination_mean_error'), '.2f')} | "
