@@ -28,6 +28,25 @@ def test_analyze_spheres_csv_of_a_simple_cubic_block(tmp_path, capsys):
     assert "exists already" in capsys.readouterr().err
 
 
+def test_a_sphere_in_flight_lifts_eq15_and_the_landed_reading_leaves_it_out(tmp_path):
+    # a simple cubic bed 10 layers deep, 30 x 30 spheres, and one sphere 0.3 m above it: its column (one of the
+    # 9 x 9 of 3.3 d) tops 0.3 m higher and lifts h_ave by 3.7 mm, which Eq. 15 reads; the landed reading is the bed's
+    n, d = 30, 0.01
+    g = (np.arange(n) + 0.5) * d
+    x, y, z = (a.ravel() for a in np.meshgrid(g, g, g[:10], indexing="ij"))
+    x, y, z = np.append(x, 0.155), np.append(y, 0.155), np.append(z, 0.395)
+    csv = tmp_path / "bed.csv"
+    csv.write_text("x,y,z,r\n" + "\n".join(f"{a:.17g},{b:.17g},{c:.17g},{d / 2:.17g}" for a, b, c in zip(x, y, z)) + "\n")
+    out = tmp_path / "m.json"
+    assert main(["analyze", "--spheres", str(csv), "--box", "0", str(n * d), "0", str(n * d), "0",
+                 "--json", str(out), "--no-plots"]) == 0
+    m = json.loads(out.read_text())
+    assert m["spheres_in_flight"] == 1
+    solid = (n * n * 10 + 1) * math.pi / 6 * d ** 3
+    assert m["porosity_paper_landed"] == pytest.approx(1 - solid / (0.1 * (n * d) ** 2))
+    assert m["porosity_paper"] == pytest.approx(1 - solid / ((0.1 + 0.3 / 81) * (n * d) ** 2))
+
+
 def test_a_periodic_dump_is_analysed_as_a_periodic_cell(tmp_path):
     # simple cubic whose cell sides cut through a column of spheres: only a cell that counts the images
     # of those spheres reads 1 - pi/6, and only one that knows its sides are periodic accepts them
