@@ -166,10 +166,12 @@ def _structure_metrics(out, arrays, frame, footprint, z0, periodic, contacts, pl
         coord, zw = M.coordination(n, pairs, wall_n)
         normals = _periodic_delta(np.column_stack([contacts["x2"] - contacts["x1"], contacts["y2"] - contacts["y1"],
                                                    contacts["z2"] - contacts["z1"]]), lengths)
+        first = np.column_stack([contacts["x1"], contacts["y1"], contacts["z1"]])
         out["coordination_source"] = "contact dump"
     else:
         coord, zw = M.coordination(n, geo_pairs, wall_n)
         normals = _periodic_delta(pos[geo_pairs[:, 1]] - pos[geo_pairs[:, 0]], lengths)
+        first = pos[geo_pairs[:, 0]]
         out["coordination_source"] = "geometry"
     out.update(coord)
     out.update(M.rattlers_by_class(zw, r, frame["type"] if frame.has("type") else None))
@@ -183,6 +185,7 @@ def _structure_metrics(out, arrays, frame, footprint, z0, periodic, contacts, pl
     out["in_flight_mass_fraction"] = float(np.sum(r[flying] ** 3) / np.sum(r ** 3)) if n else 0.0
     _eq15_landed(out, x, y, z, r, footprint, z0, flying)
     out["fabric"] = M.fabric_tensor(normals)
+    out["fabric_core"] = _fabric_core(normals, first + 0.5 * normals, core, periodic, out.get("core_box_note"))
     top = z0 + out["h_ave_m"]
     g = M.rdf(pos, r, footprint, z0, top, dr=rdf_dr, periodic=periodic)
     out["rdf_peaks"] = g["peaks"]
@@ -193,6 +196,23 @@ def _structure_metrics(out, arrays, frame, footprint, z0, periodic, contacts, pl
         # the deck counts a wall contact at strictly positive overlap, so S_c is recomputed that way
         deck_n, _ = M.wall_contacts(x, y, z, r, footprint, z0, periodic)
         out["stability_ratio_recomputed"] = recompute_stability(frame, contacts, plan, deck_n, wall_delta)
+
+
+def _fabric_core(normals, midpoints, core, periodic, no_core_reason) -> dict:
+    """Eq. 14 over the contacts whose midpoint lies in the core box: the fabric away from the walls' layers.
+
+    Beside a flat wall the spheres stand in a layer whose contacts lie in the wall's plane: on the count
+    study's 1 x 0.3 m box those within 1 d_max of the two long walls read F_xx - F_yy = +0.09, which lifts the
+    whole bed's anisotropy_horizontal to 0.02 where its core reads under 0.01. A periodic cell's core box is
+    the whole period wide, so there only the floor and surface layers are left out."""
+    if core is None:
+        return {**M.fabric_tensor([]), "note": f"no core box: {no_core_reason}"}
+    (bx, by, bz) = core
+    inside = (midpoints[:, 2] >= bz[0]) & (midpoints[:, 2] <= bz[1])
+    if not periodic:
+        inside &= ((midpoints[:, 0] >= bx[0]) & (midpoints[:, 0] <= bx[1])
+                   & (midpoints[:, 1] >= by[0]) & (midpoints[:, 1] <= by[1]))
+    return M.fabric_tensor(normals[inside])
 
 
 VORONOI_MIN_CORE_DMAX = 2.0  # the thinnest core box (in largest diameters) whose cells are a bulk measure

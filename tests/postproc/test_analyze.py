@@ -47,6 +47,26 @@ def test_a_sphere_in_flight_lifts_eq15_and_the_landed_reading_leaves_it_out(tmp_
     assert m["porosity_paper"] == pytest.approx(1 - solid / ((0.1 + 0.3 / 81) * (n * d) ** 2))
 
 
+def test_the_core_fabric_leaves_out_a_wall_layer(tmp_path):
+    # a simple cubic bed whose row against the y = 0 wall stands 1 mm off the rest: its contacts lie in the
+    # wall's plane (x and z only), so the bed's F_xx - F_yy is 300 / 25200, where the core box, 2 d_max
+    # clear of the walls, holds as many x as y contacts and reads none
+    n, d, gap = 30, 0.01, 0.001
+    g = (np.arange(n) + 0.5) * d
+    x, y, z = (a.ravel() for a in np.meshgrid(g, g, g[:10], indexing="ij"))
+    y = np.where(y > d, y + gap, y)
+    csv = tmp_path / "bed.csv"
+    csv.write_text("x,y,z,r\n" + "\n".join(f"{a:.17g},{b:.17g},{c:.17g},{d / 2:.17g}" for a, b, c in zip(x, y, z)) + "\n")
+    out = tmp_path / "m.json"
+    assert main(["analyze", "--spheres", str(csv), "--box", "0", str(n * d), "0", str(n * d + gap), "0",
+                 "--json", str(out), "--no-plots"]) == 0
+    m = json.loads(out.read_text())
+    assert m["fabric"]["n_contacts"] == 8700 + 8400 + 8100
+    assert m["fabric"]["anisotropy_horizontal"] == pytest.approx(300 / 25200)
+    assert 0 < m["fabric_core"]["n_contacts"] < m["fabric"]["n_contacts"]
+    assert m["fabric_core"]["anisotropy_horizontal"] == pytest.approx(0, abs=1e-12)
+
+
 def test_a_periodic_dump_is_analysed_as_a_periodic_cell(tmp_path):
     # simple cubic whose cell sides cut through a column of spheres: only a cell that counts the images
     # of those spheres reads 1 - pi/6, and only one that knows its sides are periodic accepts them
