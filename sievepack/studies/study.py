@@ -355,7 +355,12 @@ def metric_value(metrics: dict, key: str):
 def metric_note(metrics: dict, key: str) -> str | None:
     """Why a metrics.json value is null: its `KEY_note`, else its section's `core_note` or the run's
     `core_box_note` (a core measure), or its section's `note` ('voronoi.porosity_cells' -> voronoi.note);
-    None when none is given."""
+    None when none is given. A key the run's metrics do not hold at all is a metric added after the run
+    was analysed (its record kept what there was then)."""
+    top = key.split(".")[0]
+    if top not in metrics:
+        return (f"not in the record of this run: it was analysed before `{top}` existed (`sievepack analyze` of "
+                "its run directory, or a rerun, reads it)")
     section, _, leaf = key.rpartition(".")
     container = metric_value(metrics, section) if section else metrics
     if not isinstance(container, dict):

@@ -112,3 +112,12 @@ def test_the_summary_table_holds_a_note_only_some_points_have(tmp_path):
     S.write_outputs(st, rows, summary, tmp_path)
     table = list(csv.DictReader(open(tmp_path / "summary.csv")))
     assert table[1]["porosity_paper_note"].startswith("not applicable") and table[0]["porosity_paper_note"] == ""
+
+
+def test_a_metric_a_record_predates_is_said_so_not_called_undefined():
+    # a record analysed before fabric_core existed has no such section; one of a thin bed has it, null
+    old = {"fabric": {"anisotropy_horizontal": 0.02}}
+    thin = {"fabric_core": {"anisotropy_horizontal": None, "note": "no core box: bed too thin"}}
+    assert "analysed before `fabric_core` existed" in S.metric_note(old, "fabric_core.anisotropy_horizontal")
+    assert S.metric_note(thin, "fabric_core.anisotropy_horizontal") == "no core box: bed too thin"
+    assert S.metric_note(old, "fabric.anisotropy_horizontal") is None
