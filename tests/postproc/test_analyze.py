@@ -28,19 +28,27 @@ def test_analyze_spheres_csv_of_a_simple_cubic_block(tmp_path, capsys):
     assert "exists already" in capsys.readouterr().err
 
 
+def _simple_cubic_bed(n=30, layers=10, d=0.01):
+    """Centres of a simple cubic bed n x n spheres wide and ``layers`` deep, resting on z = 0."""
+    g = (np.arange(n) + 0.5) * d
+    return [a.ravel() for a in np.meshgrid(g, g, g[:layers], indexing="ij")]
+
+
+def _analyze_spheres(tmp_path, x, y, z, r, width, depth) -> dict:
+    """`sievepack analyze --spheres` of equal spheres in a walled box from the origin; its metrics."""
+    csv, out = tmp_path / "bed.csv", tmp_path / "m.json"
+    csv.write_text("x,y,z,r\n" + "\n".join(f"{a:.17g},{b:.17g},{c:.17g},{r:.17g}" for a, b, c in zip(x, y, z)) + "\n")
+    assert main(["analyze", "--spheres", str(csv), "--box", "0", str(width), "0", str(depth), "0",
+                 "--json", str(out), "--no-plots"]) == 0
+    return json.loads(out.read_text())
+
+
 def test_a_sphere_in_flight_lifts_eq15_and_the_landed_reading_leaves_it_out(tmp_path):
     # a simple cubic bed 10 layers deep, 30 x 30 spheres, and one sphere 0.3 m above it: its column (one of the
     # 9 x 9 of 3.3 d) tops 0.3 m higher and lifts h_ave by 3.7 mm, which Eq. 15 reads; the landed reading is the bed's
     n, d = 30, 0.01
-    g = (np.arange(n) + 0.5) * d
-    x, y, z = (a.ravel() for a in np.meshgrid(g, g, g[:10], indexing="ij"))
-    x, y, z = np.append(x, 0.155), np.append(y, 0.155), np.append(z, 0.395)
-    csv = tmp_path / "bed.csv"
-    csv.write_text("x,y,z,r\n" + "\n".join(f"{a:.17g},{b:.17g},{c:.17g},{d / 2:.17g}" for a, b, c in zip(x, y, z)) + "\n")
-    out = tmp_path / "m.json"
-    assert main(["analyze", "--spheres", str(csv), "--box", "0", str(n * d), "0", str(n * d), "0",
-                 "--json", str(out), "--no-plots"]) == 0
-    m = json.loads(out.read_text())
+    x, y, z = (np.append(a, b) for a, b in zip(_simple_cubic_bed(n, 10, d), (0.155, 0.155, 0.395)))
+    m = _analyze_spheres(tmp_path, x, y, z, d / 2, n * d, n * d)
     assert m["spheres_in_flight"] == 1
     solid = (n * n * 10 + 1) * math.pi / 6 * d ** 3
     assert m["porosity_paper_landed"] == pytest.approx(1 - solid / (0.1 * (n * d) ** 2))
@@ -52,15 +60,8 @@ def test_the_core_fabric_leaves_out_a_wall_layer(tmp_path):
     # wall's plane (x and z only), so the bed's F_xx - F_yy is 300 / 25200, where the core box, 2 d_max
     # clear of the walls, holds as many x as y contacts and reads none
     n, d, gap = 30, 0.01, 0.001
-    g = (np.arange(n) + 0.5) * d
-    x, y, z = (a.ravel() for a in np.meshgrid(g, g, g[:10], indexing="ij"))
-    y = np.where(y > d, y + gap, y)
-    csv = tmp_path / "bed.csv"
-    csv.write_text("x,y,z,r\n" + "\n".join(f"{a:.17g},{b:.17g},{c:.17g},{d / 2:.17g}" for a, b, c in zip(x, y, z)) + "\n")
-    out = tmp_path / "m.json"
-    assert main(["analyze", "--spheres", str(csv), "--box", "0", str(n * d), "0", str(n * d + gap), "0",
-                 "--json", str(out), "--no-plots"]) == 0
-    m = json.loads(out.read_text())
+    x, y, z = _simple_cubic_bed(n, 10, d)
+    m = _analyze_spheres(tmp_path, x, np.where(y > d, y + gap, y), z, d / 2, n * d, n * d + gap)
     assert m["fabric"]["n_contacts"] == 8700 + 8400 + 8100
     assert m["fabric"]["anisotropy_horizontal"] == pytest.approx(300 / 25200)
     assert 0 < m["fabric_core"]["n_contacts"] < m["fabric"]["n_contacts"]
