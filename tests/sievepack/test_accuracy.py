@@ -106,7 +106,8 @@ def test_a_metric_that_does_not_apply_is_reported_na_with_its_reason(tmp_path):
     rows = [accuracy._row(study, ref, 1, {"stable": True, "wall_s": 3.0, "porosity_bulk": 0.4}),
             accuracy._row(study, default, 1, {"stable": True, "wall_s": 2.0, "porosity_bulk": None,
                                               "porosity_bulk_note": why,
-                                              "order": {"solid_fraction_core": None, "core_note": "no core box"}}),
+                                              "order": {"solid_fraction_core": None, "core_note": "no core box"},
+                                              "voronoi": {"porosity_cells": None}}),  # null, and no note said why
             # a record from before notes were kept: the other seed's reason stands for the point
             {**accuracy._row(study, default, 2, {"stable": True, "wall_s": 2.0}), "notes": {}}]
     summary = {r["point"]: r for r in accuracy.summarise(study, rows) if r["specimen"] == "base"}
