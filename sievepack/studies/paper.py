@@ -32,6 +32,12 @@ STUDY_FILES = ["batch", "count", "count-bed", "height", "height-bed", "ratio-n10
 # release (its -bed twin); set side by side in the report.
 READINGS = {"study-count": "study-count-bed", "study-height": "study-height-bed"}
 READING_METRICS = ("porosity_core", "porosity_paper", "coordination_with_walls")
+# The two-size mixes (Figs 5 and 10) are one study file per N; the paper's statements about them are across N.
+ACROSS_N = ("study-ratio-n1000", "study-ratio-n2000", "study-ratio", "study-ratio-n10000", "study-ratio-n20000")
+ACROSS_POROSITY = ("porosity_paper_landed", "porosity_core")
+ACROSS_FABRIC = ("fabric_core.anisotropy_horizontal", "fabric.anisotropy_horizontal")
+ACROSS_STEPS = (5000, 10000, 20000)  # "as the number of particles increase to 10 000, the changed rate ... decreased"
+ACROSS_NOTES = REPO / "studies" / "ratio-across-n.md"  # what the section's numbers say, measured; kept as prose
 
 def _trend(study: dict, summary: list[dict]) -> str:
     """One measured sentence per metric: its value at the first and the last swept value."""
@@ -156,6 +162,91 @@ def _readings(summaries: dict, trends: list[tuple]) -> list[str]:
     return lines
 
 
+def _ratio_across_n(swept: dict) -> list[str]:
+    """The ratio studies side by side over N: the paper's Fig. 5 and Fig. 10 statements, each with a verdict.
+
+    ``swept``: study name -> (study, rows) for the studies of ACROSS_N that were built."""
+    per_n, shared = {}, []  # N -> {size ratio -> rows of its stable seeds}; studies run at an N another has
+    for name in ACROSS_N:
+        if name not in swept:
+            continue
+        study, rows = swept[name]
+        n = point_scene(study, study["values"][0], study["seeds"][0])["particles"]["count"]
+        at = dict(zip((value_label(v) for v in study["values"]), study["x"]))
+        if n in per_n:
+            shared.append(name)
+            continue
+        per_n[n] = {x: [r for r in rows if r["value"] == label and r["stable"]] for label, x in at.items()}
+    if not per_n:
+        return []
+    if shared:  # the quick scale shrinks every ratio study to the same few hundred spheres
+        return ["", "## The two-size mixes across N (Figs 5 and 10)", "",
+                f"n/a: {', '.join(shared)} run at an N another ratio study has, so there is no sweep over N to judge.", ""]
+    ratios = sorted({x for by in per_n.values() for x in by}, reverse=True)
+    seeds = lambda n, x, m: [r[m] for r in per_n.get(n, {}).get(x, []) if r.get(m) is not None]  # noqa: E731
+    metrics = ACROSS_POROSITY + ACROSS_FABRIC
+
+    def cell(vals):
+        if not vals:
+            return "n/a"
+        sd = f" +- {np.std(vals, ddof=1):.2g}" if len(vals) > 1 else ""
+        return f"{np.mean(vals):.4g}{sd} ({len(vals)})"
+
+    lines = ["", "## The two-size mixes across N (Figs 5 and 10)", "",
+             "The paper's statements on its fifteen two-size packings are across N: \"As the number of particles "
+             "increase to 10 000, the changed rate in overall porosity significantly decreased\" (Fig. 5), and "
+             "\"the packing is almost isotropy when the number of particles is 20 000 for all three particle size "
+             "ratios\" (Fig. 10). The five ratio study files (one per N) side by side. Per N and size ratio "
+             "(small / large radius): mean +- seed std (seeds); n/a where the quantity is not defined for the "
+             "specimens (each study's section says why) or the point has not run.", "",
+             "| N | size ratio | " + " | ".join(f"`{m}`" for m in metrics) + " |", "|---" * (len(metrics) + 2) + "|"]
+    for n in sorted(per_n):
+        lines += [f"| {n} | {x:g} | " + " | ".join(cell(seeds(n, x, m)) for m in metrics) + " |" for x in ratios]
+    a, b, c = ACROSS_STEPS
+    lines += ["", f"**The porosity's change with N, per size ratio.** The change from N {a} to {b} and from {b} to "
+              f"{c} (differences of the means), and the slowing: the first step minus the second in the first's "
+              "direction, +- its 95 % interval (verdicts.slows). Reproduced when the interval lies above zero.", "",
+              f"| quantity | size ratio | {a} to {b} | {b} to {c} | slowing (+- 95 %) | verdict |", "|---|---|---|---|---|---|"]
+    for m in ACROSS_POROSITY:
+        for x in ratios:
+            v = V.slows(seeds(a, x, m), seeds(b, x, m), seeds(c, x, m))
+            if v["steps"] is None:
+                lines.append(f"| `{m}` | {x:g} | n/a | n/a | n/a: {v['why']} | {v['verdict']} |")
+                continue
+            lines.append(f"| `{m}` | {x:g} | {v['steps'][0]:+.4f} | {v['steps'][1]:+.4f} | "
+                         f"{v['slowing']:+.4f} +- {v['interval_95']:.2g} | {v['verdict']} |")
+    slopes = {(n, m): V.trend([x for x in ratios for _ in seeds(n, x, m)], [y for x in ratios for y in seeds(n, x, m)],
+                              "rises") for n in per_n for m in ACROSS_POROSITY}
+    lines += ["", "**The porosity's change with the size ratio, per N** (the other reading of the same sentence). "
+              "The least-squares slope of every stable seed against the size ratio, +- 95 %; and how much smaller "
+              f"it is at N {b} and {c} than at {a} (verdicts.slope_shrinks).", "",
+              "| quantity | N | slope per unit of size ratio (+- 95 %) | smaller than at N " + f"{a} by (+- 95 %) | verdict |",
+              "|---|---|---|---|---|"]
+    for m in ACROSS_POROSITY:
+        for n in sorted(per_n):
+            t = slopes[(n, m)]
+            slope = f"n/a: {t['why']}" if t["slope"] is None else f"{t['slope']:+.3f} +- {t['interval_95']:.2g}"
+            if n in (b, c):
+                k = V.slope_shrinks(slopes.get((a, m), {}), t)
+                shrink = f"n/a: {k['why']}" if k["shrink"] is None else f"{k['shrink']:+.3f} +- {k['interval_95']:.2g}"
+                lines.append(f"| `{m}` | {n} | {slope} | {shrink} | {k['verdict']} |")
+            else:
+                lines.append(f"| `{m}` | {n} | {slope} | | |")
+    lines += ["", "**The fabric against N, per size ratio** (Fig. 10: more isotropic with more particles). The "
+              "slope of the horizontal anisotropy against log10 N over every N that has it, +- 95 %, direction falls.", "",
+              "| quantity | size ratio | N with a value | slope per decade of N (+- 95 %) | verdict |", "|---|---|---|---|---|"]
+    for m in ACROSS_FABRIC:
+        for x in ratios:
+            ns = [n for n in sorted(per_n) if seeds(n, x, m)]
+            t = V.trend([n for n in ns for _ in seeds(n, x, m)], [y for n in ns for y in seeds(n, x, m)], "falls",
+                        log_x=True)
+            slope = f"n/a: {t['why']}" if t["slope"] is None else f"{t['slope']:+.4f} +- {t['interval_95']:.2g}"
+            lines.append(f"| `{m}` | {x:g} | {', '.join(map(str, ns)) or 'none'} | {slope} | {t['verdict']} |")
+    if ACROSS_NOTES.exists():
+        lines += ["", ACROSS_NOTES.read_text().strip()]
+    return lines + [""]
+
+
 def _fmt(x, f=".3f") -> str:
     return "" if x is None else format(x, f)
 
@@ -203,9 +294,11 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     all_rows, sections, comparison, trends, bookkeeping, summaries = [], [], [], [], {}, {}
     runs = {}  # (deck digest, resolved scene) -> solver time: a run shared by studies counts once in the total
+    swept = {}  # study name -> (study, rows), for the sections that set studies side by side
     for name in STUDY_FILES:
         study = load_study(REPO / "studies" / f"{name}.toml", scale)
         rows, book, found = _gather(study)
+        swept[study["name"]] = (study, rows)
         committed = read_records(study)
         if any(committed.get(k) != r for k, r in found.items()):  # points this machine ran that git does not hold yet
             write_records(study, {**committed, **found})
@@ -314,6 +407,7 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
              "|---|---|---|---|---|---|---|"]
     head += [f"| {t[0]} | `{t[1]}` | {t[2]} | {t[3]} | {t[4]} | {t[5]} | {t[6]} |" for t in trends]
     head += _readings(summaries, trends)
+    head += _ratio_across_n(swept)
     head += ["", COMMON_NOTES.read_text().strip(), "", "Definitions of every column: docs/metrics.md, Metrics. Every point and seed: "
              "[points.csv](points.csv).", ""]
     notes = out / "notes.md"  # hand-written notes on this build (how it was run), kept across rebuilds

@@ -10,6 +10,9 @@ Pure functions over a study's rows (one per point and seed); docs/paper/report.m
   study plots one), with its 95 % interval from the fit's standard error (t with n - 2 degrees of
   freedom). **Reproduced** when the interval lies wholly on the paper's side of zero, **opposite**
   when wholly on the other, and **not resolved** when it straddles zero (flat within the scatter).
+- A stated slowing ("the change drops above N = 10000") is judged on seeds at three values in order:
+  the second step of the mean against the first, and a slope against another slope (a sweep run at
+  two N), each difference with its 95 % interval, and the same three verdicts on it.
 """
 from __future__ import annotations
 
@@ -65,7 +68,45 @@ def trend(x: list[float], y: list[float], direction: str, log_x: bool = False) -
         verdict = "opposite"
     else:
         verdict = "not resolved"
-    return {"n": len(pts), "slope": float(slope), "interval_95": float(half), "verdict": verdict, "why": None}
+    return {"n": len(pts), "slope": float(slope), "interval_95": float(half), "standard_error": se, "dof": dof,
+            "verdict": verdict, "why": None}
+
+
+def _on_interval(d: float, half: float) -> str:
+    """Reproduced when the interval of d lies wholly above zero, opposite when wholly below."""
+    return "reproduced" if d - half > 0 else "opposite" if d + half < 0 else "not resolved"
+
+
+def slows(first: list[float], middle: list[float], last: list[float]) -> dict:
+    """Whether a quantity's change slows over three values of the swept variable, from the seeds at each.
+
+    The steps are mean(middle) - mean(first) and mean(last) - mean(middle); the slowing is the first step
+    minus the second, signed so that positive means the second is the smaller in the first's direction
+    (a second step of the other sign is a slowing too). Its 95 % interval pools the three seed
+    variances: t(0.975, n - 3) s_p sqrt(1/n1 + 4/n2 + 1/n3)."""
+    groups = [[float(v) for v in g if v is not None] for g in (first, middle, last)]
+    if any(len(g) < 1 for g in groups) or sum(len(g) for g in groups) < 4:
+        return {"steps": None, "slowing": None, "interval_95": None, "verdict": "not measured",
+                "why": "needs seeds at all three values (four in all)"}
+    m = [float(np.mean(g)) for g in groups]
+    steps = (m[1] - m[0], m[2] - m[1])
+    dof = sum(len(g) for g in groups) - 3
+    pooled = sum(float(((np.asarray(g) - mg) ** 2).sum()) for g, mg in zip(groups, m)) / dof
+    half = t975(dof) * math.sqrt(pooled * (1 / len(groups[0]) + 4 / len(groups[1]) + 1 / len(groups[2])))
+    d = math.copysign(1.0, steps[0]) * (steps[0] - steps[1])
+    return {"steps": steps, "slowing": d, "interval_95": half, "verdict": _on_interval(d, half), "why": None}
+
+
+def slope_shrinks(before: dict, after: dict) -> dict:
+    """Whether a slope (a ``trend`` result) is smaller at ``after`` than at ``before``, in ``before``'s
+    direction: d = sign(s_before) (s_before - s_after), its 95 % interval
+    t(0.975, dof_b + dof_a) sqrt(se_b^2 + se_a^2)."""
+    if before.get("slope") is None or after.get("slope") is None:
+        return {"shrink": None, "interval_95": None, "verdict": "not measured",
+                "why": "needs a measured slope at both"}
+    d = math.copysign(1.0, before["slope"]) * (before["slope"] - after["slope"])
+    half = t975(before["dof"] + after["dof"]) * math.hypot(before["standard_error"], after["standard_error"])
+    return {"shrink": d, "interval_95": half, "verdict": _on_interval(d, half), "why": None}
 
 
 def peak_position(values: list[float], expected: float, tolerance: float = 0.05) -> dict:

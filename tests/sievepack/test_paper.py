@@ -81,3 +81,27 @@ def test_a_trend_whose_quantity_the_points_lack_says_why_not_that_nothing_ran():
     (row,) = P._trend_rows(study, rows)
     assert row[-1] == "not applicable" and "no value at the 4 stable points (bed too thin" in row[4]
     assert P._trend_rows(study, [])[0][-1] == "not measured"
+
+
+def test_the_ratio_studies_are_judged_across_n_as_the_paper_states_them():
+    # Fig. 5's "the changed rate ... decreased" as N reaches 10000: seeds whose porosity falls 0.02 from
+    # N 5000 to 10000 and 0.001 after must read as a slowing; a quantity no seed has reads n/a, not a value
+    level = {5000: 0.40, 10000: 0.38, 20000: 0.379}
+    swept = {}
+    for name, n in (("ratio", 5000), ("ratio-n10000", 10000), ("ratio-n20000", 20000)):
+        study = S.load_study(REPO / "studies" / f"{name}.toml", "full")
+        rows = [{"value": S.value_label(v), "seed": s, "stable": True, "porosity_core": level[n] + 0.01 * x + 0.0005 * s,
+                 "porosity_paper_landed": None, "fabric_core.anisotropy_horizontal": 0.01 / (n / 5000),
+                 "fabric.anisotropy_horizontal": 0.02} for v, x in zip(study["values"], study["x"]) for s in (1, 2, 3)]
+        swept[study["name"]] = (study, rows)
+    text = "\n".join(P._ratio_across_n(swept))
+    assert "| 20000 | 0.5 | n/a | 0.385 +- 0.0005 (3) | 0.0025 +- 0 (3) | 0.02 +- 0 (3) |" in text
+    assert "| `porosity_core` | 0.8 | -0.0200 | -0.0010 | +0.0190 +- " in text
+    slowing = [ln for ln in text.splitlines() if ln.startswith("| `porosity_core` | ") and "-0.0200" in ln]
+    assert len(slowing) == 3 and all(ln.endswith("| reproduced |") for ln in slowing)
+    assert "| `porosity_paper_landed` | 0.8 | n/a | n/a | n/a: needs seeds at all three values" in text
+    assert "| `fabric_core.anisotropy_horizontal` | 0.5 | 5000, 10000, 20000 | -0.0125 +- 0.0021 | reproduced |" in text
+    # the quick scale runs every ratio study at the same N: no sweep over N to judge, and it says so
+    quick = {n: (S.load_study(REPO / "studies" / f"{f}.toml", "quick"), []) for n, f in
+             (("study-ratio", "ratio"), ("study-ratio-n10000", "ratio-n10000"))}
+    assert "no sweep over N to judge" in "\n".join(P._ratio_across_n(quick))

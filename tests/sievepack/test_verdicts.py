@@ -35,3 +35,28 @@ def test_a_trend_is_reproduced_opposite_or_not_resolved_by_its_slopes_interval()
 def test_an_rdf_peak_is_where_the_paper_finds_it_within_a_twentieth_of_a_diameter():
     assert V.peak_position([1.73, 1.74, 1.72], 1.732)["verdict"] == "reproduced"
     assert V.peak_position([1.80, 1.82], 1.732)["verdict"] == "not reproduced"
+
+
+def test_a_change_slows_when_its_second_step_is_smaller_in_the_first_steps_direction():
+    jitter = np.array([0.001, -0.001, 0.0])
+    levelling = V.slows(0.40 + jitter, 0.38 + jitter, 0.378 + jitter)  # falls 0.02, then 0.002
+    assert levelling["steps"] == pytest.approx((-0.02, -0.002))
+    assert levelling["slowing"] == pytest.approx(0.018) and levelling["verdict"] == "reproduced"
+    # the pooled interval: t(0.975, 6) s sqrt(1/3 + 4/3 + 1/3), s = 0.001
+    assert levelling["interval_95"] == pytest.approx(2.447 * 0.001 * 2 ** 0.5, rel=1e-3)
+    steady = V.slows(0.40 + jitter, 0.39 + jitter, 0.38 + jitter)
+    assert steady["verdict"] == "not resolved" and abs(steady["slowing"]) < 1e-12
+    assert V.slows(0.40 + jitter, 0.399 + jitter, 0.37 + jitter)["verdict"] == "opposite"  # it speeds up
+    assert V.slows([0.4, 0.41], [], [0.38])["verdict"] == "not measured"
+
+
+def test_a_slope_shrinks_when_the_later_one_is_smaller_beyond_both_intervals():
+    x = np.repeat([0.8, 0.6, 0.5], 3)
+    noise = np.tile([0.001, -0.001, 0.0], 3)
+    steep = V.trend(x, 0.30 + 0.05 * x + noise, "rises")
+    shallow = V.trend(x, 0.30 + 0.01 * x + noise, "rises")
+    k = V.slope_shrinks(steep, shallow)
+    assert k["shrink"] == pytest.approx(0.04, abs=1e-3) and k["verdict"] == "reproduced"
+    assert V.slope_shrinks(shallow, steep)["verdict"] == "opposite"
+    assert V.slope_shrinks(steep, steep)["verdict"] == "not resolved"
+    assert V.slope_shrinks(steep, V.trend([], [], "rises"))["verdict"] == "not measured"
