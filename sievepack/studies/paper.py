@@ -149,6 +149,8 @@ def _readings(summaries: dict, trends: list[tuple]) -> list[str]:
                 for row in (r, o):
                     if not row.get("stable"):
                         cells.append("not run yet")
+                    elif m + "_mean" not in row:
+                        cells.append("n/a: not among this study's metrics")
                     elif row.get(m + "_mean") is None:  # run, but the quantity does not apply or is not kept
                         cells.append("n/a: no value at these points (the study's section says why)")
                     else:
