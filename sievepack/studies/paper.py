@@ -206,8 +206,8 @@ def _ratio_across_n(swept: dict) -> list[str]:
         lines += [f"| {n} | {x:g} | " + " | ".join(cell(seeds(n, x, m)) for m in metrics) + " |" for x in ratios]
     a, b, c = ACROSS_STEPS
     lines += ["", f"**The porosity's change with N, per size ratio.** The change from N {a} to {b} and from {b} to "
-              f"{c} (differences of the means), and the slowing: the first step minus the second in the first's "
-              "direction, +- its 95 % interval (verdicts.slows). Reproduced when the interval lies above zero.", "",
+              f"{c} (differences of the means), and the slowing: |first step| - |second step|, +- its 95 % interval "
+              "(verdicts.slows). Reproduced when the interval lies above zero, opposite when below.", "",
               f"| quantity | size ratio | {a} to {b} | {b} to {c} | slowing (+- 95 %) | verdict |", "|---|---|---|---|---|---|"]
     for m in ACROSS_POROSITY:
         for x in ratios:

@@ -80,10 +80,11 @@ def _on_interval(d: float, half: float) -> str:
 def slows(first: list[float], middle: list[float], last: list[float]) -> dict:
     """Whether a quantity's change slows over three values of the swept variable, from the seeds at each.
 
-    The steps are mean(middle) - mean(first) and mean(last) - mean(middle); the slowing is the first step
-    minus the second, signed so that positive means the second is the smaller in the first's direction
-    (a second step of the other sign is a slowing too). Its 95 % interval pools the three seed
-    variances: t(0.975, n - 3) s_p sqrt(1/n1 + 4/n2 + 1/n3)."""
+    The steps are mean(middle) - mean(first) and mean(last) - mean(middle); the slowing is
+    |step 1| - |step 2|, positive when the second step is the smaller. With both steps of one sign it
+    is sign(step 1) (step 1 - step 2), whose 95 % interval, pooling the three seed variances, is
+    t(0.975, n - 3) s_p sqrt(1/n1 + 4/n2 + 1/n3); with the second step turned back it is
+    sign(step 1) (step 1 + step 2) = the ends' difference, s_p sqrt(1/n1 + 1/n3)."""
     groups = [[float(v) for v in g if v is not None] for g in (first, middle, last)]
     if any(len(g) < 1 for g in groups) or sum(len(g) for g in groups) < 4:
         return {"steps": None, "slowing": None, "interval_95": None, "verdict": "not measured",
@@ -92,8 +93,10 @@ def slows(first: list[float], middle: list[float], last: list[float]) -> dict:
     steps = (m[1] - m[0], m[2] - m[1])
     dof = sum(len(g) for g in groups) - 3
     pooled = sum(float(((np.asarray(g) - mg) ** 2).sum()) for g, mg in zip(groups, m)) / dof
-    half = t975(dof) * math.sqrt(pooled * (1 / len(groups[0]) + 4 / len(groups[1]) + 1 / len(groups[2])))
-    d = math.copysign(1.0, steps[0]) * (steps[0] - steps[1])
+    turned = steps[0] * steps[1] < 0
+    weights = 1 / len(groups[0]) + (0 if turned else 4 / len(groups[1])) + 1 / len(groups[2])
+    half = t975(dof) * math.sqrt(pooled * weights)
+    d = abs(steps[0]) - abs(steps[1])
     return {"steps": steps, "slowing": d, "interval_95": half, "verdict": _on_interval(d, half), "why": None}
 
 

@@ -60,3 +60,13 @@ def test_a_slope_shrinks_when_the_later_one_is_smaller_beyond_both_intervals():
     assert V.slope_shrinks(shallow, steep)["verdict"] == "opposite"
     assert V.slope_shrinks(steep, steep)["verdict"] == "not resolved"
     assert V.slope_shrinks(steep, V.trend([], [], "rises"))["verdict"] == "not measured"
+
+
+def test_a_step_turned_back_is_a_slowing_only_while_it_is_the_smaller():
+    jitter = np.array([0.001, -0.001, 0.0])
+    back_a_little = V.slows(0.40 + jitter, 0.38 + jitter, 0.382 + jitter)
+    assert back_a_little["slowing"] == pytest.approx(0.018) and back_a_little["verdict"] == "reproduced"
+    # turned back, the slowing is the ends' difference: its interval has no middle term
+    assert back_a_little["interval_95"] == pytest.approx(2.447 * 0.001 * (2 / 3) ** 0.5, rel=1e-3)
+    back_further = V.slows(0.40 + jitter, 0.39 + jitter, 0.42 + jitter)
+    assert back_further["slowing"] == pytest.approx(-0.02) and back_further["verdict"] == "opposite"
