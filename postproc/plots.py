@@ -191,6 +191,34 @@ def study_plot(out, key: str, metric: str, summary: list[dict], paper: dict | No
 
 
 @serialised
+def across_n_plot(out, data: dict[str, dict[float, list[tuple[int, float, float]]]]) -> Path:
+    """One panel per metric: each size ratio's mean +- std over seeds against N (log axis).
+
+    ``data``: metric -> size ratio -> [(N, mean, std)], the points that have a value."""
+    metrics = list(data)
+    cols = 2 if len(metrics) > 1 else 1
+    rows = -(-len(metrics) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 3.6 * rows), squeeze=False)
+    for ax, metric in zip(axes.flat, metrics):
+        for k, (ratio, pts) in enumerate(sorted(data[metric].items(), reverse=True)):
+            if not pts:
+                continue
+            n, m, e = zip(*sorted(pts))
+            ax.errorbar(n, m, yerr=e, fmt="o-", color=f"C{k}", capsize=3, label=f"size ratio {ratio:g}")
+        ax.set_xscale("log")
+        ns = sorted({n for pts in data[metric].values() for n, _, _ in pts})
+        ax.set_xticks(ns, [str(n) for n in ns], fontsize=8)  # the N of the study files, not log decades
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.set_xlabel("N (spheres)")
+        ax.set_ylabel(metric, fontsize=8)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+    for ax in list(axes.flat)[len(metrics):]:
+        ax.set_visible(False)
+    return _save(fig, Path(out))
+
+
+@serialised
 def rdf_overlay_plot(out, curves: dict[str, tuple[np.ndarray, np.ndarray]]) -> Path:
     """g(r) of several specimens on one axis, with the d, sqrt(3) d and 2 d marks."""
     fig, ax = plt.subplots(figsize=(6, 4))

@@ -164,10 +164,11 @@ def _readings(summaries: dict, trends: list[tuple]) -> list[str]:
     return lines
 
 
-def _ratio_across_n(swept: dict) -> list[str]:
+def _ratio_across_n(swept: dict, draw=None) -> list[str]:
     """The ratio studies side by side over N: the paper's Fig. 5 and Fig. 10 statements, each with a verdict.
 
-    ``swept``: study name -> (study, rows) for the studies of ACROSS_N that were built."""
+    ``swept``: study name -> (study, rows) for the studies of ACROSS_N that were built. ``draw``, given
+    metric -> size ratio -> [(N, mean, std)], writes the figure and returns its path (None: no figure)."""
     per_n, shared = {}, []  # N -> {size ratio -> rows of its stable seeds}; studies run at an N another has
     for name in ACROSS_N:
         if name not in swept:
@@ -204,6 +205,11 @@ def _ratio_across_n(swept: dict) -> list[str]:
              "| N | size ratio | " + " | ".join(f"`{m}`" for m in metrics) + " |", "|---" * (len(metrics) + 2) + "|"]
     for n in sorted(per_n):
         lines += [f"| {n} | {x:g} | " + " | ".join(cell(seeds(n, x, m)) for m in metrics) + " |" for x in ratios]
+    if draw is not None:
+        data = {m: {x: [(n, float(np.mean(v)), float(np.std(v, ddof=1)) if len(v) > 1 else 0.0)
+                        for n in sorted(per_n) if (v := seeds(n, x, m))] for x in ratios} for m in metrics}
+        png = draw(data)
+        lines += ["", f"![the two-size mixes against N, per size ratio (mean +- seed std)]({png.name})"]
     a, b, c = ACROSS_STEPS
     lines += ["", f"**The porosity's change with N, per size ratio.** The change from N {a} to {b} and from {b} to "
               f"{c} (differences of the means), and the slowing: |first step| - |second step|, +- its 95 % interval "
@@ -289,7 +295,7 @@ def _grading_sets(study: dict, found: dict) -> dict:
 
 def build_paper(scale: str = "full", out: Path | None = None) -> Path:
     """Write the combined report; returns the path of report.md."""
-    from postproc.plots import grading_overlay_plot, rdf_overlay_plot, study_plot  # matplotlib, deferred
+    from postproc.plots import across_n_plot, grading_overlay_plot, rdf_overlay_plot, study_plot  # matplotlib, deferred
 
     t0 = time.perf_counter()
     out = Path(out) if out else REPO / "docs" / ("paper" if scale == "full" else "paper-quick")
@@ -409,7 +415,7 @@ def build_paper(scale: str = "full", out: Path | None = None) -> Path:
              "|---|---|---|---|---|---|---|"]
     head += [f"| {t[0]} | `{t[1]}` | {t[2]} | {t[3]} | {t[4]} | {t[5]} | {t[6]} |" for t in trends]
     head += _readings(summaries, trends)
-    head += _ratio_across_n(swept)
+    head += _ratio_across_n(swept, lambda data: across_n_plot(out / "ratio-across-n.png", data))
     head += ["", COMMON_NOTES.read_text().strip(), "", "Definitions of every column: docs/metrics.md, Metrics. Every point and seed: "
              "[points.csv](points.csv).", ""]
     notes = out / "notes.md"  # hand-written notes on this build (how it was run), kept across rebuilds

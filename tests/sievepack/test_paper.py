@@ -3,6 +3,8 @@ import csv
 import json
 import shutil
 
+from pathlib import Path
+
 import pytest
 
 from sievepack.studies import paper as P
@@ -94,7 +96,13 @@ def test_the_ratio_studies_are_judged_across_n_as_the_paper_states_them():
                  "porosity_paper_landed": None, "fabric_core.anisotropy_horizontal": 0.01 / (n / 5000),
                  "fabric.anisotropy_horizontal": 0.02} for v, x in zip(study["values"], study["x"]) for s in (1, 2, 3)]
         swept[study["name"]] = (study, rows)
-    text = "\n".join(P._ratio_across_n(swept))
+    drawn = {}
+    text = "\n".join(P._ratio_across_n(swept, lambda data: drawn.update(data) or Path("across.png")))
+    assert "](across.png)" in text
+    # the figure gets the table's numbers: per metric and ratio, (N, mean, seed std) where a value exists
+    assert drawn["porosity_paper_landed"][0.8] == []
+    (n, mean, std), = [p for p in drawn["porosity_core"][0.5] if p[0] == 20000]
+    assert mean == pytest.approx(0.385) and std == pytest.approx(0.0005)
     assert "| 20000 | 0.5 | n/a | 0.385 +- 0.0005 (3) | 0.0025 +- 0 (3) | 0.02 +- 0 (3) |" in text
     assert "| `porosity_core` | 0.8 | -0.0200 | -0.0010 | +0.0190 +- " in text
     slowing = [ln for ln in text.splitlines() if ln.startswith("| `porosity_core` | ") and "-0.0200" in ln]
