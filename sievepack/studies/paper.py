@@ -31,6 +31,7 @@ STUDY_FILES = ["batch", "count", "count-bed", "height", "height-bed", "ratio-n10
 # The two readings of the paper's drop height: from the floor (the study) and from the bed's top at each
 # release (its -bed twin); set side by side in the report.
 READINGS = {"study-count": "study-count-bed", "study-height": "study-height-bed"}
+READINGS_NOTES = REPO / "studies" / "drop-height-readings.md"  # which reading reproduces the paper, measured; kept as prose
 READING_METRICS = ("porosity_core", "porosity_paper", "coordination_with_walls")
 # The two-size mixes (Figs 5 and 10) are one study file per N; the paper's statements about them are across N.
 ACROSS_N = ("study-ratio-n1000", "study-ratio-n2000", "study-ratio", "study-ratio-n10000", "study-ratio-n20000")
@@ -161,6 +162,8 @@ def _readings(summaries: dict, trends: list[tuple]) -> list[str]:
         said = [f"`{m}` {verdicts.get((floor, m), 'n/a')} from the floor, {verdicts.get((bed, m), 'n/a')} from the bed"
                 for m in READING_METRICS if (floor, m) in verdicts]
         lines += ["", f"The paper's trend ({floor}): " + "; ".join(said) + ".", ""]
+    if READINGS_NOTES.exists():
+        lines += [READINGS_NOTES.read_text().strip(), ""]
     return lines
 
 
