@@ -40,6 +40,13 @@ ACROSS_FABRIC = ("fabric_core.anisotropy_horizontal", "fabric.anisotropy_horizon
 ACROSS_STEPS = (5000, 10000, 20000)  # "as the number of particles increase to 10 000, the changed rate ... decreased"
 ACROSS_NOTES = REPO / "studies" / "ratio-across-n.md"  # what the section's numbers say, measured; kept as prose
 
+def _prose(path: Path, before: bool = False, after: bool = False) -> list[str]:
+    """A section's hand-written, measured prose (studies/*.md) as report lines, with its blank lines; none if absent."""
+    if not path.exists():
+        return []
+    return [""] * before + [path.read_text().strip()] + [""] * after
+
+
 def _trend(study: dict, summary: list[dict]) -> str:
     """One measured sentence per metric: its value at the first and the last swept value."""
     first, last = summary[0], summary[-1]
@@ -162,8 +169,7 @@ def _readings(summaries: dict, trends: list[tuple]) -> list[str]:
         said = [f"`{m}` {verdicts.get((floor, m), 'n/a')} from the floor, {verdicts.get((bed, m), 'n/a')} from the bed"
                 for m in READING_METRICS if (floor, m) in verdicts]
         lines += ["", f"The paper's trend ({floor}): " + "; ".join(said) + ".", ""]
-    if READINGS_NOTES.exists():
-        lines += [READINGS_NOTES.read_text().strip(), ""]
+    lines += _prose(READINGS_NOTES, after=True)
     return lines
 
 
@@ -253,8 +259,7 @@ def _ratio_across_n(swept: dict, draw=None) -> list[str]:
                         log_x=True)
             slope = f"n/a: {t['why']}" if t["slope"] is None else f"{t['slope']:+.4f} +- {t['interval_95']:.2g}"
             lines.append(f"| `{m}` | {x:g} | {', '.join(map(str, ns)) or 'none'} | {slope} | {t['verdict']} |")
-    if ACROSS_NOTES.exists():
-        lines += ["", ACROSS_NOTES.read_text().strip()]
+    lines += _prose(ACROSS_NOTES, before=True)
     return lines + [""]
 
 
