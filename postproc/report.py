@@ -137,6 +137,9 @@ def _measured(trade: str, measured: dict | None, engine: str = "lammps") -> str:
         return f"its effect on the packing is not yet measured on {name}, this scene's engine ({how})"
     if effect is None:
         other = ", ".join(ENGINE_NAMES.get(e, e) for e in effects)
+        # measured elsewhere and no command for this engine: the study has no point of it on this engine,
+        # so `make study-accuracy` would not measure it either
+        how = how if command else f"no point of studies/accuracy.toml measures it on {name}"
         return (f"its effect on the packing is measured only on {other}, not on {name}, this scene's engine "
                 f"({how}; docs/accuracy.md has the other engine's rows)")
     parts = []

@@ -257,7 +257,7 @@ TRADE_POINTS = {
     "gsd.scale": [("demo", "scale10", None), ("graded", "fast-scale10", None), ("graded", "scale10", None)],
     "gsd.scale x5": [("demo", "scale5", None), ("graded", "scale5", None)],
     "stiffness": [("demo", "E4.5e8", None), ("graded", "fast-E4.5e8", None), ("graded", "E4.5e8", None)],
-    "sides": [("demo", "walls", None), ("base", "default", "lammps-periodic"), ("graded", "walls", None)],
+    "sides": [("demo", "walls", None), ("base", "default", "lammps-periodic")],
     # the narrow period the demo's cell trades (2.1 d_max), undone by one twice as wide
     "cell width": [("demo", "width0.4", "dt0.2")],
     "time step": [("demo", "default", "dt0.2"), ("graded", "default", "dt0.2"), ("graded", "liggghts", "liggghts-dt0.2")],

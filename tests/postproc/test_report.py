@@ -153,6 +153,10 @@ def test_a_trade_quotes_what_the_accuracy_study_measured_of_it():
     measured["trades"]["gsd.scale"] = {"liggghts": {**effect, "engine": "liggghts"}}
     text = " | ".join(trades(scene, measured))
     assert "+0.004" not in text and "measured only on LIGGGHTS, not on LAMMPS, this scene's engine" in text
+    # and with no point on this engine to run, it says so rather than send the user to a study that will not
+    assert "(no point of studies/accuracy.toml measures it on LAMMPS;" in text
+    measured["commands"] = {"gsd.scale": {"lammps": "python -m sievepack.studies.accuracy --point demo/scale10"}}
+    assert "(`python -m sievepack.studies.accuracy --point demo/scale10` measures it;" in " | ".join(trades(scene, measured))
     assert "+0.004" in " | ".join(trades({**scene, "engine": {"name": "liggghts"}}, measured))
     # a trade not measured names the command that measures it, where the study file gives one
     measured["commands"] = {"stiffness": {"lammps": "python -m sievepack.studies.accuracy --point demo/E4.5e8"}}

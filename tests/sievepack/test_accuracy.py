@@ -218,10 +218,10 @@ def test_a_trade_not_measured_names_the_points_that_measure_it():
     commands = accuracy.trade_commands(study, {})
     assert commands["sides"]["lammps"] == "python -m sievepack.studies.accuracy --point demo/walls --point demo/dt0.2"
     assert commands["size classes"]["lammps"].endswith("--point demo/dt0.2 --point demo/K4")
-    assert commands["sides"]["liggghts"].endswith("--point graded/walls --point graded/liggghts")
+    assert "liggghts" not in commands["sides"]  # no LIGGGHTS point has walls: none to name
     measured = {"sides": {"lammps": {"seeds": 3}}, "release": {"lammps": {"seeds": 2}}}
     commands = accuracy.trade_commands(study, measured)
-    assert "lammps" not in commands["sides"] and "lammps" in commands["release"]  # 3 seeds: nothing to run
+    assert "lammps" not in commands.get("sides", {}) and "lammps" in commands["release"]  # 3 seeds: nothing to run
 
 
 def test_a_trades_interval_is_welchs_and_absent_under_two_seeds():
