@@ -229,6 +229,7 @@ def summarise(study: dict, rows: list[dict]) -> list[dict]:
             row[k], row[k + "_spread"] = mean, spread
             xs = [r[k] for r in pts if r.get(k) is not None and not r.get("failed")]
             row[k + "_std"], row[k + "_n"] = (float(np.std(xs, ddof=1)) if len(xs) > 1 else None), len(xs)
+            row[k + "_mean_95"] = mean_interval(row[k + "_std"], len(xs))
             row[k + "_error"] = abs(mean - ref_mean) if mean is not None and ref_mean is not None else None
         row["not_applicable"] = {k: notes.get(k, "no reason recorded") for k in keys
                                  if row[k] is None and row["seeds_done"]}
@@ -272,6 +273,38 @@ TRADE_POINTS = {
 
 
 TRADE_SEEDS = 3  # seeds a trade needs to be quoted from its first specimen (fewer: an entry with more is)
+
+
+def mean_interval(s, n: int) -> float | None:
+    """95 % half-width of a mean over n seeds of standard deviation s (Student t, n - 1 degrees of freedom):
+    how well a point's mean is resolved; None under two seeds."""
+    from scipy.stats import t as student_t  # deferred: scipy.stats is slow to import
+
+    if s is None or n < 2:
+        return None
+    return float(student_t.ppf(0.975, n - 1) * s / math.sqrt(n))
+
+
+def pooled_resolution(spreads: list[tuple[float, int]], n: int) -> dict | None:
+    """The seed scatter a specimen's points share: from each point's (seed standard deviation, seeds), the
+    pooled standard deviation, the 95 % half-width it gives a mean over ``n`` seeds (Student t on the pooled
+    degrees of freedom), and Bartlett's p-value for the points' variances being equal (small: they differ,
+    and each point's own half-width stands instead). None under two points of 2 or more seeds."""
+    from scipy.stats import chi2, t as student_t  # deferred: scipy.stats is slow to import
+
+    groups = [(s, k) for s, k in spreads if s is not None and k >= 2]
+    if len(groups) < 2:
+        return None
+    df = sum(k - 1 for _, k in groups)
+    pooled = math.sqrt(sum((k - 1) * s ** 2 for s, k in groups) / df)
+    bartlett_p = None
+    if pooled > 0 and all(s > 0 for s, _ in groups):  # Bartlett's statistic from the variances alone
+        m = len(groups)
+        stat = (df * math.log(pooled ** 2) - sum((k - 1) * math.log(s ** 2) for s, k in groups)) / (
+            1 + (sum(1 / (k - 1) for _, k in groups) - 1 / df) / (3 * (m - 1)))
+        bartlett_p = float(chi2.sf(stat, m - 1))
+    return {"std": pooled, "df": df, "points": len(groups), "n": n,
+            "half_width": float(student_t.ppf(0.975, df) * pooled / math.sqrt(n)), "bartlett_p": bartlett_p}
 
 
 def difference_interval(s_a, n_a: int, s_b, n_b: int) -> float | None:
@@ -346,6 +379,31 @@ def trade_commands(study: dict, effects: dict) -> dict:
             points = " ".join(f"--point {specimen}/{q['name']}" for q in (undo, made) if q)
             out.setdefault(trade, {})[engine] = f"python -m sievepack.studies.accuracy {points}"
     return out
+
+
+def _resolution(rows: list[dict], seeds: int) -> list[str]:
+    """How well a specimen's points resolve their mean core porosity: each point's own 95 % half-width, and
+    the one the seed scatter pooled over the points of the specimen's full seeds gives, where their variances
+    do not differ."""
+    own = [f"{r['point']} {r['porosity_bulk_mean_95']:.4f} ({r['porosity_bulk_n']})" for r in rows
+           if r.get("porosity_bulk_mean_95") is not None]
+    if not own:
+        return []
+    lines = ["", "How well each point's mean core porosity is resolved: the 95 % half-width of the mean over its "
+             "seeds, t(0.975, n - 1) s / sqrt(n), with s the seed standard deviation (n seeds in brackets): "
+             + ", ".join(own) + "."]
+    full = [r for r in rows if r.get("porosity_bulk_n", 0) >= seeds and r.get("porosity_bulk_std") is not None]
+    pooled = pooled_resolution([(r["porosity_bulk_std"], r["porosity_bulk_n"]) for r in full], seeds)
+    if pooled:
+        same = pooled["bartlett_p"] is not None and pooled["bartlett_p"] >= 0.05
+        lines[-1] += (f" Pooled over the {pooled['points']} points of {seeds} seeds ({', '.join(r['point'] for r in full)}),"
+                      f" the seed standard deviation is {pooled['std']:.4f} ({pooled['df']} degrees of freedom), which "
+                      f"resolves a mean over {seeds} seeds to +- {pooled['half_width']:.4f} (95 %); Bartlett's test of "
+                      "their variances being equal gives p "
+                      + (f"{pooled['bartlett_p']:.2f}" if pooled["bartlett_p"] is not None else "n/a (a zero variance)")
+                      + (": no sign they differ, so the pooled value is the better estimate of each point's"
+                         if same else ": they differ, so each point's own half-width stands") + ".")
+    return lines
 
 
 def _trades_section(effects: dict) -> list[str]:
@@ -447,6 +505,7 @@ def write_report(study: dict, summary: list[dict], docs: Path, study_s: float | 
                          + " | ".join(_cell(r, k) for k in keys) + f" | {'yes' if r['stable'] else 'NO'} |")
             if r["failed"]:
                 lines.append(f"| | | failed: {r['failed'][:300]} |" + " |" * (len(keys) + 6))
+        lines += _resolution(rows, len(spec["seeds"] or study["seeds"]))
         if any(r["superseded"] for r in rows):
             lines += ["", f"Runs (n{SUPERSEDED_MARK}): n of them " + SUPERSEDED_NOTE[3:]]
         na: dict[tuple[str, str], list[str]] = {}  # (metric, reason) -> the points it applies to

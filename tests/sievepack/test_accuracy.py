@@ -224,6 +224,37 @@ def test_a_trade_not_measured_names_the_points_that_measure_it():
     assert "lammps" not in commands.get("sides", {}) and "lammps" in commands["release"]  # 3 seeds: nothing to run
 
 
+def test_a_points_mean_is_resolved_by_students_t_over_its_seeds():
+    # 6 seeds of std 0.003: t(0.975, 5) = 2.571, so +- 0.00315; one seed resolves nothing
+    assert accuracy.mean_interval(0.003, 6) == pytest.approx(2.5706 * 0.003 / 6 ** 0.5, rel=1e-4)
+    assert accuracy.mean_interval(0.003, 1) is None and accuracy.mean_interval(None, 6) is None
+    rows = [_row("reference", 1, 0.40), _row("reference", 2, 0.42), _row("default", 1, 0.45)]
+    s = {r["point"]: r for r in accuracy.summarise(_study(), rows)}
+    # 0.40 and 0.42: s = 0.0141, s / sqrt(2) = 0.01, t(0.975, 1) = 12.706
+    assert s["reference"]["porosity_bulk_mean_95"] == pytest.approx(12.706 * 0.01, rel=1e-3)
+    assert s["default"]["porosity_bulk_mean_95"] is None
+
+
+def test_the_seed_scatter_pooled_over_a_specimens_points_is_bartletts_checked():
+    from scipy.stats import bartlett
+    import numpy as np
+
+    rng = np.random.default_rng(1)
+    same = [rng.normal(0.326, 0.003, 6) for _ in range(5)]
+    pooled = accuracy.pooled_resolution([(x.std(ddof=1), len(x)) for x in same], 6)
+    # Bartlett's statistic from the variances alone is scipy's from the samples
+    assert pooled["bartlett_p"] == pytest.approx(bartlett(*same).pvalue, rel=1e-9)
+    assert pooled["df"] == 25 and pooled["half_width"] == pytest.approx(2.060 * pooled["std"] / 6 ** 0.5, rel=1e-3)
+    # one point ten times as scattered: the test says they differ, and the report keeps each point's own
+    differ = same + [rng.normal(0.326, 0.03, 6)]
+    assert accuracy.pooled_resolution([(x.std(ddof=1), len(x)) for x in differ], 6)["bartlett_p"] < 0.05
+    rows = [{"point": f"p{i}", "porosity_bulk_mean_95": 0.004, "porosity_bulk_n": 6, "porosity_bulk_std": x.std(ddof=1)}
+            for i, x in enumerate(differ)]
+    assert "they differ, so each point's own half-width stands" in accuracy._resolution(rows, 6)[-1]
+    assert "no sign they differ" in accuracy._resolution(rows[:-1], 6)[-1]
+    assert accuracy.pooled_resolution([(0.003, 6)], 6) is None  # one point: nothing to pool
+
+
 def test_a_trades_interval_is_welchs_and_absent_under_two_seeds():
     # equal spreads and seeds: t(0.975, 2 n - 2) sqrt(2 s^2 / n)
     assert accuracy.difference_interval(0.004, 3, 0.004, 3) == pytest.approx(2.776 * (2 * 0.004 ** 2 / 3) ** 0.5, rel=1e-3)
