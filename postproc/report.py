@@ -139,9 +139,9 @@ def _measured(trade: str, measured: dict | None, engine: str = "lammps") -> str:
         other = ", ".join(ENGINE_NAMES.get(e, e) for e in effects)
         # measured elsewhere and no command for this engine: the study has no point of it on this engine,
         # so `make study-accuracy` would not measure it either
-        how = how if command else f"no point of studies/accuracy.toml measures it on {name}"
+        here = f"`{command}` measures it" if command else f"no point of studies/accuracy.toml measures it on {name}"
         return (f"its effect on the packing is measured only on {other}, not on {name}, this scene's engine "
-                f"({how}; docs/accuracy.md has the other engine's rows)")
+                f"({here}; docs/accuracy.md has the other engine's rows)")
     parts = []
     for key, label, digits in (("porosity_bulk", "core porosity", 3), ("order.solid_fraction_core", "solid-like "
                                "fraction", 3), ("coordination_mean", "coordination", 2)):
