@@ -236,8 +236,9 @@ def trades(scene: dict, measured: dict | None = None) -> list[str]:
                    + _measured("engine", measured, "lammps"))  # the trade is the engine itself
     if box.get("sides") == "periodic":
         out.append("periodic sides, where the paper has frictionless walls: no wall layers, so the whole footprint "
-                   "is bulk, and a walled box must be 4 d_max wide where a periodic cell may be 2, so the same depth "
-                   "takes 4x the spheres at 2 d_max; walls: " + _measured("sides", measured, engine)
+                   "is bulk, where a walled box's core keeps 2 d_max clear of each wall (a walled box with the core of "
+                   "a 2.1 d_max period is 7.8x its area); but a grain meets its own image one period away, so a "
+                   "narrow period is itself a trade; walls: " + _measured("sides", measured, engine)
                    + _beside("a period twice as wide (4.1 d_max against 2.1)", "cell width", measured, engine))
     return out
 
