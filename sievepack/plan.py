@@ -19,6 +19,7 @@ import numpy as np
 from gsd.counts import batch_counts, largest_remainder
 from sievepack import __version__
 from sievepack.batches import batch_clearance_time
+from sievepack.consolidation import consolidation_plan
 from sievepack.distribution import distribution_context
 from sievepack.engines import ENGINES
 from sievepack.errors import SievepackError
@@ -379,6 +380,8 @@ def serialise(scene: Scene, sizes: SizeClasses, bed: Bed, contact: Contact, step
         "poisson": mat["poisson"], "wall_poisson": mat["wall_poisson"],
         "batch_include": "batches/batch_${batch}.lmp", "clearance_s": ins.clearance_s, "fall_accel": ins.fall_accel,
         "grading": _grading_plan(sizes, bed.n, ins.batch, ins.n_batches, g_tol=scene["gsd"]["tolerance"]),
+        "consolidation": consolidation_plan(scene, r, sizes.number_fractions, contact.youngs, bed.periodic),
+        "start": None,  # a deck that starts from a finished run's specimen names its restart file here
         "sizes": {"radii": r.tolist(), "number_fractions": sizes.number_fractions.tolist(),
                   "mass_fractions": sizes.mass_fractions.tolist(), "source": sizes.source,
                   "fidelity": sizes.fidelity,

@@ -201,6 +201,30 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
                            "also wait until every sphere touches a sphere or a wall: none left in flight (the "
                            "mean-based S_c lets a few light spheres bounce)"),
     },
+    "consolidation": {
+        "mode": ("off", "choice:off|oedometric|isotropic", None,
+                 "after the deposition's own stop, bring the specimen to stresses: oedometric (no lateral strain, a "
+                 "lid servo-controlled to the vertical stress, gravity kept) or isotropic (all three principal "
+                 "stresses servo-controlled; gravity off unless consolidation.gravity); off (default): the deck "
+                 "ends at the deposited specimen, as without this section (docs/consolidation.md)"),
+        "stresses": (None, "list", None,
+                     "the levels, Pa, in order (the lid's vertical stress, or the mean stress of isotropic "
+                     "consolidation); a level below the one before it is an unloading step"),
+        "tolerance": (0.01, "float", _within(1e-4, 0.2),
+                      "a level is reached when the boundary stress is within this fraction of it (and S_c is "
+                      "under stop.stability_ratio), both held over consolidation.window checks"),
+        "inertial_number": (1e-3, "float", _within(1e-6, 1.0),
+                            "loading rate as the inertial number I = strain rate x d_mean x sqrt(density / stress): "
+                            "the boundaries move at most this fast (quasi-static at I <= 1e-3)"),
+        "strain_rate": (None, "float", _within(1e-6, 1e3),
+                        "instead of inertial_number: the boundaries' largest strain rate, 1/s (warned above I 1e-3)"),
+        "gravity": (None, "bool", None,
+                    "keep gravity while consolidating (default: true for oedometric, false for isotropic)"),
+        "window": (3, "int", _within(1, 100), "checks in a row a level's conditions must hold"),
+        "check_every": (500, "int", _within(1, 1e9), "steps between a level's checks"),
+        "max_steps": (400_000, "int", _within(1, 1e10),
+                      "a level still unreached after this many steps is recorded as not stable and the next one begins"),
+    },
     "output": {
         "thermo_every": (1000, "int", _within(1, 1e9), "steps between lines of the S_c and energy history"),
         "vtk": (False, "bool", None, "also write LIGGGHTS' VTK dump of the final specimen"),
@@ -408,6 +432,32 @@ def _check_combinations(scene: Scene) -> None:
         raise SievepackError(f"{src}: target.{aims[0]} and target.{aims[1]} both given; a specimen has one target")
     if scene["time"]["dt"] is not None and scene["time"]["dt_fraction"] != SCHEMA["time"]["dt_fraction"][0]:
         raise SievepackError(f"{src}: time.dt and time.dt_fraction both given; use one")
+    _check_consolidation(scene)
+
+
+def _check_consolidation(scene: Scene) -> None:
+    """The [consolidation] section's rules that one key's check cannot see."""
+    c, src = scene["consolidation"], scene.source
+    given = sorted(k for k in scene.given if k.startswith("consolidation.") and k != "consolidation.mode")
+    if c["mode"] == "off":
+        if given:
+            raise SievepackError(f"{src}: {given[0]} with consolidation.mode = 'off': set consolidation.mode to "
+                                 f"'oedometric' or 'isotropic', or drop it")
+        return
+    if not c["stresses"]:
+        raise SievepackError(f"{src}: consolidation.stresses: consolidation.mode = '{c['mode']}' needs the levels, "
+                             f"Pa, e.g. stresses = [50e3, 100e3, 200e3]")
+    bad = [s for s in c["stresses"] if not (1.0 <= s <= 1e9)]
+    if bad:
+        raise SievepackError(f"{src}: consolidation.stresses: every level must be within 1..1e9 Pa, got {bad[0]!r}")
+    if len(c["stresses"]) > 40:
+        raise SievepackError(f"{src}: consolidation.stresses: at most 40 levels, got {len(c['stresses'])}")
+    if "consolidation.strain_rate" in scene.given and "consolidation.inertial_number" in scene.given:
+        raise SievepackError(f"{src}: consolidation.strain_rate and consolidation.inertial_number both given; use one")
+    if scene["engine"]["name"] != "lammps":
+        raise SievepackError(f"{src}: [consolidation] runs on LAMMPS only (its servo, fix controller, and its moving "
+                             f"region walls); LIGGGHTS 3.8's servo wall was not measured against it: set "
+                             f"engine.name = 'lammps'")
 
 
 def resolve_path(scene: Scene, value: str) -> Path:
