@@ -18,6 +18,7 @@ from postproc.order import NEIGHBOUR_FACTOR, order_metrics
 from postproc.pairs import pairs_within
 from postproc.dumps import DumpError, Frame, check_spheres, last_frame, read_contacts, read_spheres_csv
 from postproc.vtk import write_specimen_vtk
+from postproc.consolidation import AGREEMENT_WARN, consolidation_section
 from postproc.errors import PostprocError
 from postproc.logparse import histogram_peak, parse_log
 from postproc.report import report_markdown
@@ -423,6 +424,12 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None, tr
             f"the DEM method's limits of this soil ({limits['source']}, `sievepack limits`), not ASTM D4253/D4254")
     else:
         metrics["density_state"] = M.density_state(metrics, plan.get("e_min"), plan.get("e_max"))
+    manifest = _read_json(run_dir / "manifest.json") if (run_dir / "manifest.json").exists() else None
+    if plan.get("consolidation"):
+        metrics["consolidation"] = _consolidation(run_dir, plan, manifest)
+        # the dumps hold no lid, so S_c cannot be recomputed from them as the deck read it
+        metrics["stability_ratio_recomputed"] = None
+        metrics["stability_ratio_recomputed_note"] = "a consolidated specimen's lid forces are not in its dumps"
     result = dict(base or {})
     result.update(metrics)
     if result.get("target"):  # a [target] run: the request, judged against this specimen
@@ -433,7 +440,6 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None, tr
     own = run_dir / "metrics.json"
     if base is None and own.exists():  # a standalone analyze keeps the run's own verdict fields
         result = {**_read_json(own), **result}
-    manifest = _read_json(run_dir / "manifest.json") if (run_dir / "manifest.json").exists() else None
     # not drawing: the report shows the figures an earlier analysis of this run drew, if any
     figures = {png.stem: png for png in sorted((run_dir / "plots").glob("*.png"))}
     if plots:
@@ -447,6 +453,16 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None, tr
     _write_report(run_dir / "report.md", result, plan, manifest, figures, run_dir / "paraview.vtk", trades)
     out.write_text(json.dumps(result, indent=2))
     return result
+
+
+def _consolidation(run_dir: Path, plan: dict, manifest: dict | None) -> dict:
+    """The consolidation section, from the levels/ the deck saved and the markers the solver printed."""
+    log = run_dir / "stdout.txt"
+    if not log.exists():
+        raise PostprocError(f"{log}: missing; a consolidated run's levels are read from the solver's output")
+    summary = parse_log(log.read_text(errors="replace"))
+    walls = {int(k): v for k, v in ((manifest or {}).get("level_wall_s") or {}).items()}
+    return consolidation_section(run_dir, plan, summary, walls)
 
 
 def _write_report(path: Path, metrics: dict, plan, manifest, figures: dict, vtk: Path, trades=None) -> None:

@@ -4,7 +4,11 @@ The deck prints one marker per event, each a line starting with ``SIEVEPACK``:
 ``BATCH i OF n``, ``CHECK step S S_c X``, ``STABLE`` / ``NOT STABLE``, ``FINAL step S spheres N S_c X``;
 under the above-bed release ``RELEASE i BED Z REGION Z``, ``WAIT batch i top Z`` (the batch waits for a
 sphere above the tallest bed the domain holds) and ``CAP batch i top Z after W waits`` (it never came
-down: the run ends there); and, last of all, ``END`` (the end-of-run marker: without it the run did not finish).
+down: the run ends there); with [consolidation], ``CONSOLIDATION BEGINS``, per level ``LEVEL i CHECK step S S_c X
+szz Z sxx X syy Y lid H box LX LY`` (boundary stresses, Pa; the lid's height and the box, m), ``LEVEL i REACHED
+step S`` or ``LEVEL i NOT REACHED step S``, ``LEVEL NN SAVED step S box LX LY lid H`` (levels/NN written; 00 is
+the deposited specimen) and ``CONSOLIDATED``; and, last of all, ``END`` (the end-of-run marker: without it the
+run did not finish).
 """
 from __future__ import annotations
 
@@ -17,12 +21,16 @@ CHECK_RE = re.compile(r"^SIEVEPACK CHECK step (\d+) S_c (\S+)")
 WAIT_RE = re.compile(r"^SIEVEPACK WAIT batch (\d+) top (\S+)")
 CAP_RE = re.compile(r"^SIEVEPACK CAP batch (\d+) top (\S+) after (\d+) waits")
 FINAL_RE = re.compile(r"^SIEVEPACK FINAL step (\d+) spheres (\d+) S_c (\S+)")
+LEVEL_CHECK_RE = re.compile(r"^SIEVEPACK LEVEL (\d+) CHECK step (\d+) S_c (\S+) szz (\S+) sxx (\S+) syy (\S+) "
+                            r"lid (\S+) box (\S+) (\S+)")
+LEVEL_END_RE = re.compile(r"^SIEVEPACK LEVEL (\d+) (REACHED|NOT REACHED) step (\d+)")
+LEVEL_SAVED_RE = re.compile(r"^SIEVEPACK LEVEL (\d+) SAVED step (\d+) box (\S+) (\S+) lid (\S+)")
 LOST_RE = re.compile(r"Lost atoms: original (\d+) current (\d+)")
 LOOP_RE = re.compile(r"^Loop time of (\S+) on (\d+) procs for (\d+) steps")
 NBUILD_RE = re.compile(r"^(Neighbor list|Dangerous) builds = (\d+)")
 # the run's timing breakdown: LIGGGHTS "Neigh time (%) = 0.12 (3.4)", LAMMPS "Neigh | min | avg | max | ..."
 SECTION_RE = re.compile(r"^(Pair|Neigh|Comm|Modify)\s+(?:time \(%\) = (\S+)|\|\s*\S+\s*\|\s*(\S+)\s*\|)")
-PHASES = ("batches", "landing", "settling", "final")
+PHASES = ("batches", "landing", "settling", "consolidation", "final")
 PHASE_KEYS = ("wall_s", "steps", "runs", "neighbor_builds", "dangerous_builds", "pair_s", "neigh_s", "comm_s", "modify_s")
 THERMO_HEADER = ["Step", "Time", "Atoms", "KinEng"]  # then ncontacts and sc, names cut by LIGGGHTS
 
@@ -46,6 +54,13 @@ class LogSummary:
     timestep_warnings: list = field(default_factory=list)
     nan: bool = False
     returncode: int = 0
+    # [consolidation]: per level index (0: the deposited specimen), its checks (step, S_c, s_zz, s_xx, s_yy, lid
+    # height, box lx, ly), whether it was reached, and where it was saved (step, lx, ly, lid height)
+    level_checks: dict = field(default_factory=dict)
+    level_reached: dict = field(default_factory=dict)
+    level_saved: dict = field(default_factory=dict)
+    consolidation: str | None = None  # None, "begun" or "done"
+    level_wall_s: dict = field(default_factory=dict)  # level -> wall s (set by the runner, not the log)
     cpu_s: float | None = None  # the solver's CPU time, all its processes (set by the runner, not the log)
     # Per phase: solver loop time (s), steps, runs, neighbour-list builds (dangerous ones: an atom
     # moved more than half the skin between builds) and the time in pair forces, neighbour lists,
@@ -90,13 +105,26 @@ def parse_log(text: str) -> LogSummary:
                 s.waits.append((int(m.group(1)), _float(m.group(2))))
             elif m := CAP_RE.match(line):
                 s.cap = (int(m.group(1)), _float(m.group(2)), int(m.group(3)))
+            elif m := LEVEL_CHECK_RE.match(line):
+                s.level_checks.setdefault(int(m.group(1)), []).append(
+                    (int(m.group(2)),) + tuple(_float(m.group(k)) for k in range(3, 10)))
+            elif m := LEVEL_END_RE.match(line):
+                s.level_reached[int(m.group(1))] = m.group(2) == "REACHED"
+            elif m := LEVEL_SAVED_RE.match(line):
+                s.level_saved[int(m.group(1))] = (int(m.group(2)),) + tuple(_float(m.group(k)) for k in range(3, 6))
+            elif line == "SIEVEPACK CONSOLIDATION BEGINS":
+                s.consolidation = "begun"
+            elif line == "SIEVEPACK CONSOLIDATED":
+                s.consolidation = "done"
             elif line == "SIEVEPACK END":
                 s.ended = True
             continue
         if m := LOOP_RE.match(line):
             # Each run's loop belongs to the phase the markers say it is in: a batch run is followed
             # by its BATCH marker, the landing run by nothing, each settling run by a CHECK marker.
-            if s.final_step is not None or s.stable is not None:
+            if s.consolidation == "begun":
+                phase = "consolidation"
+            elif s.final_step is not None or s.stable is not None:
                 phase = "final"
             elif s.checks:
                 phase = "settling"

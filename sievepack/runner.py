@@ -164,6 +164,8 @@ def run_scene(scene_path=None, overrides=None, out=None, np_ranks: int = 1, forc
         summary = _launch(cmd, run_dir, plan, progress, env, label)
     wall = time.perf_counter() - t0
     manifest.update({"finished": datetime.now(timezone.utc).isoformat(timespec="seconds"), "wall_s": wall})
+    if summary.level_wall_s:
+        manifest["level_wall_s"] = summary.level_wall_s
     (run_dir / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))
     return conclude(run_dir, plan, summary, wall, analyze, extra, plots)
 
@@ -188,6 +190,8 @@ def _launch(cmd: list[str], run_dir: Path, plan: dict, progress, env: dict, labe
     the solver, notes where in manifest.json and raises Interrupted."""
     shown = RunProgress(plan, mode={True: "auto", False: "off"}.get(progress, progress), label=label)
     lines = []
+    saved_at = {}  # level -> seconds from the start when the deck saved it ([consolidation])
+    t0 = time.perf_counter()
     with open(run_dir / "stdout.txt", "w", buffering=1) as sink:  # line by line, so a user can follow it
         try:
             proc = subprocess.Popen(cmd, cwd=run_dir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
@@ -199,6 +203,8 @@ def _launch(cmd: list[str], run_dir: Path, plan: dict, progress, env: dict, labe
             for line in proc.stdout:
                 sink.write(line)
                 lines.append(line)
+                if line.startswith("SIEVEPACK LEVEL") and " SAVED " in line:
+                    saved_at[int(line.split()[2])] = time.perf_counter() - t0
                 shown.line(line)
             # reaped here rather than by proc.wait() for its resource use: the solver's CPU time (its
             # ranks and mpirun, all waited for) is what a run costs when others share the machine
@@ -220,6 +226,8 @@ def _launch(cmd: list[str], run_dir: Path, plan: dict, progress, env: dict, labe
     summary = parse_log("".join(lines))
     summary.returncode = proc.returncode
     summary.cpu_s = usage.ru_utime + usage.ru_stime
+    # each consolidation level's wall time: from the save before it to its own
+    summary.level_wall_s = {str(k): saved_at[k] - saved_at[k - 1] for k in sorted(saved_at) if k - 1 in saved_at}
     return summary
 
 
