@@ -18,7 +18,7 @@ from postproc.order import NEIGHBOUR_FACTOR, order_metrics
 from postproc.pairs import pairs_within
 from postproc.dumps import DumpError, Frame, check_spheres, last_frame, read_contacts, read_spheres_csv
 from postproc.vtk import write_specimen_vtk
-from postproc.consolidation import AGREEMENT_WARN, consolidation_section
+from postproc.consolidation import consolidation_section
 from postproc.errors import PostprocError
 from postproc.logparse import histogram_peak, parse_log
 from postproc.report import report_markdown
@@ -411,6 +411,8 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None, tr
     contacts = read_contacts(run_dir / "contacts.dump", atoms)
     box = plan["box"]
     footprint = ((0.0, box["width"]), (0.0, box["depth"]))
+    if plan.get("consolidation"):  # an isotropic level deforms a periodic box: the dump has the box it ended in
+        footprint = (tuple(float(v) for v in atoms.box[0]), tuple(float(v) for v in atoms.box[1]))
     metrics, arrays = specimen_metrics(atoms, footprint, 0.0, plan["periodic"], contacts, plan)
     metrics["gsd"] = _gsd_section(2 * atoms["radius"], plan)
     metrics["grading_max_deviation_pp"] = grading_deviation(metrics["gsd"])

@@ -145,7 +145,7 @@ def consolidation_section(run_dir: Path, plan: dict, summary: LogSummary, walls:
     """metrics.json's ``consolidation``: the deposited state and every level saved, with C_c between them."""
     c = plan["consolidation"]
     gravity = bool(c["gravity"])
-    out = {"mode": c["mode"], "gravity": gravity, "tolerance": c["tolerance"], "window": c["window"],
+    out = {"mode": c["mode"], "gravity": gravity, "sides": "periodic" if plan["periodic"] else "walls", "tolerance": c["tolerance"], "window": c["window"],
            "overlap_estimate": c["overlap_estimate"]}
     levels_dir = Path(run_dir) / "levels"
     out["deposited"] = level_record(0, levels_dir / "00", plan, summary, gravity, walls)

@@ -137,10 +137,58 @@ def run_plots(out_dir: str | Path, metrics: dict, arrays: dict, history, plan, f
         a2.set_xlabel("step")
         paths["stability"] = _save(fig, out_dir / "stability.png", right=0.94, hspace=0.12)
 
+    if metrics.get("consolidation"):
+        paths["consolidation"] = consolidation_plot(out_dir / "consolidation.png", metrics["consolidation"])
+
     x, y, z, r = frame["x"], frame["y"], frame["z"], frame["radius"]
     paths["section"] = Path(section_picture(out_dir / "section.png", x, y, z, r, footprint, floor_z)["path"])
     paths["plan"] = Path(plan_picture(out_dir / "plan.png", x, y, z, r, footprint, floor_z, metrics["h_ave_m"])["path"])
     return paths
+
+
+@serialised
+def consolidation_plot(out, section: dict) -> Path:
+    """The e-log sigma' curve from the deposited state through every level (unloading dashed), K0 against
+    sigma'_v, and each level's two stress measures (the boundary's against the core's)."""
+    from postproc.consolidation import effective_stress  # the stress each void ratio is drawn against
+    states = [section["deposited"]] + section["levels"]
+    mode = section["mode"]
+    pts = [(effective_stress(s, mode), s.get("void_ratio"), s.get("unloading", False)) for s in states]
+    fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(14, 4.2))
+    for (s1, e1, _), (s2, e2, unload) in zip(pts, pts[1:]):
+        if None not in (s1, e1, s2, e2):
+            a1.plot([s1 / 1e3, s2 / 1e3], [e1, e2], "k--" if unload else "k-", lw=1.0)
+    for k, (s_, e, unload) in enumerate(pts):
+        if s_ is not None and e is not None:
+            a1.plot(s_ / 1e3, e, "o", color="C1" if k == 0 else ("C0" if not unload else "C2"), ms=5)
+    a1.set_xscale("log")
+    a1.set_xlabel(("sigma'_v" if mode == "oedometric" else "p'") + " in the core box (kPa)")
+    a1.set_ylabel("void ratio e (core box)")
+    a1.set_title("e-log sigma' (dashed: unloading; orange: deposited)", fontsize=9)
+    a1.grid(True, which="both", alpha=0.3)
+    k0 = [(s["stress_core"]["zz"] / 1e3, s["k0"]) for s in states if s.get("stress_core") and s.get("k0") is not None]
+    if k0:
+        a2.plot(*zip(*k0), "ko-", lw=0.8)
+    a2.set_xscale("log")
+    a2.set_xlabel("sigma'_v in the core box (kPa)")
+    a2.set_ylabel("K0 (core box)")
+    a2.set_title("K0 = (sigma_xx + sigma_yy) / (2 sigma_zz) against sigma'_v", fontsize=9)
+    for ax in (a1, a2):
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())  # a narrow range crowds minor labels
+    a2.grid(True, which="both", alpha=0.3)
+    levels = [s for s in section["levels"] if s.get("stress_boundary") and s.get("stress_core")]
+    for comp, colour in (("zz", "C3"), ("xx", "C0"), ("yy", "C2")):
+        a3.plot([s["stress_boundary"][comp] / 1e3 for s in levels], [s["stress_core"][comp] / 1e3 for s in levels],
+                "o", color=colour, label=f"sigma_{comp}")
+    if levels:
+        top = max(max(s["stress_core"]["zz"], s["stress_boundary"]["zz"]) for s in levels) / 1e3 * 1.1
+        a3.plot([0, top], [0, top], "k:", lw=0.8, label="equal")
+    a3.set_xlabel("at the boundaries (kPa)")
+    a3.set_ylabel("in the core box, Love-Weber (kPa)")
+    a3.set_title("the two measures of the stress per level", fontsize=9)
+    a3.legend(fontsize=7)
+    a3.grid(True, alpha=0.3)
+    return _save(fig, Path(out))
 
 
 @serialised

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 
+from postproc.consolidation import AGREEMENT_WARN as CONSOLIDATION_AGREEMENT
 from postproc.order import DEFINITIONS as ORDER_DEFINITIONS
 
 # Thresholds of the warning box; each is explained where it is used.
@@ -64,6 +65,18 @@ def warnings_for(metrics: dict, plan: dict | None) -> list[str]:
     if dev is not None and bound is not None and dev > bound + 1e-6:
         out.append(f"the grading is {dev:.3g} pp off the table at a sieve, more than the {bound:.3g} pp its class "
                    "counts allow: the specimen does not hold the spheres its plan inserted")
+    cons = metrics.get("consolidation") or {}
+    missed = [str(s["level"]) for s in cons.get("levels", []) if not s.get("stable")]
+    if missed:
+        out.append(f"consolidation level(s) {', '.join(missed)} not reached within consolidation.max_steps (stress "
+                   "or S_c outside its tolerance): each is recorded as it stood")
+    if cons.get("note"):
+        out.append(f"consolidation: {cons['note']}")
+    off = [f"{s['level']} ({100 * s['stress_agreement_zz']:+.1f} %)" for s in cons.get("levels", [])
+           if s.get("stress_agreement_zz") is not None and abs(s["stress_agreement_zz"]) > CONSOLIDATION_AGREEMENT]
+    if off:
+        out.append(f"consolidation: the core's sigma_zz and the lid's plus the weight above disagree by more than "
+                   f"{100 * CONSOLIDATION_AGREEMENT:g} % at level(s) {', '.join(off)}")
     order = metrics.get("order") or {}
     if order.get("warning"):
         out.append(order["warning"])
@@ -286,6 +299,7 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
                     _stability_section(metrics, pictures),
                     _porosity_section(metrics, pictures),
                     _target_section(metrics),
+                    _consolidation_section(metrics, pictures),
                     _contacts_section(metrics, pictures),
                     _order_section(metrics),
                     _rdf_section(metrics, pictures),
@@ -294,6 +308,56 @@ def report_markdown(metrics: dict, plan: dict | None, manifest: dict | None, pic
                     _scene_section(manifest, measured_trades, metrics)):
         lines += section
     return "\n".join(lines) + "\n"
+
+
+def _kpa(x) -> str:
+    return "-" if x is None else f"{x / 1e3:.4g}"
+
+
+def _consolidation_section(metrics: dict, pictures: dict) -> list[str]:
+    """The report's consolidation: per level the two stress measures, void ratio, K0, C_c, overlap, rate, cost."""
+    c = metrics.get("consolidation")
+    if not c:
+        return []
+    states = [c["deposited"]] + c["levels"]
+    lines = ["", f"## Consolidation ({c['mode']}, gravity {'on' if c['gravity'] else 'off'})", "",
+             "Every level's state (`consolidation.levels[i]`; the deposited specimen is `consolidation.deposited`). "
+             "Stresses in kPa, compression positive: at the boundaries (`stress_boundary`: the lid's elastic force "
+             "over the footprint; sideways " + ("the periodic box's pressure tensor over the specimen's volume"
+                                                 if c.get("sides") == "periodic" else
+                                                 "the side walls' elastic force over their wetted area") +
+             ") and in the core box from the contacts (`stress_core`, Love-Weber). With gravity the core's sigma_zz "
+             "should be the lid's plus the weight above the core's middle (`stress_core_expected_zz`); "
+             "`stress_agreement_zz` is how far it is from it. Definitions: docs/metrics.md, Consolidation.", "",
+             "| level | target | boundary zz / xx / yy | core zz / xx / yy | core vs lid + weight | e (core) | "
+             "porosity (core) | K0 (core) | C_c | coordination | overlap mean / max | I (peak) | steps | wall s | reached |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for s_ in states:
+        b, core = s_.get("stress_boundary"), s_.get("stress_core")
+        bnd = " / ".join(_kpa(b[k]) for k in ("zz", "xx", "yy")) if b else "n/a (no lid yet)"
+        cor = " / ".join(_kpa(core[k]) for k in ("zz", "xx", "yy")) if core else f"n/a ({s_.get('stress_core_note')})"
+        agree = s_.get("stress_agreement_zz")
+        ov = s_.get("overlap_over_radius") or {}
+        unc = s_.get("porosity_bulk_uncertainty")
+        name = "deposited" if s_["level"] == 0 else f"{s_['level']}{' (unloading)' if s_.get('unloading') else ''}"
+        lines.append(
+            f"| {name} | {_kpa(s_.get('target_stress')) if s_['level'] else '-'} | {bnd} | {cor} | "
+            f"{'-' if agree is None else f'{100 * agree:+.1f} %'} | {fmt(s_.get('void_ratio'))} | "
+            f"{fmt(s_.get('porosity_bulk'))}{'' if unc is None else f' +- {unc:.3f}'} | {fmt(s_.get('k0'), 3)} | "
+            f"{fmt(s_.get('compression_index'), 3)} | {fmt(s_.get('coordination'), 3)} | "
+            f"{fmt(ov.get('mean'), 2)} / {fmt(ov.get('max'), 2)} | {fmt(s_.get('inertial_number'), 2)} | "
+            f"{fmt(s_.get('steps'))} | {fmt(s_.get('wall_s'), 3)} | {fmt(s_.get('stable')) if s_['level'] else '-'} |")
+    lines += ["", f"A level is reached when the boundary stress is within {100 * c['tolerance']:g} % of its target "
+                  f"and S_c is under its threshold for {c['window']} checks in a row; one not reached within "
+                  "consolidation.max_steps is recorded as it stands and the next begins. C_c = -(e_2 - e_1) / "
+                  "log10(sigma'_2 / sigma'_1) from the level before (on an unloading step the swelling index). "
+                  "Overlap: each contact's overlap over its smaller radius; the plan estimated a mean of "
+                  f"{fmt(c.get('overlap_estimate'), 2)} at the highest stress. I: the boundaries' largest strain rate "
+                  "over one check x d_mean x sqrt(density / target)."]
+    if c.get("note"):
+        lines += ["", f"Not complete: {c['note']}."]
+    lines += _picture(pictures, "consolidation", "e-log sigma', K0 against sigma'_v, and the two stress measures")
+    return lines
 
 
 def _target_section(metrics: dict) -> list[str]:

@@ -75,6 +75,40 @@ def _cmd_gsd(args) -> int:
     return 0
 
 
+def _headline(result: dict) -> None:
+    """What a finished run prints: the specimen's headline and where its report is (docs/metrics.md)."""
+    unc = result.get("porosity_bulk_uncertainty")
+    bulk = result.get("porosity_bulk")
+    por = "n/a (" + (result.get("porosity_bulk_note") or "no core box") + ")" if bulk is None else \
+        f"{bulk:.3f}" + (f" +- {unc:.3f} (95 %)" if unc is not None else "")
+    print(f"specimen: {result.get('n_particles')} spheres, bulk porosity {por}, mean coordination "
+          f"{result.get('coordination_mean', float('nan')):.2f}, S_c {result.get('stability_ratio', float('nan')):.3g}, "
+          f"solver {result.get('wall_s', float('nan')):.0f} s")
+    cons = result.get("consolidation")
+    if cons:
+        for lv in cons["levels"]:
+            core = lv.get("stress_core") or {}
+            e = lv.get("void_ratio")
+            print(f"  level {lv['level']}: target {lv['target_stress'] / 1e3:.4g} kPa, lid {lv['stress_boundary']['zz'] / 1e3:.4g} kPa"
+                  if lv.get("stress_boundary") else f"  level {lv['level']}: target {lv['target_stress'] / 1e3:.4g} kPa",
+                  end="")
+            print(f", core sigma_zz {core['zz'] / 1e3:.4g} kPa" if core else ", core n/a", end="")
+            print(f", e {e:.4f}" if e is not None else ", e n/a", end="")
+            print(f", K0 {lv['k0']:.3f}" if lv.get("k0") is not None else "", end="")
+            print("" if lv.get("stable") else " (not reached)")
+    print(f"report: {result.get('report')}")
+
+
+def _cmd_consolidate(args) -> int:
+    from sievepack.restart import consolidate_run
+
+    result = consolidate_run(args.run_dir, preset_overrides(args.preset) + args.set, args.out, np_ranks=args.np,
+                             force=args.force, launcher=args.launcher, progress=not args.quiet,
+                             plots=not args.no_plots)
+    _headline(result)
+    return 0
+
+
 def _cmd_render(args) -> int:
     from sievepack.deck import render_scene
 
@@ -290,6 +324,20 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--no-plots", action="store_true", help=NO_PLOTS)
     _cluster_options(u, "render the run and write RUN_DIR/run.sbatch instead of running it")
 
+    co = sub.add_parser("consolidate", help="bring a finished run's specimen to stresses ([consolidation]) in a new "
+                                             "run directory")
+    co.add_argument("run_dir", help="a finished, stable LAMMPS run directory (read, never written)")
+    co.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                    help="the [consolidation] keys, e.g. --set consolidation.mode=oedometric "
+                         "--set 'consolidation.stresses=[50e3, 100e3]'")
+    co.add_argument("--preset", help="named overrides applied before --set")
+    co.add_argument("--out", required=True, help="the new run directory")
+    co.add_argument("--np", type=int, default=1, help="MPI ranks")
+    co.add_argument("--launcher", help="command prefix for --np > 1 (default 'mpirun -np {np}')")
+    co.add_argument("--force", action="store_true", help="replace an existing --out (the old one is renamed)")
+    co.add_argument("--quiet", action="store_true", help="no progress bar")
+    co.add_argument("--no-plots", action="store_true", help=NO_PLOTS)
+
     st = sub.add_parser("study", help="run a parametric study file (studies/*.toml) and report it")
     st.add_argument("study", help="study TOML")
     st.add_argument("--scale", choices=["full", "quick"], default="full", help="quick: the study's [quick] settings")
@@ -336,7 +384,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     handler = {"gsd": _cmd_gsd, "render": _cmd_render, "run": _cmd_run, "analyze": _cmd_analyze, "export": _cmd_export,
-               "study": _cmd_study, "paper": _cmd_paper, "limits": _cmd_limits}[args.cmd]
+               "study": _cmd_study, "paper": _cmd_paper, "limits": _cmd_limits,
+               "consolidate": _cmd_consolidate}[args.cmd]
     try:
         return handler(args)
     except USER_ERRORS as exc:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import shutil
 import subprocess
 import sys
 import time
@@ -133,22 +134,33 @@ def run_scene(scene_path=None, overrides=None, out=None, np_ranks: int = 1, forc
     run nobody looks at picture by picture (a calibration or limits cell), which saves 1.5-2 s of drawing."""
     scene = load_scene(scene_path, overrides)
     plan = deck_plan(scene)
-    engine = ENGINES[plan["engine"]]
     warning = grading_warning(plan)
     if warning:
         print(f"sievepack: warning: {scene.source}: {warning}", file=sys.stderr)
+    return run_plan(scene, plan, deck_files(scene, plan), run_dir_for(scene, out), np_ranks, force, launcher,
+                    progress, analyze, extra, label, plots)
+
+
+def run_plan(scene: Scene, plan: dict, files: dict, run_dir: Path, np_ranks: int = 1, force: bool = False,
+             launcher: str | None = None, progress=True, analyze: bool = True, extra: dict | None = None,
+             label: str = "", plots: bool = True, copies: dict | None = None, manifest_extra: dict | None = None) -> dict:
+    """Run a drawn deck (``files``: name -> text) in ``run_dir`` and conclude it; ``copies``: name -> a file to
+    copy in beside them (a finished run's specimen to start from)."""
+    engine = ENGINES[plan["engine"]]
+    for w in (plan.get("consolidation") or {}).get("warnings", []):
+        print(f"sievepack: warning: {scene.source}: {w}", file=sys.stderr)
     engine.executable()  # a missing solver is reported before anything is written
     if np_ranks < 1:
         raise SievepackError(f"--np must be at least 1, got {np_ranks}")
     cmd = engine.command(np_ranks, launcher)
-    run_dir = run_dir_for(scene, out)
-    files = deck_files(scene, plan)  # a scene that cannot be drawn leaves no run directory behind
     run_dir = prepare_run_dir(run_dir, force)
     try:
         write_files(run_dir, files)
+        for name, source in (copies or {}).items():
+            shutil.copyfile(source, run_dir / name)
     except OSError as exc:
         raise SievepackError(f"{run_dir}: cannot write the deck ({exc.strerror})") from None
-    manifest = {
+    manifest = {**(manifest_extra or {}),
         "sievepack_version": __version__, "engine": engine.name, "solver": engine.version(), "command": cmd,
         "np": np_ranks,
         "scene_source": scene.source, "scene": scene.values, "seed": scene["insertion"]["seed"],
