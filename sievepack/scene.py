@@ -438,7 +438,9 @@ def _check_combinations(scene: Scene) -> None:
 def _check_consolidation(scene: Scene) -> None:
     """The [consolidation] section's rules that one key's check cannot see."""
     c, src = scene["consolidation"], scene.source
-    given = sorted(k for k in scene.given if k.startswith("consolidation.") and k != "consolidation.mode")
+    # a key given at its default says nothing (a resolved scene gives every key)
+    given = sorted(k for k in scene.given if k.startswith("consolidation.") and k != "consolidation.mode"
+                   and c[k.split(".", 1)[1]] != SCHEMA["consolidation"][k.split(".", 1)[1]][0])
     if c["mode"] == "off":
         if given:
             raise SievepackError(f"{src}: {given[0]} with consolidation.mode = 'off': set consolidation.mode to "
