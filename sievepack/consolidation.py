@@ -53,6 +53,10 @@ def consolidation_plan(scene, radii, number_fractions, youngs: float, periodic: 
     c, src = scene["consolidation"], scene.source
     if c["mode"] == "off":
         return None
+    if c["mode"] == "isotropic" and not periodic:
+        raise SievepackError(f"{src}: consolidation.mode = 'isotropic' needs box.sides = 'periodic' (the periodic box's "
+                             f"sides are servo-controlled; a walled box's moving side walls are not built yet): use a "
+                             f"periodic cell, or mode = 'oedometric' for the walled box")
     density = scene["material"]["density"]
     d_mean = 2.0 * float(np.sum(np.asarray(number_fractions) * np.asarray(radii)))
     stresses = [float(s) for s in c["stresses"]]

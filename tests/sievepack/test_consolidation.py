@@ -79,9 +79,15 @@ def test_a_scene_without_consolidation_renders_no_lid_and_one_with_it_renders_ea
     ('[consolidation]\nmode = "oedometric"\n', "needs the levels"),
     ('[consolidation]\nmode = "oedometric"\nstresses = [0.0]\n', "within 1..1e9 Pa"),
     ('[consolidation]\nmode = "oedometric"\nstresses = [1e5]\nstrain_rate = 1.0\ninertial_number = 1e-4\n', "both given"),
+    ('[consolidation]\nmode = "isotropic"\nstresses = [1e5]\n', None),
     ('[engine]\nname = "liggghts"\n[consolidation]\nmode = "oedometric"\nstresses = [1e5]\n', "engine.name = 'lammps'"),
 ])
 def test_bad_consolidation_keys_are_refused_naming_the_key(scene_file, extra, message):
+    if message is None:  # isotropic on walls: the walled box's plan refuses it, naming box.sides
+        scene = load_scene(scene_file(extra), ["box.sides=walls"])
+        with pytest.raises(SievepackError, match="box.sides = 'periodic'"):
+            deck_plan(scene)
+        return
     with pytest.raises(SievepackError, match=message):
         load_scene(scene_file(extra))
 
