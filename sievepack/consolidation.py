@@ -91,10 +91,10 @@ def consolidation_plan(scene, radii, number_fractions, youngs: float, periodic: 
         previous = stress
     worst = max(levels, key=lambda lv: lv["inertial_number"])
     if worst["inertial_number"] > QUASI_STATIC_I:
-        warnings.append(f"consolidation.strain_rate = {given_rate:g} 1/s gives an inertial number of "
-                        f"{worst['inertial_number']:.2g} at {worst['stress']:.4g} Pa, over {QUASI_STATIC_I:g}: "
-                        f"not quasi-static (the bed is loaded faster than it rearranges); lower it or give "
-                        f"consolidation.inertial_number")
+        asked = (f"consolidation.strain_rate = {given_rate:g} 1/s gives" if given_rate is not None
+                 else f"consolidation.inertial_number = {c['inertial_number']:g} is")
+        warnings.append(f"{asked} an inertial number of {worst['inertial_number']:.2g} at {worst['stress']:.4g} Pa, over "
+                        f"{QUASI_STATIC_I:g}: not quasi-static (the bed is loaded faster than it rearranges); lower it")
     gravity = c["gravity"] if c["gravity"] is not None else c["mode"] == "oedometric"
     return {
         "mode": c["mode"], "gravity": gravity, "levels": levels, "window": c["window"],
