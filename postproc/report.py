@@ -241,6 +241,7 @@ def trades(scene: dict, measured: dict | None = None) -> list[str]:
         out.append("released on the bed (`insertion.release = above_bed`), not from the paper's fixed height: short "
                    "falls, gentle arrivals, fewer steps; the fixed 4 m release: "
                    + _measured("release", measured, engine))
+    out += consolidation_trades(scene, (measured or {}).get("consolidation"))
     if (scene.get("engine") or {}).get("name") == "liggghts" and mat.get("damping_model") == "local" \
             and mat.get("damping"):
         out.append("local damping on forces only: LIGGGHTS 3.8 has no fix that damps a sphere's moment, where the "
@@ -709,6 +710,44 @@ def size_effects(scene: dict, metrics: dict, measured: dict | None = None) -> li
         out.append(f"N in the paper's fixed-height protocol does not converge: {N_TREND} (docs/studies.md); the "
                    "paper's own code shows the same trend (YADE: 0.345-0.353 at N 2000, 0.365 at 5000), so it is the "
                    f"protocol's property, not an engine's; {regime}")
+    return out
+
+
+def _consolidation_measured(measured: dict | None, variant: str) -> str:
+    """One consolidation variant's measured differences (docs/consolidation-trades.json), or that it is not measured."""
+    m = (measured or {}).get(variant)
+    if not m or not (m.get("void_ratio") or {}).get("seeds"):
+        return "not yet measured (`python -m sievepack.studies.consolidation` measures it)"
+    def pm(d, digits):
+        half = d.get("half_width")
+        return f"{d['mean']:+.{digits}f}" + (f" +- {half:.{digits}f}" if half is not None else "")
+    cost = m.get("cost")
+    return (f"{m['title']}, measured on the consolidation cell at its top level ({m['void_ratio']['seeds']} seeds, 95 %): "
+            f"core void ratio {pm(m['void_ratio'], 4)}, K0 {pm(m['k0'], 3)}"
+            + (f", at {cost:.2f}x the consolidation's time" if cost is not None else "")
+            + " (docs/consolidation-accuracy.md)")
+
+
+def consolidation_trades(scene: dict, measured: dict | None = None) -> list[str]:
+    """The loading a [consolidation] scene chose, each with what the consolidation study measured it to do."""
+    c = scene.get("consolidation") or {}
+    if c.get("mode", "off") == "off":
+        return []
+    out = []
+    inertial, rate = c.get("inertial_number") or 1e-3, c.get("strain_rate")
+    if rate is not None:
+        out.append(f"loaded at a strain rate of {rate:g} 1/s (`consolidation.strain_rate`): the level's inertial number "
+                   "is in the report's Consolidation table; ten times faster than I 1e-3: "
+                   + _consolidation_measured(measured, "rate-1e-2"))
+    else:
+        out.append(f"loaded at an inertial number of at most {inertial:g} (`consolidation.inertial_number`); ten times "
+                   "faster: " + _consolidation_measured(measured, "rate-1e-2") + "; ten times slower: "
+                   + _consolidation_measured(measured, "rate-1e-4"))
+    out.append(f"a level is reached within {100 * (c.get('tolerance') or 0.01):g} % of its stress "
+               "(`consolidation.tolerance`); 3 %: " + _consolidation_measured(measured, "tolerance-3pc"))
+    out.append("the linear law's stiffness sets how far the contacts are pressed at each level (the report's "
+               "overlap column); E x3: " + _consolidation_measured(measured, "stiffness-x3") + "; E x10: "
+               + _consolidation_measured(measured, "stiffness-x10"))
     return out
 
 

@@ -10,6 +10,8 @@ import json
 from sievepack.scene import REPO
 
 TRADES = REPO / "docs" / "accuracy-trades.json"
+# what the consolidation study measured of the loading's choices (sievepack/studies/consolidation.py)
+CONSOLIDATION_TRADES = REPO / "docs" / "consolidation-trades.json"
 
 
 def measured_trades() -> dict | None:
@@ -20,10 +22,16 @@ def measured_trades() -> dict | None:
         data = json.loads(TRADES.read_text())
     except (OSError, ValueError):
         return None
+    try:
+        consolidation = json.loads(CONSOLIDATION_TRADES.read_text())
+    except (OSError, ValueError):
+        consolidation = None
     trades = data.get("trades") if isinstance(data, dict) else None
     if not isinstance(trades, dict) or not all(
             isinstance(by_engine, dict) and all(isinstance(e, dict) and "point" in e and "seeds" in e
                                                 for e in by_engine.values())
             for by_engine in trades.values()):
         return None
+    if isinstance(consolidation, dict):
+        data = {**data, "consolidation": consolidation}
     return data

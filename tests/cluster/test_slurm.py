@@ -26,11 +26,30 @@ WAIT_S = 300
 POINT_SET = ["particles.count=120"]
 
 
+DAEMONS = ("slurmd", "slurmctld", "munged")  # stopped in this order: the node, its controller, then their auth
+
+
+def _running(name: str) -> bool:
+    return subprocess.run(["pgrep", "-x", name], capture_output=True).returncode == 0
+
+
 @pytest.fixture(scope="module")
 def slurm():
+    found = {name for name in DAEMONS if _running(name)}
     proc = subprocess.run(["bash", str(UP)], capture_output=True, text=True, timeout=600)
-    if proc.returncode != 0:
-        pytest.skip(f"no Slurm here: {(proc.stdout + proc.stderr).strip()[-300:]}")
+    try:
+        if proc.returncode != 0:
+            pytest.skip(f"no Slurm here: {(proc.stdout + proc.stderr).strip()[-300:]}")
+        yield
+    finally:
+        # what the suite started it stops; a cluster that was up before it is left as it was
+        for name in DAEMONS:
+            if name not in found and _running(name):
+                subprocess.run(["pkill", "-x", name], capture_output=True)
+        for _ in range(50):
+            if not any(name not in found and _running(name) for name in DAEMONS):
+                break
+            time.sleep(0.2)
 
 
 def _study_file(tmp_path: Path, engine: str, name: str, values=(25, 50)) -> Path:
