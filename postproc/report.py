@@ -31,6 +31,34 @@ def fmt(x, digits: int = 4) -> str:
     return f"{x:.{digits}g}"
 
 
+def headline(metrics: dict) -> str:
+    """A run's one-line result, as `sievepack run` and `make demo` end: the bulk porosity with its definition, or why
+    there is none (docs/metrics.md)."""
+    bulk = metrics.get("porosity_bulk")
+    unc = metrics.get("porosity_bulk_uncertainty")
+    why = (metrics.get("porosity_bulk_uncertainty_note") or "no interval").split(": ")[0]  # its first clause
+    pm = f" +- {unc:.3f} (95 %;" if unc is not None else f" (interval n/a: {why}, docs/metrics.md, The interval;"
+    por = (f"bulk porosity {bulk:.3f}{pm} core box 2 d_max clear of floor, walls and surface)" if bulk is not None
+           else f"bulk porosity n/a ({metrics.get('porosity_bulk_note', 'no core box')})")
+    return (f"specimen: {metrics['n_particles']} spheres, {por}, mean coordination "
+            f"{metrics['coordination_mean']:.2f} (sphere pairs), S_c {metrics['stability_ratio']:.3g}, "
+            f"solver {metrics['wall_s']:.0f} s")
+
+
+def consolidation_lines(metrics: dict) -> list[str]:
+    """One line per consolidation level for a run's last lines: its target, the lid's and the core's sigma_zz, e, K0."""
+    out = []
+    for lv in (metrics.get("consolidation") or {}).get("levels", []):
+        b, core = lv.get("stress_boundary"), lv.get("stress_core")
+        parts = [f"level {lv['level']}: target {lv['target_stress'] / 1e3:.4g} kPa",
+                 f"lid {b['zz'] / 1e3:.4g} kPa" if b else "lid n/a",
+                 f"core sigma_zz {core['zz'] / 1e3:.4g} kPa" if core else "core n/a",
+                 f"e {lv['void_ratio']:.4f}" if lv.get("void_ratio") is not None else "e n/a",
+                 f"K0 {lv['k0']:.3f}" if lv.get("k0") is not None else "K0 n/a"]
+        out.append("  " + ", ".join(parts) + ("" if lv.get("stable") else " (not reached)"))
+    return out
+
+
 def warnings_for(metrics: dict, plan: dict | None) -> list[str]:
     """Anything odd about the run or the specimen, one sentence each."""
     out = []

@@ -7,7 +7,7 @@ import hashlib
 import json
 from pathlib import Path
 
-from sievepack.scene import REPO, Scene, resolve_path
+from sievepack.scene import Scene, resolve_path, shown, work_dir
 
 # the material keys a cell's result does not depend on: the control the cells set, and the lab's limits
 NOT_THE_SOIL = ("deposition_friction_deg", "e_min", "e_max")
@@ -29,7 +29,7 @@ def soil_digest(scene: Scene) -> str:
 
 def limits_file(scene: Scene) -> Path:
     """runs/limits/DIGEST/limits.json: the DEM density limits of this scene's soil, once measured."""
-    return REPO / "runs" / "limits" / soil_digest(scene) / "limits.json"
+    return work_dir() / "runs" / "limits" / soil_digest(scene) / "limits.json"
 
 
 def known_limits(scene: Scene) -> dict | None:
@@ -42,7 +42,7 @@ def known_limits(scene: Scene) -> dict | None:
     if not data or "e_min" not in data:
         return None
     return {"e_min": data["e_min"], "e_max": data["e_max"],
-            "source": str(f.relative_to(REPO)) if f.is_relative_to(REPO) else str(f)}
+            "source": shown(f)}
 
 
 def lab_match_file(scene):
@@ -64,4 +64,4 @@ def calibrated_rolling(scene) -> dict | None:
         return None
     if (data.get("lab") or {}) != {"e_min": m["e_min"], "e_max": m["e_max"]}:
         return None
-    return {**data, "source": str(f.relative_to(REPO)) if f.is_relative_to(REPO) else str(f)}
+    return {**data, "source": shown(f)}

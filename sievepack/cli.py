@@ -76,26 +76,12 @@ def _cmd_gsd(args) -> int:
 
 
 def _headline(result: dict) -> None:
-    """What a finished run prints: the specimen's headline and where its report is (docs/metrics.md)."""
-    unc = result.get("porosity_bulk_uncertainty")
-    bulk = result.get("porosity_bulk")
-    por = "n/a (" + (result.get("porosity_bulk_note") or "no core box") + ")" if bulk is None else \
-        f"{bulk:.3f}" + (f" +- {unc:.3f} (95 %)" if unc is not None else "")
-    print(f"specimen: {result.get('n_particles')} spheres, bulk porosity {por}, mean coordination "
-          f"{result.get('coordination_mean', float('nan')):.2f}, S_c {result.get('stability_ratio', float('nan')):.3g}, "
-          f"solver {result.get('wall_s', float('nan')):.0f} s")
-    cons = result.get("consolidation")
-    if cons:
-        for lv in cons["levels"]:
-            core = lv.get("stress_core") or {}
-            e = lv.get("void_ratio")
-            print(f"  level {lv['level']}: target {lv['target_stress'] / 1e3:.4g} kPa, lid {lv['stress_boundary']['zz'] / 1e3:.4g} kPa"
-                  if lv.get("stress_boundary") else f"  level {lv['level']}: target {lv['target_stress'] / 1e3:.4g} kPa",
-                  end="")
-            print(f", core sigma_zz {core['zz'] / 1e3:.4g} kPa" if core else ", core n/a", end="")
-            print(f", e {e:.4f}" if e is not None else ", e n/a", end="")
-            print(f", K0 {lv['k0']:.3f}" if lv.get("k0") is not None else "", end="")
-            print("" if lv.get("stable") else " (not reached)")
+    """What a finished run prints last: its headline, a line per consolidation level, where its report is."""
+    from postproc.report import consolidation_lines, headline
+
+    print(headline(result))
+    for line in consolidation_lines(result):
+        print(line)
     print(f"report: {result.get('report')}")
 
 
@@ -138,14 +124,15 @@ def _cmd_run(args) -> int:
     run = run_targeted if target_porosity(load_scene(args.scene, overrides)) else run_scene
     result = run(args.scene, overrides, out=args.out, np_ranks=args.np, force=args.force,
                  launcher=args.launcher, progress=not args.quiet, plots=not args.no_plots)
-    print(json.dumps({k: result[k] for k in ("run_dir", "n_particles", "steps", "wall_s", "stable",
-                                              "stability_ratio", "porosity_bulk", "porosity_bulk_uncertainty", "porosity_paper",
-                                              "coordination_mean") if k in result}, indent=2))
+    _headline(result)
     if "target" in result:
         t = result["target"]
-        print(json.dumps({"target": {k: t[k] for k in ("quantity", "value", "porosity", "achieved_porosity",
-                                                        "uncertainty", "met", "on_target", "deposition_friction_deg",
-                                                        "arrival", "attempt", "reachable_porosity", "calibration_s")}}, indent=2))
+        unc = t.get("uncertainty")
+        print(f"target: {t['quantity']} {t['value']:g} asked (porosity {t['porosity']:.3f}); achieved porosity "
+              + ("n/a" if t.get("achieved_porosity") is None else f"{t['achieved_porosity']:.3f}")
+              + (f" +- {unc:.3f}" if unc is not None else "") + f", {'met' if t['met'] else 'missed'}; deposition "
+              f"friction {t.get('deposition_friction_deg')} deg, arrival {t.get('arrival')}, attempt {t.get('attempt')}, "
+              f"calibration {t.get('calibration_s') or 0:.0f} s")
     if not result["stable"]:
         print(f"sievepack: error: {result['run_dir']}: {result['problem']} (specimen and metrics.json kept)",
               file=sys.stderr)

@@ -29,7 +29,7 @@ from sievepack import arrival
 from sievepack.cells import lab_match_file, limits_file
 from sievepack.errors import SievepackError
 from sievepack.plan import THROUGHPUT_GUESS, deck_plan, plan_cost
-from sievepack.scene import REPO, load_scene
+from sievepack.scene import load_scene, shown
 from sievepack.runner import run_or_reuse
 from sievepack.target import cell_overrides
 
@@ -120,7 +120,7 @@ def _run_record(scene, name: str, m: dict, spent: float, run_dir, dense_arrival:
             "rolling_friction": mu_r,
             "arrival": dense_arrival if dense else "released on the bed, no gap",
             "wall_s": m.get("wall_s"), "this_call_s": spent, "n": m.get("n_particles"),
-            "run_dir": str(run_dir.relative_to(REPO)) if run_dir.is_relative_to(REPO) else str(run_dir)}
+            "run_dir": shown(run_dir)}
 
 
 def lab_match(scene_path, scene, cell: list[str], out, loose: dict, dense_arrival: str, progress: bool = True) -> dict:

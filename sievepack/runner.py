@@ -27,7 +27,7 @@ from sievepack.plan import deck_plan, grading_warning
 from sievepack.progress import RunProgress
 from postproc.logparse import LogSummary, parse_log
 from sievepack.cells import known_limits
-from sievepack.scene import REPO, SCHEMA, Scene, load_scene, tomllib
+from sievepack.scene import SCHEMA, Scene, load_scene, tomllib, work_dir
 from sievepack.trades import measured_trades
 
 # Keys that change neither the deck's physics nor its outputs: the run's name, and the threshold of a
@@ -103,7 +103,7 @@ def keep_aside(path: Path, label: str | None = None) -> Path | None:
 
 def run_dir_for(scene: Scene, out=None) -> Path:
     """The run directory: --out, else runs/NAME."""
-    return Path(out) if out else REPO / "runs" / scene.name
+    return Path(out) if out else work_dir() / "runs" / scene.name
 
 
 def check_free(out: Path, force: bool) -> None:

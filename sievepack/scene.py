@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 import re
 import sys
 from dataclasses import dataclass
@@ -25,6 +26,18 @@ from sievepack.engines import ENGINES
 from sievepack.errors import SievepackError
 
 REPO = Path(__file__).resolve().parent.parent
+
+
+def work_dir() -> Path:
+    """Where a run's runs/ goes (its run directory, the calibration and limits caches): the directory sievepack
+    is run from, or SIEVEPACK_WORK; never the installed package's own folder."""
+    return Path(os.environ.get("SIEVEPACK_WORK") or Path.cwd())
+
+
+def shown(path) -> str:
+    """A path as sievepack prints it: relative to work_dir() when inside it."""
+    p, home = Path(path), work_dir()
+    return str(p.relative_to(home)) if p.is_relative_to(home) else str(p)
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
 
 def _within(lo, hi):

@@ -39,7 +39,7 @@ from sievepack.cells import calibrated_rolling, known_limits
 from sievepack.errors import SievepackError
 from sievepack.plan import deck_plan
 from sievepack.runner import check_free, keep_aside, run_dir_for, run_or_reuse, run_scene
-from sievepack.scene import REPO, load_scene
+from sievepack.scene import load_scene, shown, work_dir
 from sievepack.sizes import size_classes
 
 CALIBRATION_DEG = (0.0, 20.0, 45.0)  # mu_dep of the calibration runs, degrees
@@ -99,7 +99,7 @@ def calibration_dir(scene_path, cell: list[str]) -> Path:
     values["scene"].pop("name", None)
     values["material"].pop("deposition_friction_deg", None)
     digest = hashlib.sha256(json.dumps(values, sort_keys=True, default=str).encode()).hexdigest()[:10]
-    return REPO / "runs" / "calibration" / f"{scene.name}-{digest}"
+    return work_dir() / "runs" / "calibration" / f"{scene.name}-{digest}"
 
 
 ROLLING_LEVELS = (0.1, 0.3, 1.0)  # mu_r of the rolling line, added to the loosest friction and arrival
@@ -136,7 +136,7 @@ def _points(scene_path, cell: list[str], runs: list[tuple[list[str], float]], so
                 "porosity": m.get("porosity_bulk"),
                 "uncertainty": m.get("porosity_bulk_uncertainty"), "wall_s": m.get("wall_s"),
                 "stable": bool(m.get("stable")), "failed": m.get("failed") or m.get("porosity_bulk_note"),
-                "run_dir": str(out.relative_to(REPO)) if out.is_relative_to(REPO) else str(out)}
+                "run_dir": shown(out)}
     with ThreadPoolExecutor(max_workers=max(1, min(len(runs), os.cpu_count() or 1))) as pool:
         points = list(pool.map(one, runs))
     _usable(points, source)

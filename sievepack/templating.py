@@ -5,7 +5,15 @@ from pathlib import Path
 
 import jinja2
 
-TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "templates"
+def _template_dir() -> Path:
+    """templates/ beside the package in a source tree (and an editable install); sievepack/templates/ in an
+    installed one (pyproject.toml installs templates/ there, as the package sievepack.templates)."""
+    package = Path(__file__).resolve().parent
+    source = package.parent / "templates"
+    return source if source.is_dir() else package / "templates"
+
+
+TEMPLATE_DIR = _template_dir()
 
 _env = jinja2.Environment(
     loader=jinja2.FileSystemLoader(str(TEMPLATE_DIR)),

@@ -10,6 +10,7 @@ import sys
 
 from gsd.table import load_table
 from postproc.analyze import analyze_run
+from postproc.report import headline
 from sievepack.plan import THROUGHPUT_GUESS, deck_plan, plan_cost
 from sievepack.errors import USER_ERRORS
 from sievepack.gsd_commands import format_convert, gsd_convert, gsd_plot
@@ -20,19 +21,6 @@ from sievepack.trades import measured_trades
 TABLE = REPO / "data" / "table2.csv"
 SCENE = REPO / "scenes" / "table2-demo.toml"
 RANKS = max(1, min(2, os.cpu_count() or 1))  # the demo is sized for a 2-core machine
-
-
-def headline(metrics: dict) -> str:
-    """The demo's one-line result: the bulk porosity with its definition, or why there is none."""
-    bulk = metrics.get("porosity_bulk")
-    unc = metrics.get("porosity_bulk_uncertainty")
-    why = (metrics.get("porosity_bulk_uncertainty_note") or "no interval").split(": ")[0]  # its first clause
-    pm = f" +- {unc:.3f} (95 %;" if unc is not None else f" (interval n/a: {why}, docs/metrics.md, The interval;"
-    por = (f"bulk porosity {bulk:.3f}{pm} core box 2 d_max clear of floor, walls and surface)" if bulk is not None
-           else f"bulk porosity n/a ({metrics.get('porosity_bulk_note', 'no core box')})")
-    return (f"specimen: {metrics['n_particles']} spheres, {por}, mean coordination "
-            f"{metrics['coordination_mean']:.2f} (sphere pairs), S_c {metrics['stability_ratio']:.3g}, "
-            f"solver {metrics['wall_s']:.0f} s")
 
 
 def main() -> int:

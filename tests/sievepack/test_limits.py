@@ -4,7 +4,7 @@ import json
 import pytest
 
 from conftest import SMALL_SCENE
-from sievepack import cells, limits
+from sievepack import cells
 from sievepack.cli import main
 from sievepack.runner import run_scene
 from sievepack.scene import load_scene, preset_overrides
@@ -26,8 +26,7 @@ def limits_home(tmp_path_factory):
 
 
 def test_the_limits_bracket_a_deposit_of_the_soil_and_later_runs_read_them(tmp_path, monkeypatch, capsys, limits_home):
-    monkeypatch.setattr(cells, "REPO", limits_home)
-    monkeypatch.setattr(limits, "REPO", limits_home)
+    monkeypatch.setenv("SIEVEPACK_WORK", str(limits_home))
     assert main(["limits", str(SMALL_SCENE)] + FAST_ARGS) == 0
     out = capsys.readouterr().out
     assert "not the ASTM D4253/D4254 laboratory limits" in out and "e_min = " in out and "e_max = " in out
@@ -49,8 +48,7 @@ def test_limits_with_rolling_resistance_and_matched_to_the_laboratory(monkeypatc
     """Rolling resistance loosens the loosest packing; --match-lab finds the mu_r that makes it the lab's
     e_max, keeps it where a targeted run of the same soil with the same lab limits finds it."""
     tmp_path = limits_home
-    monkeypatch.setattr(cells, "REPO", tmp_path)
-    monkeypatch.setattr(limits, "REPO", tmp_path)
+    monkeypatch.setenv("SIEVEPACK_WORK", str(tmp_path))
     assert main(["limits", str(SMALL_SCENE)] + FAST_ARGS) == 0
     assert "with rolling resistance mu_r 1" in capsys.readouterr().out
     found = json.loads(next((tmp_path / "runs" / "limits").glob("*/limits.json")).read_text())

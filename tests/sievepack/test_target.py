@@ -32,9 +32,7 @@ def test_a_target_in_any_quantity_is_a_porosity():
      "the scene fixes both: material.deposition_friction_deg and the arrival (insertion.drop_height); leave one free"),
 ])
 def test_a_target_that_cannot_be_is_one_line(sets, message, capsys, tmp_path, monkeypatch):
-    from sievepack import cells
-
-    monkeypatch.setattr(cells, "REPO", tmp_path)  # no `sievepack limits` of this soil here
+    monkeypatch.setenv("SIEVEPACK_WORK", str(tmp_path))  # no `sievepack limits` of this soil here
     args = ["run", str(SMALL_SCENE), "--out", str(tmp_path / "r"), "--quiet"]
     for s in sets:
         args += ["--set", s]
@@ -166,7 +164,7 @@ def test_a_targeted_run_meets_its_void_ratio_and_an_unreachable_one_is_refused_a
                                                                                        monkeypatch, calibration_home):
     from sievepack import target as T
 
-    monkeypatch.setattr(T, "REPO", calibration_home)
+    monkeypatch.setenv("SIEVEPACK_WORK", str(calibration_home))
     assert _targeted(engine, ["target.void_ratio=0.64"], tmp_path / "t") == 0
     t = json.loads((tmp_path / "t" / "metrics.json").read_text())["target"]
     assert t["met"] and abs(t["achieved_porosity"] - 0.64 / 1.64) <= t["uncertainty"] + t["tolerance"]
@@ -189,7 +187,7 @@ def test_a_target_looser_than_friction_gives_moves_to_a_gentler_arrival(tmp_path
     # from the scene's 0.3 m drop, mu_dep 45 deg reaches 0.421; released on the bed, 0.426 (measured)
     from sievepack import target as T
 
-    monkeypatch.setattr(T, "REPO", calibration_home)
+    monkeypatch.setenv("SIEVEPACK_WORK", str(calibration_home))
     # tolerance 0.01: the 600-sphere cell's own runs scatter by about 0.006 (a full run at 40 deg read 0.4345
     # where the 45 deg cell read 0.426), more than the default 0.005 of the window 0.421-0.426 allows
     assert _targeted("lammps", ["target.arrival=free", "target.porosity=0.424", "target.tolerance=0.01"],
@@ -209,7 +207,7 @@ def test_a_target_looser_than_friction_gives_moves_to_a_gentler_arrival(tmp_path
 def test_with_the_friction_fixed_the_arrival_alone_reaches_the_target(tmp_path, monkeypatch, calibration_home):
     from sievepack import target as T
 
-    monkeypatch.setattr(T, "REPO", calibration_home)
+    monkeypatch.setenv("SIEVEPACK_WORK", str(calibration_home))
     sets = ["target.arrival=free", "material.deposition_friction_deg=20", "target.porosity=0.40"]
     assert _targeted("lammps", sets, tmp_path / "t") == 0
     t = json.loads((tmp_path / "t" / "metrics.json").read_text())["target"]
