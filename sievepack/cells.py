@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 from pathlib import Path
 
 from sievepack.scene import Scene, resolve_path, shown, work_dir
@@ -25,6 +26,13 @@ def soil_digest(scene: Scene) -> str:
                 and not (k == "rolling_damping" and "material.rolling_damping" not in scene.given)}
     return hashlib.sha256(json.dumps({"gsd": gsd, "material": material}, sort_keys=True,
                                      default=str).encode()).hexdigest()[:10]
+
+
+def write_atomically(path: Path, text: str) -> None:
+    """Write aside, then rename: a process reading the cache meanwhile sees the old file or the new, never half."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
 
 
 def limits_file(scene: Scene) -> Path:

@@ -26,7 +26,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from sievepack import arrival
-from sievepack.cells import lab_match_file, limits_file
+from sievepack.cells import lab_match_file, limits_file, write_atomically
 from sievepack.errors import SievepackError
 from sievepack.plan import THROUGHPUT_GUESS, deck_plan, plan_cost
 from sievepack.scene import load_scene, shown
@@ -97,9 +97,9 @@ def measure(scene_path=None, overrides: list[str] | None = None, match_lab: bool
     if match_lab:
         result["lab_match"] = lab_match(scene_path, scene, cell, out, result["runs"]["loose"], dense_arrival, progress)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=2))
+    write_atomically(out, json.dumps(result, indent=2))
     if match_lab:
-        lab_match_file(scene).write_text(json.dumps(result["lab_match"], indent=2))
+        write_atomically(lab_match_file(scene), json.dumps(result["lab_match"], indent=2))
     return result
 
 

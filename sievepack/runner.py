@@ -7,6 +7,7 @@ metrics.json. Failures keep every partial output and raise SievepackError saying
 """
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import platform
@@ -14,6 +15,7 @@ import shutil
 import subprocess
 import sys
 import time
+from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -330,11 +332,29 @@ def run_or_reuse(scene, overrides: list[str], out: Path, np_ranks: int = 1, reus
     A failure is a result too (a study's point, a calibration cell). A finished run made from a
     different scene (a study or scene file edited since) is redone, its directory kept aside.
     """
-    done = reuse(out)
-    if done and made_from(out, load_scene(scene, overrides)):
-        return done
+    with run_lock(out):
+        done = reuse(out)
+        if done and made_from(out, load_scene(scene, overrides)):
+            return done
+        try:
+            return run_scene(scene, overrides, out=out, np_ranks=np_ranks, force=out.exists(), progress=progress,
+                             label=label, plots=plots)
+        except USER_ERRORS as exc:
+            return {"stable": False, "failed": str(exc)}
+
+
+@contextmanager
+def run_lock(out: Path):
+    """One process (or thread) at a time makes or reads the run in ``out``; the others wait for it and then reuse
+    it: two targeted runs of one soil share their calibration cells (a lock file beside the run directory)."""
     try:
-        return run_scene(scene, overrides, out=out, np_ranks=np_ranks, force=out.exists(), progress=progress,
-                         label=label, plots=plots)
-    except USER_ERRORS as exc:
-        return {"stable": False, "failed": str(exc)}
+        out.parent.mkdir(parents=True, exist_ok=True)
+        fh = open(out.parent / f".{out.name}.lock", "w")
+    except OSError as exc:
+        raise SievepackError(f"{out}: cannot lock the run directory ({exc.strerror})") from None
+    with fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)

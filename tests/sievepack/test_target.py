@@ -214,3 +214,29 @@ def test_with_the_friction_fixed_the_arrival_alone_reaches_the_target(tmp_path, 
     assert t["met"] and t["controls"] == ["arrival"] and t["deposition_friction_deg"] == 20
     gaps = [p["gap"] for p in t["calibration"]]
     assert gaps[0] == 0 and gaps == sorted(gaps) and 0 < float(t["arrival_set"][1].split("=")[1]) < gaps[-1]
+
+
+@pytest.mark.solver
+def test_two_targeted_runs_of_one_soil_started_together_share_their_calibration(tmp_path):
+    # two processes, one fresh cache: the second waits for each cell the first is making and reuses it
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "SIEVEPACK_WORK": str(tmp_path / "home")}
+    sets = [a for s in CELL + ["engine.name=lammps"] for a in ("--set", s)]
+    procs = [subprocess.Popen([sys.executable, "-m", "sievepack.cli", "run", str(SMALL_SCENE), "--quiet", "--no-plots",
+                               "--out", str(tmp_path / name), "--set", f"target.void_ratio={e}"] + sets,
+                              env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for name, e in (("a", 0.64), ("b", 0.65))]
+    results = [p.communicate(timeout=600) for p in procs]
+    for p, (out, err) in zip(procs, results):
+        assert p.returncode == 0, err
+        assert "a run directory exists already" not in err and "Traceback" not in err
+    cells = sorted((tmp_path / "home" / "runs" / "calibration").glob("*/dep*"))
+    assert cells and all((c / "metrics.json").exists() for c in cells)
+    # one calibration, made once: no cell was kept aside as a replaced copy
+    assert not list((tmp_path / "home" / "runs" / "calibration").glob("*/*.replaced-*"))
+    ta = json.loads((tmp_path / "a" / "metrics.json").read_text())["target"]
+    tb = json.loads((tmp_path / "b" / "metrics.json").read_text())["target"]
+    assert [c["porosity"] for c in ta["calibration"]] == [c["porosity"] for c in tb["calibration"]]
