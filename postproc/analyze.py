@@ -20,7 +20,7 @@ from postproc.dumps import DumpError, Frame, check_spheres, last_frame, read_con
 from postproc.vtk import write_specimen_vtk
 from postproc.consolidation import consolidation_section
 from postproc.errors import PostprocError
-from postproc.logparse import histogram_peak, parse_log
+from postproc.logparse import histogram_peak, parse_log, run_output_text
 from postproc.report import report_markdown
 from postproc.voronoi import start_local_porosity
 
@@ -448,7 +448,7 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None, tr
         from postproc.plots import run_plots  # matplotlib, only when there are pictures to draw
         history = None
         if (run_dir / "stdout.txt").exists():
-            history = parse_log((run_dir / "stdout.txt").read_text()).history
+            history = parse_log(run_output_text(run_dir)).history
         figures = run_plots(run_dir / "plots", result, arrays, history, plan, atoms, footprint, 0.0)
         result["plots"] = [str(p) for p in figures.values()]
     result["report"] = str(run_dir / "report.md")
@@ -459,10 +459,10 @@ def analyze_run(run_dir, json_out=None, plots=True, base: dict | None = None, tr
 
 def _consolidation(run_dir: Path, plan: dict, manifest: dict | None) -> dict:
     """The consolidation section, from the levels/ the deck saved and the markers the solver printed."""
-    log = run_dir / "stdout.txt"
-    if not log.exists():
-        raise PostprocError(f"{log}: missing; a consolidated run's levels are read from the solver's output")
-    summary = parse_log(log.read_text(errors="replace"))
+    if not (run_dir / "stdout.txt").exists():
+        raise PostprocError(f"{run_dir / 'stdout.txt'}: missing; a consolidated run's levels are read from the "
+                            f"solver's output")
+    summary = parse_log(run_output_text(run_dir))
     walls = {int(k): v for k, v in ((manifest or {}).get("level_wall_s") or {}).items()}
     return consolidation_section(run_dir, plan, summary, walls)
 

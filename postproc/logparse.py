@@ -12,9 +12,11 @@ run did not finish).
 """
 from __future__ import annotations
 
+import json
 import math
 import re
 from dataclasses import dataclass, field
+from pathlib import Path
 
 BATCH_RE = re.compile(r"^SIEVEPACK BATCH (\d+) OF (\d+)")
 CHECK_RE = re.compile(r"^SIEVEPACK CHECK step (\d+) S_c (\S+)")
@@ -25,6 +27,8 @@ LEVEL_CHECK_RE = re.compile(r"^SIEVEPACK LEVEL (\d+) CHECK step (\d+) S_c (\S+) 
                             r"lid (\S+) box (\S+) (\S+)")
 LEVEL_END_RE = re.compile(r"^SIEVEPACK LEVEL (\d+) (REACHED|NOT REACHED) step (\d+)")
 LEVEL_SAVED_RE = re.compile(r"^SIEVEPACK LEVEL (\d+) SAVED step (\d+) box (\S+) (\S+) lid (\S+)")
+CHECKPOINT_RE = re.compile(r"^SIEVEPACK CHECKPOINT step (\d+) phase (\S+) index (\S+) file (\S+)")
+STOPPED_RE = re.compile(r"^SIEVEPACK STOPPED step (\d+)")
 LOST_RE = re.compile(r"Lost atoms: original (\d+) current (\d+)")
 LOOP_RE = re.compile(r"^Loop time of (\S+) on (\d+) procs for (\d+) steps")
 NBUILD_RE = re.compile(r"^(Neighbor list|Dangerous) builds = (\d+)")
@@ -60,6 +64,8 @@ class LogSummary:
     level_reached: dict = field(default_factory=dict)
     level_saved: dict = field(default_factory=dict)
     consolidation: str | None = None  # None, "begun" or "done"
+    checkpoints: list = field(default_factory=list)  # (step, phase, index, file): `sievepack run --resume` points
+    stopped: int | None = None  # the step the deck stopped at because the file STOP exists
     level_wall_s: dict = field(default_factory=dict)  # level -> wall s (set by the runner, not the log)
     cpu_s: float | None = None  # the solver's CPU time, all its processes (set by the runner, not the log)
     # Per phase: solver loop time (s), steps, runs, neighbour-list builds (dangerous ones: an atom
@@ -112,6 +118,10 @@ def parse_log(text: str) -> LogSummary:
                 s.level_reached[int(m.group(1))] = m.group(2) == "REACHED"
             elif m := LEVEL_SAVED_RE.match(line):
                 s.level_saved[int(m.group(1))] = (int(m.group(2)),) + tuple(_float(m.group(k)) for k in range(3, 6))
+            elif m := CHECKPOINT_RE.match(line):
+                s.checkpoints.append((int(m.group(1)), m.group(2), int(float(m.group(3))), m.group(4)))
+            elif m := STOPPED_RE.match(line):
+                s.stopped = int(m.group(1))
             elif line == "SIEVEPACK CONSOLIDATION BEGINS":
                 s.consolidation = "begun"
             elif line == "SIEVEPACK CONSOLIDATED":
@@ -176,6 +186,31 @@ def parse_log(text: str) -> LogSummary:
         if not math.isfinite(v):
             s.nan = True
     return s
+
+
+def run_output_text(run_dir) -> str:
+    """What the solver printed for a run, resumes included: stdout.txt, then each `--resume`'s output
+    (manifest.json's ``resumed``), each cut at the checkpoint the next one went on from, so that what a killed
+    solver did after its last checkpoint (done again by the resume) is not read twice."""
+    run_dir = Path(run_dir)
+    try:
+        resumes = json.loads((run_dir / "manifest.json").read_text()).get("resumed") or []
+    except (OSError, ValueError):
+        resumes = []
+    chain = [["stdout.txt", None]]  # output, lines kept (None: all)
+    for r in resumes:
+        names = [c[0] for c in chain]
+        k = names.index(r["from_output"]) if r.get("from_output") in names else len(chain) - 1
+        chain = chain[:k + 1]
+        chain[k][1] = r.get("from_line")
+        chain.append([r["output"], None])
+    texts = []
+    for name, keep in chain:
+        path = run_dir / name
+        if path.exists():
+            lines = path.read_text(errors="replace").splitlines(keepends=True)
+            texts.append("".join(lines if keep is None else lines[:keep]))
+    return "".join(texts)
 
 
 def histogram_peak(text: str) -> tuple[float, int] | None:

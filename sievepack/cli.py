@@ -106,6 +106,19 @@ def _cmd_render(args) -> int:
 def _cmd_run(args) -> int:
     from sievepack.runner import run_scene
 
+    if args.resume:
+        from sievepack.restart import resume_run
+
+        given = [flag for flag, on in (("a scene", args.scene), ("--set", args.set), ("--preset", args.preset),
+                                       ("--out", args.out), ("--force", args.force), ("--emit", args.emit)) if on]
+        if given:
+            raise_error(f"--resume {args.resume}: continues that run as its plan.json has it; {given[0]} does not go "
+                        f"with it")
+        result = resume_run(args.resume, np_ranks=args.np, launcher=args.launcher, progress=not args.quiet,
+                            plots=not args.no_plots)
+        _headline(result)
+        return 0 if result["stable"] else 3
+
     if args.emit:
         from sievepack.cluster import emit_run
 
@@ -309,6 +322,8 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--force", action="store_true", help="replace an existing run directory")
     u.add_argument("--quiet", action="store_true", help="no progress bar")
     u.add_argument("--no-plots", action="store_true", help=NO_PLOTS)
+    u.add_argument("--resume", metavar="RUN_DIR", help="continue a stopped run (Ctrl-C, a killed solver, a reboot, "
+                   "a cluster's time limit) from its last checkpoint, in its own directory")
     _cluster_options(u, "render the run and write RUN_DIR/run.sbatch instead of running it")
 
     co = sub.add_parser("consolidate", help="bring a finished run's specimen to stresses ([consolidation]) in a new "

@@ -5,6 +5,7 @@ rendered (templates/, whose filters format the numbers) and written.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from pathlib import Path
@@ -19,6 +20,24 @@ from sievepack.templating import render
 
 def render_deck(plan: dict) -> str:
     return render(ENGINES[plan["engine"]].template, **plan)
+
+
+CHECKPOINT_MARKS = ("# <checkpoint>", "# </checkpoint>")
+
+
+def deck_digest(deck: str) -> str:
+    """SHA-256 of a deck's commands: comment and blank lines left out, and the checkpoint blocks
+    (templates/common/checkpoint.lmp.j2, between CHECKPOINT_MARKS), which write files and change no physics."""
+    lines, inside = [], False
+    for ln in deck.splitlines():
+        mark = ln.strip()
+        if mark.startswith(CHECKPOINT_MARKS[0]):
+            inside = True
+        elif mark.startswith(CHECKPOINT_MARKS[1]):
+            inside = False
+        elif mark and not mark.startswith("#") and not inside:
+            lines.append(ln.rstrip())
+    return hashlib.sha256("\n".join(lines).encode()).hexdigest()
 
 
 def batch_files(plan: dict) -> dict[str, str]:

@@ -382,6 +382,8 @@ def serialise(scene: Scene, sizes: SizeClasses, bed: Bed, contact: Contact, step
         "grading": _grading_plan(sizes, bed.n, ins.batch, ins.n_batches, g_tol=scene["gsd"]["tolerance"]),
         "consolidation": consolidation_plan(scene, r, sizes.number_fractions, contact.youngs, bed.periodic),
         "start": None,  # a deck that starts from a finished run's specimen names its restart file here
+        # seconds of wall time between checkpoints (None: none); "resume": where a resumed deck goes on from
+        "checkpoint_s": out["checkpoint_minutes"] * 60.0 if out["checkpoint_minutes"] > 0 else None, "resume": None,
         "sizes": {"radii": r.tolist(), "number_fractions": sizes.number_fractions.tolist(),
                   "mass_fractions": sizes.mass_fractions.tolist(), "source": sizes.source,
                   "fidelity": sizes.fidelity,

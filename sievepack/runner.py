@@ -12,8 +12,10 @@ import json
 import os
 import platform
 import shutil
+import signal
 import subprocess
 import sys
+import threading
 import time
 from contextlib import contextmanager
 from datetime import datetime, timezone
@@ -35,7 +37,7 @@ from sievepack.trades import measured_trades
 # Keys that change neither the deck's physics nor its outputs: the run's name, and the threshold of a
 # check made before the run (a run made under another impact limit is the same run).
 # what names or judges a run without changing its deck; a [target] run's physics is the deposition friction it chose
-NOT_PHYSICS = {("scene", "name"), ("insertion", "impact_limit")} | {("target", k) for k in SCHEMA["target"]}
+NOT_PHYSICS = {("scene", "name"), ("insertion", "impact_limit"), ("output", "checkpoint_minutes")} | {("target", k) for k in SCHEMA["target"]}
 
 
 def made_from(run_dir: Path, scene) -> bool:
@@ -199,20 +201,25 @@ def conclude(run_dir: Path, plan: dict, summary: LogSummary, wall: float, analyz
     return result
 
 
-def _launch(cmd: list[str], run_dir: Path, plan: dict, progress, env: dict, label: str = "") -> LogSummary:
-    """Run the solver in ``run_dir``, its output teed to stdout.txt and shown by RunProgress. Ctrl-C stops
+def _launch(cmd: list[str], run_dir: Path, plan: dict, progress, env: dict, label: str = "",
+            output: str = "stdout.txt") -> LogSummary:
+    """Run the solver in ``run_dir``, its output teed to ``output`` and shown by RunProgress. Ctrl-C stops
     the solver, notes where in manifest.json and raises Interrupted."""
     shown = RunProgress(plan, mode={True: "auto", False: "off"}.get(progress, progress), label=label)
     lines = []
     saved_at = {}  # level -> seconds from the start when the deck saved it ([consolidation])
     t0 = time.perf_counter()
-    with open(run_dir / "stdout.txt", "w", buffering=1) as sink:  # line by line, so a user can follow it
+    with open(run_dir / output, "w", buffering=1) as sink:  # line by line, so a user can follow it
         try:
+            # a session of its own: the venv's lmp is a Python wrapper around the solver, and mpirun has its ranks,
+            # so stopping the run means stopping the whole group (_stop), or the solver would run on, orphaned
             proc = subprocess.Popen(cmd, cwd=run_dir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                    stdin=subprocess.DEVNULL, text=True, errors="replace", bufsize=1, env=env)
+                                    stdin=subprocess.DEVNULL, text=True, errors="replace", bufsize=1, env=env,
+                                    start_new_session=True)
         except OSError as exc:
             shown.close()
             raise SievepackError(f"cannot start {' '.join(cmd)}: {exc}") from None
+        previous = _on_sigterm()
         try:
             for line in proc.stdout:
                 sink.write(line)
@@ -225,17 +232,16 @@ def _launch(cmd: list[str], run_dir: Path, plan: dict, progress, env: dict, labe
             _, status, usage = os.wait4(proc.pid, 0)
             proc.returncode = os.waitstatus_to_exitcode(status)
         except KeyboardInterrupt:
-            proc.terminate()
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
+            _stop(proc)
             shown.close()
             summary = parse_log("".join(lines))
             where = _where(summary, plan)
             _note_interrupt(run_dir, where)
             raise Interrupted(f"{run_dir}: interrupted {where}; the partial outputs are kept (the run did not "
-                              f"finish, so it has no specimen: run it again with --force)") from None
+                              f"finish, so it has no specimen): {_again(run_dir, summary)}") from None
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGTERM, previous)
     shown.close()
     summary = parse_log("".join(lines))
     summary.returncode = proc.returncode
@@ -243,6 +249,38 @@ def _launch(cmd: list[str], run_dir: Path, plan: dict, progress, env: dict, labe
     # each consolidation level's wall time: from the save before it to its own
     summary.level_wall_s = {str(k): saved_at[k] - saved_at[k - 1] for k in sorted(saved_at) if k - 1 in saved_at}
     return summary
+
+
+def _on_sigterm():
+    """In the main thread, a SIGTERM (a cluster cancelling the job, `kill`) stops the run as Ctrl-C does, so the
+    solver's group is stopped with it; returns the handler it replaced (None elsewhere: signals reach only it)."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+    return signal.signal(signal.SIGTERM, interrupt)
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    """Stop the solver's whole process group: SIGTERM, then SIGKILL after 10 s."""
+    for sig, wait in ((signal.SIGTERM, 10), (signal.SIGKILL, 10)):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(timeout=wait)
+            return
+        except subprocess.TimeoutExpired:
+            continue
+
+
+def _again(run_dir: Path, summary: LogSummary) -> str:
+    """How to go on with a run that stopped: resume from its last checkpoint, or run it again."""
+    if summary.checkpoints:
+        return f"`sievepack run --resume {run_dir}` continues from its checkpoint at step {summary.checkpoints[-1][0]}"
+    return "it wrote no checkpoint, so run it again with --force"
 
 
 def _where(summary: LogSummary, plan: dict) -> str:
@@ -277,9 +315,12 @@ def judge(s: LogSummary, plan: dict, run_dir: Path, wall: float) -> dict:
     solver = ENGINES[plan["engine"]].title
     if s.errors:
         raise SievepackError(f"{where}: {solver} stopped with {s.errors[0]} (see stdout.txt; partial outputs kept)")
+    if s.stopped:
+        raise SievepackError(f"{where}: {solver} stopped at step {s.stopped} because the file STOP exists (a "
+                             f"cluster's time limit); partial outputs kept: {_again(run_dir, s)}")
     if s.returncode != 0 or not s.ended:
         raise SievepackError(f"{where}: {solver} exited with status {s.returncode} before the end "
-                             f"of the deck (see stdout.txt; partial outputs kept)")
+                             f"of the deck (see stdout.txt; partial outputs kept): {_again(run_dir, s)}")
     cap = plan.get("ins", {}).get("zbase_cap")
     if s.cap:
         b, top, waits = s.cap

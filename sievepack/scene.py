@@ -241,6 +241,11 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
     "output": {
         "thermo_every": (1000, "int", _within(1, 1e9), "steps between lines of the S_c and energy history"),
         "vtk": (False, "bool", None, "also write LIGGGHTS' VTK dump of the final specimen"),
+        "checkpoint_minutes": (10.0, "float", _within(0.0, 1e6),
+                               "write a restart checkpoint (checkpoint-STEP.restart, the last two kept) after the first "
+                               "batch, landing or S_c check this many minutes of wall time after the last, so that "
+                               "`sievepack run --resume RUN_DIR` continues a stopped run from it; 0: none (docs/command-line.md, "
+                               "Checkpoints and resume)"),
         "peak_overlap": (False, "bool", None,
                          "record every step's largest sphere-wall overlap over the sphere's radius (peak_overlap.txt, "
                          "metrics impact.measured_peak_wall); costs a per-sphere pass per step"),

@@ -58,7 +58,8 @@ class Engine:
     def launcher(self, np_ranks: int) -> list[str]:
         return [] if np_ranks <= 1 else self.mpirun() + ["-np", str(np_ranks)]
 
-    def command(self, np_ranks: int, launcher: str | None = None) -> list[str]:
+    def command(self, np_ranks: int, launcher: str | None = None, deck: str = "in.deposit",
+                log: str | None = None) -> list[str]:
         if launcher:
             try:
                 prefix = shlex.split(launcher.format(np=np_ranks))
@@ -67,7 +68,7 @@ class Engine:
                                      f"(the rank count), e.g. 'srun -n {{np}}' ({type(exc).__name__}: {exc})") from None
         else:
             prefix = self.launcher(np_ranks)
-        return prefix + [self.executable(), "-in", "in.deposit", "-log", self.log, "-echo", "none"]
+        return prefix + [self.executable(), "-in", deck, "-log", log or self.log, "-echo", "none"]
 
     def version(self) -> str:
         raise NotImplementedError

@@ -21,7 +21,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
-from sievepack.deck import render_deck
+from sievepack.deck import deck_digest, render_deck
 from sievepack.errors import USER_ERRORS, SievepackError
 from sievepack.plan import deck_plan
 from sievepack.restart import START_FILE, consolidate_run
@@ -78,7 +78,7 @@ def point_digest(scene) -> str:
     """The digest of the deck `sievepack consolidate` renders for this scene (starting from its restart)."""
     plan = deck_plan(scene)
     plan["start"] = START_FILE
-    return records.deck_digest(render_deck(plan))
+    return deck_digest(render_deck(plan))
 
 
 def row_of(metrics: dict) -> dict:
@@ -127,13 +127,13 @@ class Study:
         out = point_dir(self.study, variant, seed)
         done = complete_point(out)
         if not (done and made_from(out, scene) and (out / "in.deposit").exists()
-                and records.deck_digest((out / "in.deposit").read_text()) == point_digest(scene)):
+                and deck_digest((out / "in.deposit").read_text()) == point_digest(scene)):
             source = self._deposit(variant, seed)
             overrides = self.study["consolidation"] + self.study["variants"][variant]["set"]
             done = consolidate_run(source, overrides, out, force=out.exists(), progress=False, plots=False)
         rec = {"scene": "\n".join(ln for ln in (out / "scene.resolved.toml").read_text().splitlines()
                                   if not ln.startswith("#")),
-               "deck_sha256": records.deck_digest((out / "in.deposit").read_text()),
+               "deck_sha256": deck_digest((out / "in.deposit").read_text()),
                "recorded": (out / "metrics.json").stat().st_mtime, "row": row_of(done)}
         with self.lock:
             self.records[key] = rec

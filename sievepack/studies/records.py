@@ -17,7 +17,7 @@ import json
 import time
 from pathlib import Path
 
-from sievepack.deck import render_deck
+from sievepack.deck import deck_digest, render_deck
 from sievepack.plan import deck_plan
 from sievepack.runner import same_physics
 from sievepack.scene import REPO
@@ -37,12 +37,6 @@ def write(path: Path, records: dict) -> Path:
     tmp.write_text(json.dumps(dict(sorted(records.items())), indent=1) + "\n")
     tmp.replace(path)
     return path
-
-
-def deck_digest(deck: str) -> str:
-    """SHA-256 of a deck's commands (comment and blank lines left out: they change no physics)."""
-    lines = [ln.rstrip() for ln in deck.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
-    return hashlib.sha256("\n".join(lines).encode()).hexdigest()
 
 
 def scene_digest(scene) -> str:
