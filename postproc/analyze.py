@@ -370,8 +370,10 @@ def unfinished(run_dir: Path) -> str:
         manifest = {}
     stop = manifest.get("interrupted")
     if stop:
+        again = ("`sievepack run --resume` continues it from its last checkpoint"
+                 if any(run_dir.glob("checkpoint-*.restart")) else "run it again with --force")
         return (f"{run_dir}: the run did not finish: interrupted {stop['where']} ({stop['at']}), so it has no "
-                f"specimen (atoms.dump); run it again with --force")
+                f"specimen (atoms.dump); {again}")
     try:
         summary = parse_log((run_dir / "stdout.txt").read_text(errors="replace"))
     except OSError:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import shlex
+import sys
 import subprocess
 import time
 from pathlib import Path
@@ -61,6 +62,17 @@ def script(template: str, np_ranks: int, nodes: int | None, module: str | None, 
                   solvers=solvers, **context)
 
 
+# seconds before its time limit a run's job is warned (SIGUSR1): the deck then writes a checkpoint at its next
+# pause between runs (a batch, a check: seconds) and stops, and the job requeues itself to resume
+TIME_LIMIT_WARNING_S = 120
+
+
+def resume_command(engine, np_ranks: int) -> list[str]:
+    """How a requeued job resumes its run: this sievepack, on the job's ranks with the engine's cluster launcher."""
+    return [sys.executable, "-m", "sievepack.cli", "run", "--resume", ".", "--np", str(np_ranks), "--quiet",
+            "--no-plots", "--launcher", " ".join(engine.cluster_launcher(np_ranks))]
+
+
 def launch(engine, np_ranks: int) -> str:
     """The command a task runs a deck with: the engine's launcher, then its solver."""
     return " ".join(shlex.quote(a) for a in engine.cluster_launcher(np_ranks) + [engine.executable_name])
@@ -78,7 +90,8 @@ def emit_run(scene_path=None, overrides=None, out=None, np_ranks: int = 1, nodes
     write_manifest(run_dir, scene, engine, np_ranks)
     text = script("run.sh.j2", np_ranks, nodes, module, name=scene.name, log=engine.log,
                   launch=launch(engine, np_ranks), time=time_limit(plan_cost(plan) / THROUGHPUT_GUESS / np_ranks),
-                  run_dir=run_dir)
+                  run_dir=run_dir, checkpoints=bool(plan["checkpoint_s"]), warn_s=TIME_LIMIT_WARNING_S,
+                  resume=" ".join(shlex.quote(a) for a in resume_command(engine, np_ranks)))
     target = run_dir / "run.sbatch"
     target.write_text(text)
     return target

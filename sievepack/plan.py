@@ -383,7 +383,8 @@ def serialise(scene: Scene, sizes: SizeClasses, bed: Bed, contact: Contact, step
         "consolidation": consolidation_plan(scene, r, sizes.number_fractions, contact.youngs, bed.periodic),
         "start": None,  # a deck that starts from a finished run's specimen names its restart file here
         # seconds of wall time between checkpoints (None: none); "resume": where a resumed deck goes on from
-        "checkpoint_s": out["checkpoint_minutes"] * 60.0 if out["checkpoint_minutes"] > 0 else None, "resume": None,
+        "checkpoint_s": out["checkpoint_minutes"] * 60.0 if out["checkpoint_minutes"] > 0 and engine.checkpoints else None,
+        "resume": None,
         "sizes": {"radii": r.tolist(), "number_fractions": sizes.number_fractions.tolist(),
                   "mass_fractions": sizes.mass_fractions.tolist(), "source": sizes.source,
                   "fidelity": sizes.fidelity,

@@ -244,7 +244,8 @@ SCHEMA: dict[str, dict[str, tuple[Any, str, Callable[[Any], str | None] | None, 
         "checkpoint_minutes": (10.0, "float", _within(0.0, 1e6),
                                "write a restart checkpoint (checkpoint-STEP.restart, the last two kept) after the first "
                                "batch, landing or S_c check this many minutes of wall time after the last, so that "
-                               "`sievepack run --resume RUN_DIR` continues a stopped run from it; 0: none (docs/command-line.md, "
+                               "`sievepack run --resume RUN_DIR` continues a stopped run from it; 0: none. LAMMPS only "
+                               "(LIGGGHTS 3.8 has no wall-clock variable; its runs write none) (docs/command-line.md, "
                                "Checkpoints and resume)"),
         "peak_overlap": (False, "bool", None,
                          "record every step's largest sphere-wall overlap over the sphere's radius (peak_overlap.txt, "

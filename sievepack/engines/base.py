@@ -34,6 +34,9 @@ class Engine:
     class_groups: bool = False
     # has size-aware neighbour lists (`neighbor multi` with `comm_modify mode multi`), used on graded beds
     multi_neighbor: bool = False
+    # can write timed checkpoints between runs (a wall-clock `variable ... timer` and `is_file()`), so a stopped
+    # run resumes (`sievepack run --resume`)
+    checkpoints: bool = False
 
     def executable(self) -> str:
         raise NotImplementedError

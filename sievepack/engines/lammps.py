@@ -21,6 +21,7 @@ class Lammps(Engine):
     template = "lammps/deposit.lmp.j2"
     sc_pair_force = "pair_style"
     class_groups = True  # a LAMMPS wall has one stiffness, and the linear law's kn = E r differs per class
+    checkpoints = True  # variable timer, is_file() and write_restart between runs
     multi_neighbor = True  # LAMMPS since 2021: Shire, Hanley and Stratford's polydisperse neighbour lists
 
     def executable(self) -> str:

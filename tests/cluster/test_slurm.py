@@ -155,3 +155,64 @@ def test_one_run_on_slurm_is_analysed_as_a_local_run(slurm, tmp_path, capsys):
     assert remote["stable"] and _ranks(out / "log.lammps") == 2
     for key in ("n_particles", "steps", "h_ave_m", "coordination_mean", "stability_ratio"):
         assert remote[key] == pytest.approx(local[key], rel=1e-9), key
+
+
+RESUMABLE = """
+[scene]
+name = "requeued"
+[box]
+width = 0.12
+depth = 0.12
+sides = "periodic"
+[gsd]
+mix_radii = [0.006, 0.01]
+mix_number_fractions = [0.5, 0.5]
+[particles]
+count = 500
+[material]
+youngs_modulus = 1e8
+[time]
+dt_fraction = 0.2
+[insertion]
+batch_percent = 10
+volume_fraction = 0.2
+release = "above_bed"
+gap = 0.0
+interval_steps = 6000
+[output]
+checkpoint_minutes = 0.001
+"""
+
+
+def test_a_run_warned_of_its_time_limit_checkpoints_requeues_itself_and_resumes(slurm, tmp_path, capsys):
+    # Slurm sends the time limit's warning (--signal=B:USR1@120) only at its own polling, up to a minute late; the
+    # test sends the very signal itself, mid-run, with scancel, and checks what the script does with it
+    scene = tmp_path / "requeued.toml"
+    scene.write_text(RESUMABLE)
+    out = tmp_path / "run"
+    assert main(["run", str(scene), "--emit", "slurm", "--out", str(out)]) == 0
+    text = (out / "run.sbatch").read_text()
+    assert "#SBATCH --signal=B:USR1@120" in text and "#SBATCH --requeue" in text and "--resume" in text
+    job = _submit(out / "run.sbatch")
+    deadline = time.monotonic() + WAIT_S
+    while not list(out.glob("checkpoint-*-batches-*.restart")):
+        assert time.monotonic() < deadline, "the job wrote no checkpoint"
+        time.sleep(0.1)
+    subprocess.run(["scancel", "--signal=USR1", "--batch", job], check=True)
+    released = False
+    while not (out / "metrics.json").exists():
+        if not released and "requeued to resume" in "".join(p.read_text() for p in out.glob("slurm-*.out")):
+            # Slurm holds a requeued job two minutes before it may start again; the test does not wait them out
+            released = subprocess.run(["scontrol", "update", f"JobId={job}", "StartTime=now"],
+                                      capture_output=True).returncode == 0  # requeued under the same id, it resumes and concludes the run
+        assert time.monotonic() < deadline, "the requeued job did not finish the run"
+        time.sleep(0.5)
+    _wait(job)
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["stable"] and m["n_particles"] == 500 and m["resumed"] == 1
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["resumed"][0]["where"].startswith(("after batch", "after the last batch", "after "))
+    log = "".join(p.read_text() for p in out.glob("slurm-*.out"))
+    assert "requeued to resume" in log and "resuming" in log
+    restarts = subprocess.run(["scontrol", "show", "job", job], capture_output=True, text=True).stdout
+    assert "Restarts=1" in restarts
