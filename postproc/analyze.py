@@ -257,7 +257,7 @@ def start_voronoi_section(pos, r, metrics: dict, periodic: bool):
 
 
 def recompute_stability(frame: Frame, contacts: Frame, plan: dict, wall_n, wall_delta) -> float:
-    """S_c from the dumps, with the deck's own definitions (see templates/deposit.lmp.j2).
+    """S_c from the dumps, with the deck's own definitions (see templates/common/stability_ratio.lmp.j2).
 
     Wall forces are each sphere's overlap with the planes times its class's wall stiffness, read
     from the plan's kn matrix (last column: the wall type), as the deck computes them.

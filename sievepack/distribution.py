@@ -1,4 +1,4 @@
-"""The LIGGGHTS distribution block (templates/distribution.lmp.j2), shared by `gsd templates` and the deck."""
+"""The LIGGGHTS distribution block (templates/liggghts/distribution.lmp.j2), shared by `gsd templates` and the deck."""
 from __future__ import annotations
 
 import numpy as np
@@ -26,4 +26,4 @@ def liggghts_distribution(disc: Discretisation, source: str, density: float, see
     """The particletemplate/sphere lines and the particledistribution line, as they appear in the deck."""
     ctx = distribution_context(disc.radii_m, disc.number_weights, source, seed, disc.rule,
                                disc.deviation_at_sieves_pp.max(), disc.sup_deviation_pp)
-    return render("distribution.lmp.j2", dist=ctx, density=density)
+    return render("liggghts/distribution.lmp.j2", dist=ctx, density=density)

@@ -1,5 +1,5 @@
 """LIGGGHTS 3.8 from Debian (`liggghts` on PATH); --np uses the system's mpirun (OpenMPI, which
-needs --allow-run-as-root as root). Deck: templates/deposit.lmp.j2."""
+needs --allow-run-as-root as root). Deck: templates/liggghts/deposit.lmp.j2."""
 from __future__ import annotations
 
 import os
@@ -17,7 +17,7 @@ class Liggghts(Engine):
     title = "LIGGGHTS"
     log = "log.liggghts"
     executable_name = "liggghts"
-    template = "deposit.lmp.j2"
+    template = "liggghts/deposit.lmp.j2"
 
     def executable(self) -> str:
         exe = shutil.which("liggghts")

@@ -32,6 +32,8 @@ from sievepack.engines import ENGINES
 from sievepack.plan import deck_plan, plan_cost
 from sievepack.runner import run_scene
 from sievepack.scene import REPO, load_scene
+from sievepack.studies import bench_doc
+from sievepack.studies.bench_settings import GROWTH_N, GROWTH_STEPS, NEIGHBOUR_BATCHES, SCALING_N, SCALING_RANKS
 
 # The plain deck's skin: one mean radius, the usual hand-written choice. LAMMPS' SI default (1 mm) is
 # no choice at all here: at the base case's 9 m/s impacts a sphere moves 0.8 mm per step, so with it
@@ -40,8 +42,6 @@ PLAIN_SKIN_RADII = 1.0
 KEEP_BLOCKS = ("contact law", "gravity", "size-class groups", "walls", "local damping", "integration")
 SKIN_SWEEP = (0.25, 0.5, 1.0, 2.0)  # in smallest radii
 BIN_SWEEP = (0.5, 1.0, 2.0)  # bin size over the solvers' default, half the neighbour cutoff (d_max + skin)
-GROWTH_N = (1000, 5000, 20000, 50000)
-GROWTH_STEPS = 1000
 
 
 def _blocks(deck: str) -> dict[str, str]:
@@ -205,7 +205,6 @@ NEIGHBOUR_GRADINGS = {
     "wide sand x20": ("scenes/table2-rve.toml", ["gsd.table=../data/well-graded-wide.csv", "material.youngs_modulus=5e8",
                                                 "box.width=0.3", "box.depth=0.3"]),
 }
-NEIGHBOUR_BATCHES = 2
 
 
 def _first_batches(deck: str, n: int) -> str:
@@ -418,8 +417,6 @@ def styles(tmp: Path) -> dict:
     return {**cmp, "levers": levers(tmp, cmp["restart"])}
 
 
-SCALING_RANKS = (16, 64, 128, 512)
-SCALING_N = (100_000, 1_000_000)
 
 
 def slurm_scaling(tmp: Path) -> dict:
@@ -592,8 +589,6 @@ def main(argv: list[str] | None = None) -> int:
         done.setdefault("measured", {})[name] = time.strftime("%Y-%m-%d")
         PARTS.write_text(json.dumps(done, indent=1))
         print(f"bench: {name} done after {(time.perf_counter() - t0) / 60:.1f} min", file=sys.stderr)
-    from sievepack.studies import bench_doc  # the document reads this module's settings
-
     text = bench_doc.document(done["cmp_small"], done["cmp_base"], done["cmp_base_lammps"], done["cmp_graded_lammps"],
                     done["neighbour"], done["scaling"], done["skins"], done["bins"], done["grow"], done["post"],
                     sum(done.get("took_s", {}).values()), done.get("measured", {}),

@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 
-from sievepack.studies.bench import GROWTH_N, GROWTH_STEPS, NEIGHBOUR_BATCHES, SCALING_N, SCALING_RANKS
+from sievepack.studies.bench_settings import GROWTH_N, GROWTH_STEPS, NEIGHBOUR_BATCHES, SCALING_N, SCALING_RANKS
 
 
 def _scaling_lines(scaling: dict) -> list[str]:
