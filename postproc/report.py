@@ -581,10 +581,12 @@ def _porosity_section(metrics: dict, pictures: dict) -> list[str]:
         lines += ["", "e = n / (1 - n), solid fraction 1 - n; n/a (-) where the porosity is not applicable.",
                   "", "| quantity | key | value | units | definition |", "|---|---|---|---|---|",
                   _na_row("relative density of the bulk", "density_state.relative_density",
-                          state.get("relative_density"), state.get("relative_density_note"),
+                          None if state.get("relative_density") is None else 100.0 * state["relative_density"],
+                          state.get("relative_density_note"),
                           "D_r = (e_max - e) / (e_max - e_min), e of the core box, e_min and e_max "
                           + (f"from {state['relative_density_source']}" if state.get("relative_density_source")
-                             else "from the scene"))]
+                             else "from the scene")
+                          + "; in percent, as target.relative_density takes it (metrics.json holds the fraction)", "%")]
     return lines
 
 
