@@ -516,8 +516,11 @@ def rdf(pos, r, footprint, z0, top, dr=0.001, r_max=None, max_refs=20000, rng=0,
     p = pos
     if periodic:
         lx, ly = x1 - x0, y1 - y0
-        p = np.column_stack([np.mod(pos[:, 0] - x0, lx), np.mod(pos[:, 1] - y0, ly), pos[:, 2] - z0 + r_max])
-        boxsize = np.array([lx, ly, top - z0 + 4 * r_max])
+        # z is not periodic: the box spans every centre (spheres in flight far above the bed too) with r_max below
+        # and 3 r_max above to spare, so that no pair is found through its wrap
+        zlo = min(z0, float(pos[:, 2].min()))
+        p = np.column_stack([np.mod(pos[:, 0] - x0, lx), np.mod(pos[:, 1] - y0, ly), pos[:, 2] - zlo + r_max])
+        boxsize = np.array([lx, ly, max(top, float(pos[:, 2].max())) - zlo + 4 * r_max])
     tree = cKDTree(p, boxsize=boxsize)
     # every (reference, neighbour) distance up to r_max in one compiled query; zero is the reference itself
     dist = cKDTree(p[refs], boxsize=boxsize).sparse_distance_matrix(tree, r_max, output_type="ndarray")["v"]

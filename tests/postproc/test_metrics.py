@@ -252,3 +252,17 @@ def test_a_box_too_small_for_blocks_has_no_interval_and_says_why():
     pos, r, L = _cubic_lattice(12, 2)
     u = M.porosity_uncertainty(pos[:, 0], pos[:, 1], pos[:, 2], r, ((0, 12), (0, 12), (0.2, 0.9)), d_mean=0.3, d_max=1.0)
     assert u["half_width"] is None and "replicate seeds" in u["note"]
+
+
+def test_rdf_of_a_periodic_bed_with_spheres_in_flight_far_above_it():
+    # a limits cell stopped with three spheres 0.4-1 m over a 0.22 m bed: the periodic RDF must not fail on them
+    from postproc.metrics import rdf
+    gen = np.random.default_rng(3)
+    bed = np.column_stack([gen.uniform(0, 0.1, 400), gen.uniform(0, 0.1, 400), gen.uniform(0.005, 0.2, 400)])
+    flying = np.array([[0.05, 0.05, 0.44], [0.02, 0.07, 0.57], [0.08, 0.01, 1.04]])
+    pos = np.vstack([bed, flying])
+    g = rdf(pos, np.full(len(pos), 0.005), ((0, 0.1), (0, 0.1)), 0.0, 0.22, periodic=True)
+    assert g["n_refs"] == len(pos) and np.isfinite(g["g"]).all()
+    # the wrap in z adds no pair: the same bed without the flying spheres counts the same bed pairs
+    alone = rdf(bed, np.full(len(bed), 0.005), ((0, 0.1), (0, 0.1)), 0.0, 0.22, periodic=True)
+    assert len(alone["g"]) == len(g["g"])
