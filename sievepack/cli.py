@@ -217,10 +217,11 @@ def _cmd_limits(args) -> int:
     from sievepack.limits import measure
 
     source = args.scene_or_table
+    given = preset_overrides(args.preset) + args.set  # at the step the specimens will be made at
     if source and source.lower().endswith(".csv"):  # a bare table: the base scene's material and protocol
-        scene, sets = None, [f"gsd.table={Path(source).resolve()}"] + args.set
+        scene, sets = None, [f"gsd.table={Path(source).resolve()}"] + given
     else:
-        scene, sets = source, args.set
+        scene, sets = source, given
     r = measure(scene, sets, match_lab=args.match_lab, progress=not args.quiet)
     lines = [f"{r['source']}: {r['note']}"]
     for name, key in (("dense", "e_min"), ("loose", "e_max"), ("dense-rolling", "e_min"), ("loose-rolling", "e_max")):
@@ -353,6 +354,8 @@ def build_parser() -> argparse.ArgumentParser:
     li = sub.add_parser("limits", help="the densest and loosest packings this method makes of a soil: e_min, e_max")
     li.add_argument("scene_or_table", nargs="?", help="scene TOML, or a sieve-table CSV (the base scene's material)")
     li.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
+    li.add_argument("--preset", help="named overrides applied before --set: the step the specimens will be made at "
+                                     "(paper or fast)")
     li.add_argument("--match-lab", action="store_true",
                     help="choose the rolling resistance whose loosest packing meets the laboratory's e_max "
                          "(material.e_min and e_max), and keep it for targeted runs of the soil")
