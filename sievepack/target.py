@@ -103,6 +103,9 @@ def calibration_dir(scene_path, cell: list[str]) -> Path:
 
 
 ROLLING_LEVELS = (0.1, 0.3, 1.0)  # mu_r of the rolling line, added to the loosest friction and arrival
+# one more rolling cell when a full run's corrected aim lies past the line's last point (material.rolling_friction
+# allows up to 10): a target the calibration called reachable is bracketed before a miss is declared
+ROLLING_EXTENSION = 3.0
 
 
 def rolling_free(scene) -> bool:
@@ -282,6 +285,28 @@ def rolling_line(scene_path, cell: list[str], scene, porosity: float, points: li
             "reachable_porosity": reach(points), "calibration": points}
 
 
+def extension_needed(line: list[dict], aim_cell: float) -> bool:
+    """Whether a corrected aim lies looser than the rolling line reaches and the line can still be extended."""
+    top = max(p["rolling_friction"] for p in line)
+    return top < ROLLING_EXTENSION and aim_cell > max(p["porosity"] for p in line)
+
+
+def extend_rolling(scene_path, overrides: list[str], scene, chosen: dict, aim_cell: float, progress=False):
+    """The rolling line with a cell at ROLLING_EXTENSION added, and the control's value for the corrected aim on
+    it; None when even that does not reach the aim (the miss then stands)."""
+    if chosen["control"] != "rolling_friction" or not extension_needed(chosen["line"], aim_cell):
+        return None
+    cell = overrides + cell_overrides(scene)
+    more = _points(scene_path, cell, [(chosen["base_set"] + [f"material.rolling_friction={ROLLING_EXTENSION:g}"],
+                                       chosen["deposition_friction_deg"])], scene.source, progress)
+    line = chosen["line"] + more
+    value = interpolate(line, aim_cell, "rolling_friction")
+    if value is None:
+        return None
+    calibration = chosen["calibration"] + more
+    return {**chosen, "line": line, "calibration": calibration, "reachable_porosity": reach(calibration)}, value
+
+
 def _gap_set(gap: float) -> list[str]:
     return ["insertion.release=above_bed", f"insertion.gap={gap:.4g}"]
 
@@ -370,8 +395,13 @@ def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_opti
         if attempts:  # two full runs now: the full scene's own slope, between them, replaces the cell's
             corrected = secant(attempts[-1][chosen["control"]], attempts[-1]["achieved_porosity"], chosen["value"],
                                t["achieved_porosity"], porosity, chosen["line"], chosen["control"])
-        if corrected is None:
-            return result  # the corrected aim lies beyond the calibrated line: the miss stands (exit 3)
+        if corrected is None:  # beyond the calibrated line: a rolling line is extended by one cell first
+            extended = extend_rolling(scene_path, overrides, scene, chosen, aim_cell,
+                                      progress=run_options.get("progress", True))
+            if extended is None:
+                return result  # the corrected aim lies beyond what the controls reach: the miss stands (exit 3)
+            chosen, corrected = extended
+            asked["calibration"], asked["reachable_porosity"] = chosen["calibration"], list(chosen["reachable_porosity"])
         kept = keep_aside(run_dir, f"attempt-{k}")
         attempts.append({"run_dir": str(kept), "deposition_friction_deg": chosen["deposition_friction_deg"],
                          "gap": chosen["value"] if chosen["control"] == "gap" else None,

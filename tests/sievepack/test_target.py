@@ -240,3 +240,12 @@ def test_two_targeted_runs_of_one_soil_started_together_share_their_calibration(
     ta = json.loads((tmp_path / "a" / "metrics.json").read_text())["target"]
     tb = json.loads((tmp_path / "b" / "metrics.json").read_text())["target"]
     assert [c["porosity"] for c in ta["calibration"]] == [c["porosity"] for c in tb["calibration"]]
+
+
+def test_a_rolling_line_is_extended_only_when_the_aim_lies_past_its_loosest_point():
+    from sievepack.target import ROLLING_EXTENSION, extension_needed
+    line = [{"rolling_friction": 0.0, "porosity": 0.40}, {"rolling_friction": 0.1, "porosity": 0.424},
+            {"rolling_friction": 0.3, "porosity": 0.423}, {"rolling_friction": 1.0, "porosity": 0.447}]
+    assert extension_needed(line, 0.452)  # the issue's case: the corrected aim past mu_r 1's 0.447
+    assert not extension_needed(line, 0.44)  # inside the line: read off it
+    assert not extension_needed(line + [{"rolling_friction": ROLLING_EXTENSION, "porosity": 0.46}], 0.47)
