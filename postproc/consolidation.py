@@ -107,6 +107,7 @@ def level_record(index: int, level_dir: Path, plan: dict, summary: LogSummary, g
     rec["overlap_over_radius"] = _overlaps(atoms, contacts)
     rec["k0"] = S.k0(rec["stress_core"]) if rec["stress_core"] else None
     rec["solid_fraction_core"] = (m.get("order") or {}).get("solid_fraction_core")
+    rec["spheres_without_contact"] = m.get("spheres_without_contact")
     if index == 0:
         rec["stress_boundary"] = None
         rec["stress_boundary_note"] = "the deposited specimen has no lid yet: the floor carries its weight alone"
@@ -120,6 +121,8 @@ def level_record(index: int, level_dir: Path, plan: dict, summary: LogSummary, g
         last = checks[-1]
         rec["stress_boundary"] = {"xx": last[3], "yy": last[4], "zz": last[2]}
         rec["stability_ratio"] = last[1]
+        # under gravity the spheres touching nothing at the last check: fines a load freed, still falling
+        rec["spheres_falling"] = last[8] if gravity else None
     else:
         rec["stress_boundary"] = None
         rec["stress_boundary_note"] = "no check was printed for this level"
@@ -145,7 +148,8 @@ def consolidation_section(run_dir: Path, plan: dict, summary: LogSummary, walls:
     """metrics.json's ``consolidation``: the deposited state and every level saved, with C_c between them."""
     c = plan["consolidation"]
     gravity = bool(c["gravity"])
-    out = {"mode": c["mode"], "gravity": gravity, "sides": "periodic" if plan["periodic"] else "walls", "tolerance": c["tolerance"], "window": c["window"],
+    out = {"mode": c["mode"], "gravity": gravity, "sides": "periodic" if plan["periodic"] else "walls",
+           "max_falling": c.get("max_falling"), "tolerance": c["tolerance"], "window": c["window"],
            "overlap_estimate": c["overlap_estimate"]}
     levels_dir = Path(run_dir) / "levels"
     out["deposited"] = level_record(0, levels_dir / "00", plan, summary, gravity, walls)

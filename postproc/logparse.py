@@ -24,7 +24,7 @@ WAIT_RE = re.compile(r"^SIEVEPACK WAIT batch (\d+) top (\S+)")
 CAP_RE = re.compile(r"^SIEVEPACK CAP batch (\d+) top (\S+) after (\d+) waits")
 FINAL_RE = re.compile(r"^SIEVEPACK FINAL step (\d+) spheres (\d+) S_c (\S+)")
 LEVEL_CHECK_RE = re.compile(r"^SIEVEPACK LEVEL (\d+) CHECK step (\d+) S_c (\S+) szz (\S+) sxx (\S+) syy (\S+) "
-                            r"lid (\S+) box (\S+) (\S+)")
+                            r"lid (\S+) box (\S+) (\S+)(?: falling (\S+))?")
 LEVEL_END_RE = re.compile(r"^SIEVEPACK LEVEL (\d+) (REACHED|NOT REACHED) step (\d+)")
 LEVEL_SAVED_RE = re.compile(r"^SIEVEPACK LEVEL (\d+) SAVED step (\d+) box (\S+) (\S+) lid (\S+)")
 CHECKPOINT_RE = re.compile(r"^SIEVEPACK CHECKPOINT step (\d+) phase (\S+) index (\S+) file (\S+)")
@@ -113,7 +113,8 @@ def parse_log(text: str) -> LogSummary:
                 s.cap = (int(m.group(1)), _float(m.group(2)), int(m.group(3)))
             elif m := LEVEL_CHECK_RE.match(line):
                 s.level_checks.setdefault(int(m.group(1)), []).append(
-                    (int(m.group(2)),) + tuple(_float(m.group(k)) for k in range(3, 10)))
+                    (int(m.group(2)),) + tuple(_float(m.group(k)) for k in range(3, 10))
+                    + (int(float(m.group(10))) if m.group(10) else None,))
             elif m := LEVEL_END_RE.match(line):
                 s.level_reached[int(m.group(1))] = m.group(2) == "REACHED"
             elif m := LEVEL_SAVED_RE.match(line):

@@ -359,8 +359,9 @@ def _consolidation_section(metrics: dict, pictures: dict) -> list[str]:
              "should be the lid's plus the weight above the core's middle (`stress_core_expected_zz`); "
              "`stress_agreement_zz` is how far it is from it. Definitions: docs/metrics.md, Consolidation.", "",
              "| level | target | boundary zz / xx / yy | core zz / xx / yy | core vs lid + weight | e (core) | "
-             "porosity (core) | K0 (core) | C_c | coordination | overlap mean / max | I (peak) | steps | wall s | reached |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "porosity (core) | K0 (core) | C_c | coordination | untouched | overlap mean / max | I (peak) | steps | wall s | "
+             "reached |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for s_ in states:
         b, core = s_.get("stress_boundary"), s_.get("stress_core")
         bnd = " / ".join(_kpa(b[k]) for k in ("zz", "xx", "yy")) if b else "n/a (no lid yet)"
@@ -374,6 +375,7 @@ def _consolidation_section(metrics: dict, pictures: dict) -> list[str]:
             f"{'-' if agree is None else f'{100 * agree:+.1f} %'} | {fmt(s_.get('void_ratio'))} | "
             f"{fmt(s_.get('porosity_bulk'))}{'' if unc is None else f' +- {unc:.3f}'} | {fmt(s_.get('k0'), 3)} | "
             f"{fmt(s_.get('compression_index'), 3)} | {fmt(s_.get('coordination'), 3)} | "
+            f"{fmt(s_.get('spheres_without_contact'))} | "
             f"{fmt(ov.get('mean'), 2)} / {fmt(ov.get('max'), 2)} | {fmt(s_.get('inertial_number'), 2)} | "
             f"{fmt(s_.get('steps'))} | {fmt(s_.get('wall_s'), 3)} | {fmt(s_.get('stable')) if s_['level'] else '-'} |")
     lines += ["", f"A level is reached when the boundary stress is within {100 * c['tolerance']:g} % of its target "
@@ -382,7 +384,10 @@ def _consolidation_section(metrics: dict, pictures: dict) -> list[str]:
                   "log10(sigma'_2 / sigma'_1) from the level before (on an unloading step the swelling index). "
                   "Overlap: each contact's overlap over its smaller radius; the plan estimated a mean of "
                   f"{fmt(c.get('overlap_estimate'), 2)} at the highest stress. I: the boundaries' largest strain rate "
-                  "over one check x d_mean x sqrt(density / target)."]
+                  "over one check x d_mean x sqrt(density / target). Untouched: spheres touching no sphere and no wall in "
+                  "the level's dumps; under gravity a level also waits until at most "
+                  f"{c.get('max_falling', '-')} touch nothing (a load frees fines a graded skeleton held, and they trickle "
+                  "down its pores unseen by S_c)."]
     if c.get("note"):
         lines += ["", f"Not complete: {c['note']}."]
     lines += _picture(pictures, "consolidation", "e-log sigma', K0 against sigma'_v, and the two stress measures")

@@ -19,6 +19,9 @@ import numpy as np
 from sievepack.errors import SievepackError
 
 GAIN = 0.5
+# Under gravity a level also waits until at most this many spheres touch nothing (a deposited bed has a few
+# caged fines at most: the demo's 0.3 % of 7700 rest on something, 23 touch nothing)
+MAX_FALLING_FRACTION = 0.005
 # Mean-field packing for the overlap estimate: porosity and coordination of a settled bed of the
 # linear law (Table 2 x20: 0.32-0.36, 4.5; the base scene 0.36, 5.0).
 EST_POROSITY = 0.36
@@ -48,7 +51,7 @@ def strain_rate_for(inertial: float, d_mean: float, density: float, stress: floa
     return inertial / (d_mean * math.sqrt(density / stress))
 
 
-def consolidation_plan(scene, radii, number_fractions, youngs: float, periodic: bool) -> dict | None:
+def consolidation_plan(scene, radii, number_fractions, youngs: float, periodic: bool, n: int) -> dict | None:
     """The [consolidation] part of the deck plan (None when consolidation.mode is off); raises on what cannot run."""
     c, src = scene["consolidation"], scene.source
     if c["mode"] == "off":
@@ -96,7 +99,7 @@ def consolidation_plan(scene, radii, number_fractions, youngs: float, periodic: 
         warnings.append(f"{asked} an inertial number of {worst['inertial_number']:.2g} at {worst['stress']:.4g} Pa, over "
                         f"{QUASI_STATIC_I:g}: not quasi-static (the bed is loaded faster than it rearranges); lower it")
     gravity = c["gravity"] if c["gravity"] is not None else c["mode"] == "oedometric"
-    return {
+    return {"max_falling": max(3, math.ceil(MAX_FALLING_FRACTION * n)),
         "mode": c["mode"], "gravity": gravity, "levels": levels, "window": c["window"],
         "check_every": c["check_every"], "tolerance": c["tolerance"], "gain": GAIN,
         "affine_modulus": AFFINE_MODULUS_E * youngs, "d_mean": d_mean,

@@ -18,8 +18,12 @@ from sievepack.scene import Scene, load_scene
 from sievepack.templating import render
 
 
+# keys a plan.json written before them lacks, at what they meant then: its deck renders as it did
+PLAN_DEFAULTS = {"consolidation": None, "start": None, "checkpoint_s": None, "resume": None}
+
+
 def render_deck(plan: dict) -> str:
-    return render(ENGINES[plan["engine"]].template, **plan)
+    return render(ENGINES[plan["engine"]].template, **{**PLAN_DEFAULTS, **plan})
 
 
 CHECKPOINT_MARKS = ("# <checkpoint>", "# </checkpoint>")

@@ -380,7 +380,7 @@ def serialise(scene: Scene, sizes: SizeClasses, bed: Bed, contact: Contact, step
         "poisson": mat["poisson"], "wall_poisson": mat["wall_poisson"],
         "batch_include": "batches/batch_${batch}.lmp", "clearance_s": ins.clearance_s, "fall_accel": ins.fall_accel,
         "grading": _grading_plan(sizes, bed.n, ins.batch, ins.n_batches, g_tol=scene["gsd"]["tolerance"]),
-        "consolidation": consolidation_plan(scene, r, sizes.number_fractions, contact.youngs, bed.periodic),
+        "consolidation": consolidation_plan(scene, r, sizes.number_fractions, contact.youngs, bed.periodic, bed.n),
         "start": None,  # a deck that starts from a finished run's specimen names its restart file here
         # seconds of wall time between checkpoints (None: none); "resume": where a resumed deck goes on from
         "checkpoint_s": out["checkpoint_minutes"] * 60.0 if out["checkpoint_minutes"] > 0 and engine.checkpoints else None,

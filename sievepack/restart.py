@@ -63,7 +63,7 @@ def consolidate_run(run_dir, overrides: list[str], out, np_ranks: int = 1, force
                              "isotropic) --set 'consolidation.stresses=[50e3, 100e3]'")
     plan = dict(old)
     plan["consolidation"] = consolidation_plan(scene, old["sizes"]["radii"], old["sizes"]["number_fractions"],
-                                               old["youngs_effective"], old["periodic"])
+                                               old["youngs_effective"], old["periodic"], old["n"])
     plan["start"] = START_FILE
     plan["source"] = f"{run_dir} (its specimen)"
     files = {"in.deposit": render_deck(plan), "plan.json": json.dumps(plan, indent=2),
