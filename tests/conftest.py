@@ -68,6 +68,15 @@ def pytest_collection_modifyitems(config, items):
 
 SMALL_SCENE = REPO / "scenes" / "small.toml"
 
+
+def two_size_cell(name: str, count: int, extra: str = "") -> str:
+    """A scene (TOML text) of a small periodic cell of two sizes (r 6 and 10 mm, half by number, so it does not
+    crystallise), released on the bed: a bed deep enough for a core box that deposits in a few seconds."""
+    return (f'[scene]\nname = "{name}"\n[box]\nwidth = 0.12\ndepth = 0.12\nsides = "periodic"\n'
+            '[gsd]\nmix_radii = [0.006, 0.01]\nmix_number_fractions = [0.5, 0.5]\n'
+            f'[particles]\ncount = {count}\n[material]\nyoungs_modulus = 1e8\n[time]\ndt_fraction = 0.2\n'
+            '[insertion]\nvolume_fraction = 0.2\nrelease = "above_bed"\ngap = 0.0\n' + extra)
+
 # A README run at the suite's size, in a directory of the test's: 600 spheres on one rank (the README's
 # --np 2 is for its 7000 spheres; --np 1 comes last, so it wins). At 600 the sand's bed is two grains
 # deep and coarse grains throw fines above the tallest bed the domain holds, so the same run is the

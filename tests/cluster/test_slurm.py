@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import SMALL_SCENE
+from conftest import SMALL_SCENE, two_size_cell
 from sievepack import cluster
 from sievepack.studies import study as S
 from sievepack.cli import main
@@ -157,31 +157,7 @@ def test_one_run_on_slurm_is_analysed_as_a_local_run(slurm, tmp_path, capsys):
         assert remote[key] == pytest.approx(local[key], rel=1e-9), key
 
 
-RESUMABLE = """
-[scene]
-name = "requeued"
-[box]
-width = 0.12
-depth = 0.12
-sides = "periodic"
-[gsd]
-mix_radii = [0.006, 0.01]
-mix_number_fractions = [0.5, 0.5]
-[particles]
-count = 500
-[material]
-youngs_modulus = 1e8
-[time]
-dt_fraction = 0.2
-[insertion]
-batch_percent = 10
-volume_fraction = 0.2
-release = "above_bed"
-gap = 0.0
-interval_steps = 6000
-[output]
-checkpoint_minutes = 0.001
-"""
+RESUMABLE = two_size_cell("requeued", 500, "batch_percent = 10\ninterval_steps = 6000\n[output]\ncheckpoint_minutes = 0.001\n")
 
 
 def test_a_run_warned_of_its_time_limit_checkpoints_requeues_itself_and_resumes(slurm, tmp_path, capsys):

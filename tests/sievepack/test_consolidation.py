@@ -13,29 +13,10 @@ from sievepack.errors import SievepackError
 from sievepack.plan import deck_plan
 from sievepack.scene import load_scene
 
+from conftest import two_size_cell
+
 # 400 spheres of two sizes in a periodic cell, released on the bed: deposits in a few seconds
-SCENE = """
-[scene]
-name = "cons"
-[box]
-width = 0.12
-depth = 0.12
-sides = "periodic"
-[gsd]
-mix_radii = [0.006, 0.01]
-mix_number_fractions = [0.5, 0.5]
-[particles]
-count = 400
-[material]
-youngs_modulus = 1e8
-[time]
-dt_fraction = 0.2
-[insertion]
-batch_percent = 25
-volume_fraction = 0.2
-release = "above_bed"
-gap = 0.0
-"""
+SCENE = two_size_cell("cons", 400, "batch_percent = 25\n")
 OEDOMETER = """
 [consolidation]
 mode = "oedometric"

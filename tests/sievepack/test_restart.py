@@ -14,31 +14,10 @@ from sievepack.deck import deck_digest, render_deck
 from sievepack.plan import deck_plan
 from sievepack.scene import load_scene
 
-SCENE = """
-[scene]
-name = "resumable"
-[box]
-width = 0.12
-depth = 0.12
-sides = "periodic"
-[gsd]
-mix_radii = [0.006, 0.01]
-mix_number_fractions = [0.5, 0.5]
-[particles]
-count = 500
-[material]
-youngs_modulus = 1e8
-[time]
-dt_fraction = 0.2
-[insertion]
-batch_percent = 10
-volume_fraction = 0.2
-release = "above_bed"
-gap = 0.0
-interval_steps = 6000
-[output]
-checkpoint_minutes = 0.001
-"""
+from conftest import two_size_cell
+
+# batches slow enough (6000 steps each) that a kill lands among them; a checkpoint at every pause (0.06 s)
+SCENE = two_size_cell("resumable", 500, "batch_percent = 10\ninterval_steps = 6000\n[output]\ncheckpoint_minutes = 0.001\n")
 
 
 def test_checkpoint_blocks_change_no_deck_digest(tmp_path):
