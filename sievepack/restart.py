@@ -19,7 +19,7 @@ from sievepack.deck import deck_digest, render_deck, resolved_toml
 from sievepack.errors import SievepackError
 from postproc.logparse import CHECKPOINT_RE, parse_log, run_output_text
 from sievepack.engines import ENGINES
-from sievepack.runner import _launch, conclude, run_plan
+from sievepack.runner import conclude, launch_solver, run_plan
 from sievepack.scene import load_scene
 
 START_FILE = "start.restart"
@@ -177,7 +177,7 @@ def resume_run(run_dir, np_ranks: int = 1, launcher: str | None = None, progress
     print(f"sievepack: resuming {run_dir} from {point['file']} (step {point['step']}, {where})")
     t0 = time.perf_counter()
     with engine.session() as env:
-        launched = _launch(cmd, run_dir, plan, progress, env, output=output)
+        launched = launch_solver(cmd, run_dir, plan, progress, env, output=output)
     wall = time.perf_counter() - t0
     summary = parse_log(run_output_text(run_dir))  # the whole run, each part cut where the next went on
     summary.returncode, summary.cpu_s = launched.returncode, launched.cpu_s

@@ -177,7 +177,7 @@ def run_plan(scene: Scene, plan: dict, files: dict, run_dir: Path, np_ranks: int
         extra["dem_limits"] = limits
     t0 = time.perf_counter()
     with engine.session() as env:
-        summary = _launch(cmd, run_dir, plan, progress, env, label)
+        summary = launch_solver(cmd, run_dir, plan, progress, env, label)
     wall = time.perf_counter() - t0
     manifest.update({"finished": datetime.now(timezone.utc).isoformat(timespec="seconds"), "wall_s": wall})
     if summary.level_wall_s:
@@ -201,7 +201,7 @@ def conclude(run_dir: Path, plan: dict, summary: LogSummary, wall: float, analyz
     return result
 
 
-def _launch(cmd: list[str], run_dir: Path, plan: dict, progress, env: dict, label: str = "",
+def launch_solver(cmd: list[str], run_dir: Path, plan: dict, progress, env: dict, label: str = "",
             output: str = "stdout.txt") -> LogSummary:
     """Run the solver in ``run_dir``, its output teed to ``output`` and shown by RunProgress. Ctrl-C stops
     the solver, notes where in manifest.json and raises Interrupted."""
@@ -238,7 +238,7 @@ def _launch(cmd: list[str], run_dir: Path, plan: dict, progress, env: dict, labe
             where = _where(summary, plan)
             _note_interrupt(run_dir, where)
             raise Interrupted(f"{run_dir}: interrupted {where}; the partial outputs are kept (the run did not "
-                              f"finish, so it has no specimen): {_again(run_dir, summary)}") from None
+                              f"finish, so it has no specimen): {_again(run_dir)}") from None
         finally:
             if previous is not None:
                 signal.signal(signal.SIGTERM, previous)
@@ -276,10 +276,11 @@ def _stop(proc: subprocess.Popen) -> None:
             continue
 
 
-def _again(run_dir: Path, summary: LogSummary) -> str:
-    """How to go on with a run that stopped: resume from its last checkpoint, or run it again."""
-    if summary.checkpoints:
-        return f"`sievepack run --resume {run_dir}` continues from its checkpoint at step {summary.checkpoints[-1][0]}"
+def _again(run_dir: Path) -> str:
+    """How to go on with a run that stopped: resume from its last checkpoint, or run it again. Read from the files
+    on disk (as `--resume` reads them), not the log, which a killed solver may not have flushed."""
+    if any(run_dir.glob("checkpoint-*.restart")) or any(run_dir.glob("levels/*/saved.txt")):
+        return f"`sievepack run --resume {run_dir}` continues from its last checkpoint"
     return "it wrote no checkpoint, so run it again with --force"
 
 
@@ -317,10 +318,10 @@ def judge(s: LogSummary, plan: dict, run_dir: Path, wall: float) -> dict:
         raise SievepackError(f"{where}: {solver} stopped with {s.errors[0]} (see stdout.txt; partial outputs kept)")
     if s.stopped:
         raise SievepackError(f"{where}: {solver} stopped at step {s.stopped} because the file STOP exists (a "
-                             f"cluster's time limit); partial outputs kept: {_again(run_dir, s)}")
+                             f"cluster's time limit); partial outputs kept: {_again(run_dir)}")
     if s.returncode != 0 or not s.ended:
         raise SievepackError(f"{where}: {solver} exited with status {s.returncode} before the end "
-                             f"of the deck (see stdout.txt; partial outputs kept): {_again(run_dir, s)}")
+                             f"of the deck (see stdout.txt; partial outputs kept): {_again(run_dir)}")
     cap = plan.get("ins", {}).get("zbase_cap")
     if s.cap:
         b, top, waits = s.cap
