@@ -23,7 +23,8 @@ AGREEMENT_WARN = 0.05
 
 def _level_specimen(level_dir: Path, periodic: bool):
     """The level's metrics (postproc.analyze.specimen_metrics), its atoms and contacts."""
-    from postproc.analyze import specimen_metrics  # the run's own metrics, as the final specimen's
+    # a level is measured as the run's final specimen is; imported here, since postproc.analyze imports this module
+    from postproc.analyze import specimen_metrics
     atoms = check_spheres(last_frame(level_dir / "atoms.dump"), level_dir / "atoms.dump")
     contacts = read_contacts(level_dir / "contacts.dump", atoms)
     footprint = (tuple(float(v) for v in atoms.box[0]), tuple(float(v) for v in atoms.box[1]))
@@ -69,10 +70,6 @@ def _rates(checks: list, start: tuple | None, dt: float) -> tuple[float | None, 
     if span == 0:
         return None, None
     return peak, total / (span * dt)
-
-
-def _density_of(plan: dict) -> float:
-    return float(plan["density"])
 
 
 def level_record(index: int, level_dir: Path, plan: dict, summary: LogSummary, gravity: bool,
@@ -130,7 +127,7 @@ def level_record(index: int, level_dir: Path, plan: dict, summary: LogSummary, g
     rec["steps"] = (saved[0] - previous[0]) if saved and previous else None
     rec["wall_s"] = (walls or {}).get(index)
     peak, mean = _rates(checks, previous, plan["dt"])
-    rho = _density_of(plan)
+    rho = float(plan["density"])
     rec["strain_rate_max"] = peak
     rec["inertial_number"] = None if peak is None else S.inertial_number(peak, c["d_mean"], rho, lv["stress"])
     rec["inertial_number_mean"] = None if mean is None else S.inertial_number(mean, c["d_mean"], rho, lv["stress"])
