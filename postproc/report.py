@@ -7,6 +7,7 @@ the other. :func:`warnings_for` holds the rules of the warning box.
 from __future__ import annotations
 
 import math
+import re
 
 from postproc.consolidation import AGREEMENT_WARN as CONSOLIDATION_AGREEMENT
 from postproc.order import DEFINITIONS as ORDER_DEFINITIONS
@@ -757,7 +758,7 @@ def _consolidation_measured(measured: dict | None, variant: str) -> str:
         half = d.get("half_width")
         return f"{d['mean']:+.{digits}f}" + (f" +- {half:.{digits}f}" if half is not None else "")
     cost = m.get("cost")
-    return (f"{m['title']}, measured on the consolidation cell at its top level ({m['void_ratio']['seeds']} seeds, 95 %): "
+    return (f"measured on the consolidation cell at its top level ({m['void_ratio']['seeds']} seeds, 95 %): "
             f"core void ratio {pm(m['void_ratio'], 4)}, K0 {pm(m['k0'], 3)}"
             + (f", at {cost:.2f}x the consolidation's time" if cost is not None else "")
             + " (docs/consolidation-accuracy.md)")
@@ -786,13 +787,26 @@ def consolidation_trades(scene: dict, measured: dict | None = None) -> list[str]
     return out
 
 
+# where a trade's text turns from what it changes to what the studies measured of it: "; LABEL: " before one of these
+MEASURED_CLAUSE = re.compile(r"; ([^;:`]{2,60}): (?=measured as|measured on|its effect on the packing|not yet measured)")
+
+
+def trade_lines(text: str) -> list[str]:
+    """A trade as the report lists it: what it changes, then each measurement of it as a bullet of its own."""
+    parts = MEASURED_CLAUSE.split(text)
+    lines = [f"- {parts[0]}"]
+    for label, measured in zip(parts[1::2], parts[2::2]):
+        lines.append(f"  - {label}: {measured}")
+    return lines
+
+
 def _scene_section(manifest: dict | None, measured_trades: dict | None, metrics: dict | None = None) -> list[str]:
     """The report's what the scene trades, which size effects apply, and the scene itself."""
     lines = []
     if manifest and manifest.get("scene"):
         traded = trades(manifest["scene"], measured_trades)
         if traded:
-            lines += ["", "## What this scene trades", ""] + [f"- {t}" for t in traded]
+            lines += ["", "## What this scene trades", ""] + [ln for t in traded for ln in trade_lines(t)]
         effects = size_effects(manifest["scene"], metrics or {}, measured_trades)
         if effects:
             lines += ["", "## Is the specimen big enough", ""] + [f"- {t}" for t in effects]

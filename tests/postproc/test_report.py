@@ -197,3 +197,14 @@ def test_the_report_says_which_measured_size_effects_apply():
     assert any("regime the accuracy study found biased" in w
                for w in warnings_for({}, {"ins": {"release": "fixed"}, "n": 2000}))
     assert not any("biased" in w for w in warnings_for({}, {"ins": {"release": "fixed"}, "n": 5000}))
+
+
+def test_a_trade_is_listed_as_what_it_changes_then_each_measurement_of_it():
+    from postproc.report import trade_lines
+    text = ("sizes x20 (`gsd.scale`): fewer steps; finer sizes: measured as `a` against `b` (6 seeds; docs), the trade "
+            "changes it; finer still: its effect on the packing is not yet measured on LAMMPS (`x` measures it)")
+    lines = trade_lines(text)
+    assert lines == ["- sizes x20 (`gsd.scale`): fewer steps",
+                     "  - finer sizes: measured as `a` against `b` (6 seeds; docs), the trade changes it",
+                     "  - finer still: its effect on the packing is not yet measured on LAMMPS (`x` measures it)"]
+    assert trade_lines("a claim with nothing measured") == ["- a claim with nothing measured"]
