@@ -19,7 +19,7 @@ from sievepack.deck import deck_digest, render_deck, resolved_toml
 from sievepack.errors import SievepackError
 from postproc.logparse import CHECKPOINT_RE, parse_log, run_output_text
 from sievepack.engines import ENGINES
-from sievepack.runner import conclude, launch_solver, run_plan
+from sievepack.runner import conclude, launch_solver, run_plan, running
 from sievepack.scene import load_scene
 
 START_FILE = "start.restart"
@@ -153,6 +153,11 @@ def resume_run(run_dir, np_ranks: int = 1, launcher: str | None = None, progress
     if deck_digest(render_deck(plan)) != deck_digest((run_dir / "in.deposit").read_text()):
         raise SievepackError(f"{run_dir}: its in.deposit is not the deck this sievepack renders from its plan.json (edited, "
                              f"or made by another version); a resume would not continue the same run: run it again with --force")
+    with running(run_dir):  # refused at once while the run is still going
+        return _resume(run_dir, plan, manifest, np_ranks, launcher, progress, plots)
+
+
+def _resume(run_dir: Path, plan: dict, manifest: dict, np_ranks: int, launcher, progress, plots) -> dict:
     point = last_checkpoint(run_dir)
     if point is not None:
         point["output"], point["line"] = _cut(run_dir, ["stdout.txt"] + [r["output"] for r in manifest.get("resumed") or []],

@@ -176,7 +176,7 @@ def run_plan(scene: Scene, plan: dict, files: dict, run_dir: Path, np_ranks: int
     if limits:  # the method's own limits of this soil, for D_r when the scene gives no laboratory ones
         extra["dem_limits"] = limits
     t0 = time.perf_counter()
-    with engine.session() as env:
+    with running(run_dir), engine.session() as env:
         summary = launch_solver(cmd, run_dir, plan, progress, env, label)
     wall = time.perf_counter() - t0
     manifest.update({"finished": datetime.now(timezone.utc).isoformat(timespec="seconds"), "wall_s": wall})
@@ -383,6 +383,23 @@ def run_or_reuse(scene, overrides: list[str], out: Path, np_ranks: int = 1, reus
                              label=label, plots=plots)
         except USER_ERRORS as exc:
             return {"stable": False, "failed": str(exc)}
+
+
+@contextmanager
+def running(run_dir: Path):
+    """Held while a solver runs in ``run_dir`` (a lock file in it), so that `--resume` can tell a run that stopped
+    from one still going; raises SievepackError when another process holds it."""
+    fh = open(run_dir / ".running.lock", "w")
+    with fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise SievepackError(f"{run_dir}: a solver is running in it now (another sievepack holds it); wait for it, "
+                                 f"or stop it first") from None
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
 
 
 @contextmanager

@@ -49,6 +49,9 @@ def test_a_killed_solver_resumes_from_its_checkpoint_to_the_same_specimen(tmp_pa
             break
         assert time.time() < deadline and proc.poll() is None, "no checkpoint among the batches"
         time.sleep(0.02)
+    # while it runs, a resume is refused: two solvers in one directory would write over each other
+    assert main(["run", "--resume", str(cut), "--quiet"]) == 2
+    assert "a solver is running in it now" in capsys.readouterr().err
     for child in _lmp_children(proc.pid):  # the solver's group: the venv's lmp wrapper and the solver it runs
         os.killpg(child, signal.SIGKILL)
     _, err = proc.communicate(timeout=60)
