@@ -132,9 +132,16 @@ def level_record(index: int, level_dir: Path, plan: dict, summary: LogSummary, g
     rec["inertial_number"] = None if peak is None else S.inertial_number(peak, c["d_mean"], rho, lv["stress"])
     rec["inertial_number_mean"] = None if mean is None else S.inertial_number(mean, c["d_mean"], rho, lv["stress"])
     if rec["stress_core"] and rec["stress_boundary"]:
+        # the lid's mean plus the weight above the core's middle: in a periodic cell the vertical stress is the
+        # same across the footprint; in a walled box it is not (a rigid lid presses the denser middle harder than
+        # the looser layers along the walls: on a 10 d_max box 31.6 kPa over the core's footprint where the whole
+        # lid read 20), so the lid's stress over the core's footprint is kept beside it
         zmid = 0.5 * (core[2][0] + core[2][1])
         weight = S.weight_above(atoms["z"], atoms["radius"], rho, zmid, area) if gravity else 0.0
         expected = rec["stress_boundary"]["zz"] + weight
+        rec["stress_lid_over_core_zz"] = S.lid_stress_over(atoms["x"], atoms["y"], atoms["z"], atoms["radius"],
+                                                           float(plan["youngs_effective"]), lid,
+                                                           (tuple(core[0]), tuple(core[1])))
         rec["stress_core_expected_zz"] = expected
         rec["weight_above_core_middle"] = weight
         rec["stress_agreement_zz"] = rec["stress_core"]["zz"] / expected - 1.0 if expected > 0 else None

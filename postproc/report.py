@@ -105,7 +105,9 @@ def warnings_for(metrics: dict, plan: dict | None) -> list[str]:
            if s.get("stress_agreement_zz") is not None and abs(s["stress_agreement_zz"]) > CONSOLIDATION_AGREEMENT]
     if off:
         out.append(f"consolidation: the core's sigma_zz and the lid's plus the weight above disagree by more than "
-                   f"{100 * CONSOLIDATION_AGREEMENT:g} % at level(s) {', '.join(off)}")
+                   f"{100 * CONSOLIDATION_AGREEMENT:g} % at level(s) {', '.join(off)}"
+                   + ("; in a walled box the lid's stress is not the same across the footprint (see Consolidation)"
+                      if cons.get("sides") == "walls" else ""))
     order = metrics.get("order") or {}
     if order.get("warning"):
         out.append(order["warning"])
@@ -389,6 +391,12 @@ def _consolidation_section(metrics: dict, pictures: dict) -> list[str]:
                   "the level's dumps; under gravity a level also waits until at most "
                   f"{c.get('max_falling', '-')} touch nothing (a load frees fines a graded skeleton held, and they trickle "
                   "down its pores unseen by S_c)."]
+    if c.get("sides") == "walls":
+        over = [f"{_kpa(s_.get('stress_lid_over_core_zz'))}" for s_ in c["levels"] if s_.get("stress_lid_over_core_zz")]
+        lines += ["", "A walled box's vertical stress is not the same across its footprint: a rigid lid presses the "
+                      "denser middle harder than the looser layers along the walls, and the load spreads with depth. The "
+                      "lid's stress over the core's footprint (`stress_lid_over_core_zz`) read " + ", ".join(over)
+                  + " kPa at the levels; the core's sigma_zz lies between it and the lid's mean."]
     if c.get("note"):
         lines += ["", f"Not complete: {c['note']}."]
     lines += _picture(pictures, "consolidation", "e-log sigma', K0 against sigma'_v, and the two stress measures")

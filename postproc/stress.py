@@ -44,6 +44,16 @@ def weight_above(z, radius, density, height, area) -> float:
     return float(np.sum(density * 4.0 / 3.0 * math.pi * r[above] ** 3) * G / area)
 
 
+def lid_stress_over(x, y, z, radius, youngs: float, lid: float, footprint) -> float:
+    """The lid's elastic stress over part of the footprint ((x0, x1), (y0, y1)), Pa: the force kn (z + r - lid) of
+    each sphere it presses, kn = E r as the deck's lid has it, of the spheres whose centre lies over that part."""
+    x, y, z, r = (np.asarray(a, float) for a in (x, y, z, radius))
+    (x0, x1), (y0, y1) = footprint
+    over = (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
+    force = youngs * r * np.maximum(z + r - lid, 0.0)
+    return float(np.sum(force[over]) / ((x1 - x0) * (y1 - y0)))
+
+
 def k0(stress: dict) -> float | None:
     """(sigma_xx + sigma_yy) / (2 sigma_zz): the coefficient of earth pressure at rest when no side strains."""
     if not stress or stress.get("zz", 0.0) <= 0.0:

@@ -93,7 +93,7 @@ def consolidation_plan(scene, radii, number_fractions, youngs: float, periodic: 
         })
         previous = stress
     worst = max(levels, key=lambda lv: lv["inertial_number"])
-    if worst["inertial_number"] > QUASI_STATIC_I:
+    if worst["inertial_number"] > QUASI_STATIC_I * (1 + 1e-9):  # the default itself is not warned about
         asked = (f"consolidation.strain_rate = {given_rate:g} 1/s gives" if given_rate is not None
                  else f"consolidation.inertial_number = {c['inertial_number']:g} is")
         warnings.append(f"{asked} an inertial number of {worst['inertial_number']:.2g} at {worst['stress']:.4g} Pa, over "

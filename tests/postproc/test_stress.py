@@ -38,3 +38,12 @@ def test_weight_above_and_overlaps():
     assert w == pytest.approx(2 * 1000.0 * 4 / 3 * math.pi * 0.05 ** 3 * 9.81)
     o = S.overlaps_over_radius([0.19, 0.099], [0.1, 0.05], [0.1, 0.05])
     assert o["mean"] == pytest.approx((0.1 + 0.02) / 2) and o["max"] == pytest.approx(0.1)
+
+
+def test_the_lid_stress_over_part_of_the_footprint_counts_the_spheres_it_presses_there():
+    # two spheres of r 0.01 pressed 1e-4 into a lid at z 0.1 over a unit footprint, one inside the half x < 0.5
+    x, y, z, r = [0.25, 0.75], [0.5, 0.5], [0.1 - 0.01 + 1e-4] * 2, [0.01, 0.01]
+    whole = S.lid_stress_over(x, y, z, r, 1e8, 0.1, ((0, 1), (0, 1)))
+    half = S.lid_stress_over(x, y, z, r, 1e8, 0.1, ((0, 0.5), (0, 1)))
+    assert whole == pytest.approx(2 * 1e8 * 0.01 * 1e-4) and half == pytest.approx(whole)  # half the force, half the area
+    assert S.lid_stress_over(x, y, [0.05, 0.05], r, 1e8, 0.1, ((0, 1), (0, 1))) == 0.0  # none touches it

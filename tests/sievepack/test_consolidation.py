@@ -13,7 +13,7 @@ from sievepack.errors import SievepackError
 from sievepack.plan import deck_plan
 from sievepack.scene import load_scene
 
-from conftest import two_size_cell
+from conftest import SMALL_SCENE as SMALL_SCENE_WALLED, two_size_cell
 
 # 400 spheres of two sizes in a periodic cell, released on the bed: deposits in a few seconds
 SCENE = two_size_cell("cons", 400, "batch_percent = 25\n")
@@ -139,3 +139,17 @@ def test_consolidate_takes_a_finished_specimen_to_an_isotropic_stress_in_a_new_d
         assert main(args) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("sievepack: error:")
+
+
+@pytest.mark.solver
+def test_a_walled_oedometer_reads_the_lid_pressing_its_middle_harder_than_its_wall_layers(tmp_path):
+    from sievepack.runner import run_scene
+    m = run_scene(SMALL_SCENE_WALLED, ["particles.count=1200", "insertion.interval_steps=8000", "material.youngs_modulus=1e8",
+                                      "consolidation.mode=oedometric", "consolidation.stresses=[20e3]"],
+                  out=tmp_path / "walled", progress=False, plots=False)
+    (lv,) = m["consolidation"]["levels"]
+    assert lv["stable"] and abs(lv["stress_boundary"]["zz"] - 20e3) <= 200
+    # frictionless walls, yet not one stress across the box: the denser middle carries more than the mean
+    assert lv["stress_lid_over_core_zz"] > 1.2 * lv["stress_boundary"]["zz"]
+    assert lv["stress_boundary"]["zz"] < lv["stress_core"]["zz"] < lv["stress_lid_over_core_zz"] + lv["weight_above_core_middle"]
+    assert 0.5 < lv["k0"] < 0.9  # the side walls hold the bed: sigma_xx from their force, K0 near Jaky's
