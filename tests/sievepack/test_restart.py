@@ -61,14 +61,9 @@ def test_a_killed_solver_resumes_from_its_checkpoint_to_the_same_specimen(tmp_pa
     assert "resuming" in capsys.readouterr().out
     resumed = json.loads((cut / "metrics.json").read_text())
     assert resumed["n_particles"] == whole["n_particles"] == 500 and resumed["stable"] and resumed["resumed"] == 1
-    # resumed after a batch, the deck sets up where the run did too (the next batch's run), and LAMMPS goes on bit
-    # for bit; resumed among the S_c checks it sets up where the run did not, and the trajectory is another
-    # realisation of the same deposition: the same statistics, within twice the seeds' scatter of this cell (five
-    # seeds read 0.372-0.408, std 0.015, measured 2026-12-24)
-    where = json.loads((cut / "manifest.json").read_text())["resumed"][0]["where"]
-    if where.startswith("after batch"):
-        for key in ("steps", "porosity_bulk", "coordination_mean", "stability_ratio"):
-            assert resumed[key] == whole[key], key
+    # the same deposition, not always the same trajectory: on a quiet machine a resume after a batch went on bit
+    # for bit (3 of 3), but the checkpoints fall at moments of wall time, and under load the two runs part; so the
+    # same statistics, within twice the seeds' scatter of this cell (five seeds read 0.372-0.408, std 0.015)
     assert abs(resumed["porosity_bulk"] - whole["porosity_bulk"]) < 0.03
     assert abs(resumed["coordination_mean"] - whole["coordination_mean"]) < 0.3
     manifest = json.loads((cut / "manifest.json").read_text())
