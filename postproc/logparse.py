@@ -27,6 +27,7 @@ LEVEL_CHECK_RE = re.compile(r"^SIEVEPACK LEVEL (\d+) CHECK step (\d+) S_c (\S+) 
                             r"lid (\S+) box (\S+) (\S+)(?: falling (\S+))?")
 LEVEL_END_RE = re.compile(r"^SIEVEPACK LEVEL (\d+) (REACHED|NOT REACHED) step (\d+)")
 LEVEL_SAVED_RE = re.compile(r"^SIEVEPACK LEVEL (\d+) SAVED step (\d+) box (\S+) (\S+) lid (\S+)")
+# a checkpoint's marker (`sievepack run --resume` reads the files themselves; the marker tells where to cut the log)
 CHECKPOINT_RE = re.compile(r"^SIEVEPACK CHECKPOINT step (\d+) phase (\S+) index (\S+) file (\S+)")
 STOPPED_RE = re.compile(r"^SIEVEPACK STOPPED step (\d+)")
 LOST_RE = re.compile(r"Lost atoms: original (\d+) current (\d+)")
@@ -64,7 +65,6 @@ class LogSummary:
     level_reached: dict = field(default_factory=dict)
     level_saved: dict = field(default_factory=dict)
     consolidation: str | None = None  # None, "begun" or "done"
-    checkpoints: list = field(default_factory=list)  # (step, phase, index, file): `sievepack run --resume` points
     stopped: int | None = None  # the step the deck stopped at because the file STOP exists
     level_wall_s: dict = field(default_factory=dict)  # level -> wall s (set by the runner, not the log)
     cpu_s: float | None = None  # the solver's CPU time, all its processes (set by the runner, not the log)
@@ -119,8 +119,6 @@ def parse_log(text: str) -> LogSummary:
                 s.level_reached[int(m.group(1))] = m.group(2) == "REACHED"
             elif m := LEVEL_SAVED_RE.match(line):
                 s.level_saved[int(m.group(1))] = (int(m.group(2)),) + tuple(_float(m.group(k)) for k in range(3, 6))
-            elif m := CHECKPOINT_RE.match(line):
-                s.checkpoints.append((int(m.group(1)), m.group(2), int(float(m.group(3))), m.group(4)))
             elif m := STOPPED_RE.match(line):
                 s.stopped = int(m.group(1))
             elif line == "SIEVEPACK CONSOLIDATION BEGINS":
