@@ -41,9 +41,17 @@ def headline(metrics: dict) -> str:
     pm = f" +- {unc:.3f} (95 %;" if unc is not None else f" (interval n/a: {why}, docs/metrics.md, The interval;"
     por = (f"bulk porosity {bulk:.3f}{pm} core box 2 d_max clear of floor, walls and surface)" if bulk is not None
            else f"bulk porosity n/a ({metrics.get('porosity_bulk_note', 'no core box')})")
-    return (f"specimen: {metrics['n_particles']} spheres, {por}, mean coordination "
-            f"{metrics['coordination_mean']:.2f} (sphere pairs), S_c {metrics['stability_ratio']:.3g}, "
-            f"solver {metrics['wall_s']:.0f} s")
+    coord = metrics.get("coordination_mean")
+    sc = metrics.get("stability_ratio")
+    out = (f"specimen: {metrics['n_particles']} spheres, {por}, mean coordination "
+           + (f"{coord:.2f} (sphere pairs)" if coord is not None else "n/a (no contacts)")
+           + (f", S_c {sc:.3g}" if sc is not None else ", S_c n/a (positions only: no forces)"))
+    out += f", solver {metrics['wall_s']:.0f} s" if metrics.get("wall_s") is not None else ""
+    flying = metrics.get("spheres_in_flight")
+    if flying:  # the core box lies below the surface, so they are not in the bulk figure; say so all the same
+        out += (f"; {flying} sphere(s) in flight above the bed at the stop, outside the core box "
+                "(report: Warnings; stop.all_in_contact = true waits for them)")
+    return out
 
 
 def consolidation_lines(metrics: dict) -> list[str]:

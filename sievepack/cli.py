@@ -75,10 +75,19 @@ def _cmd_gsd(args) -> int:
     return 0
 
 
-def _headline(result: dict) -> None:
-    """What a finished run prints last: its headline, a line per consolidation level, where its report is."""
+# what `analyze --json` prints, the keys it has always printed
+SUMMARY_KEYS = ("n_particles", "porosity_bulk", "porosity_bulk_uncertainty", "porosity_paper", "porosity_core",
+                "coordination_mean", "stability_ratio", "report", "vtk")
+
+
+def _headline(result: dict, as_json: bool = False, keys: tuple[str, ...] | None = None) -> None:
+    """What a finished run prints last: its headline, a line per consolidation level, where its report is;
+    with ``as_json``, the machine-readable summary instead (``keys`` of it, or all)."""
     from postproc.report import consolidation_lines, headline
 
+    if as_json:
+        print(json.dumps({k: v for k, v in result.items() if keys is None or k in keys}, indent=2, default=str))
+        return
     print(headline(result))
     for line in consolidation_lines(result):
         print(line)
@@ -91,7 +100,7 @@ def _cmd_consolidate(args) -> int:
     result = consolidate_run(args.run_dir, preset_overrides(args.preset) + args.set, args.out, np_ranks=args.np,
                              force=args.force, launcher=args.launcher, progress=not args.quiet,
                              plots=not args.no_plots)
-    _headline(result)
+    _headline(result, args.json)
     return 0
 
 
@@ -116,7 +125,7 @@ def _cmd_run(args) -> int:
                         f"with it")
         result = resume_run(args.resume, np_ranks=args.np, launcher=args.launcher, progress=not args.quiet,
                             plots=not args.no_plots)
-        _headline(result)
+        _headline(result, args.json)
         return 0 if result["stable"] else 3
 
     if args.emit:
@@ -137,8 +146,8 @@ def _cmd_run(args) -> int:
     run = run_targeted if target_porosity(load_scene(args.scene, overrides)) else run_scene
     result = run(args.scene, overrides, out=args.out, np_ranks=args.np, force=args.force,
                  launcher=args.launcher, progress=not args.quiet, plots=not args.no_plots)
-    _headline(result)
-    if "target" in result:
+    _headline(result, args.json)
+    if "target" in result and not args.json:
         t = result["target"]
         unc = t.get("uncertainty")
         print(f"target: {t['quantity']} {t['value']:g} asked (porosity {t['porosity']:.3f}); achieved porosity "
@@ -161,7 +170,7 @@ def _cmd_analyze(args) -> int:
     from sievepack.trades import measured_trades
 
     if args.spheres:
-        metrics = analyze_spheres(args.spheres, args.box, json_out=args.json, plots=not args.no_plots,
+        metrics = analyze_spheres(args.spheres, args.box, json_out=args.metrics, plots=not args.no_plots,
                                   contacts_path=args.contacts, tolerance=args.contact_tolerance)
     else:
         if not args.run_dir:
@@ -178,9 +187,8 @@ def _cmd_analyze(args) -> int:
                 print(f"sievepack: error: {metrics['failed']}", file=sys.stderr)
                 return 3
         else:
-            metrics = analyze_run(run_dir, json_out=args.json, plots=not args.no_plots, trades=measured_trades())
-    print(json.dumps({k: metrics[k] for k in ("n_particles", "porosity_bulk", "porosity_bulk_uncertainty", "porosity_paper", "porosity_core",
-                                               "coordination_mean", "stability_ratio", "report", "vtk") if k in metrics}, indent=2))
+            metrics = analyze_run(run_dir, json_out=args.metrics, plots=not args.no_plots, trades=measured_trades())
+    _headline(metrics, args.json, SUMMARY_KEYS)
     return 0
 
 
@@ -243,7 +251,7 @@ def _cmd_limits(args) -> int:
                      f"mu_r {lab['rolling_friction']:.3g} gives e_max {lab['method']['e_max']:.3f} and e_min "
                      f"{lab['method']['e_min']:.3f}; kept for targeted runs of this soil with these limits. "
                      f"{lab['note']}")
-    print("\n".join(lines))
+    print(json.dumps(r, indent=2, default=str) if args.json else "\n".join(lines))
     return 0
 
 
@@ -325,6 +333,7 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--no-plots", action="store_true", help=NO_PLOTS)
     u.add_argument("--resume", metavar="RUN_DIR", help="continue a stopped run (Ctrl-C, a killed solver, a reboot, "
                    "a cluster's time limit) from its last checkpoint, in its own directory")
+    u.add_argument("--json", action="store_true", help="print the machine-readable summary as JSON, not the headline")
     _cluster_options(u, "render the run and write RUN_DIR/run.sbatch instead of running it")
 
     co = sub.add_parser("consolidate", help="bring a finished run's specimen to stresses ([consolidation]) in a new "
@@ -340,6 +349,7 @@ def build_parser() -> argparse.ArgumentParser:
     co.add_argument("--force", action="store_true", help="replace an existing --out (the old one is renamed)")
     co.add_argument("--quiet", action="store_true", help="no progress bar")
     co.add_argument("--no-plots", action="store_true", help=NO_PLOTS)
+    co.add_argument("--json", action="store_true", help="print the machine-readable summary as JSON, not the headline")
 
     st = sub.add_parser("study", help="run a parametric study file (studies/*.toml) and report it")
     st.add_argument("study", help="study TOML")
@@ -360,6 +370,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="choose the rolling resistance whose loosest packing meets the laboratory's e_max "
                          "(material.e_min and e_max), and keep it for targeted runs of the soil")
     li.add_argument("--quiet", action="store_true", help="no progress lines from the cells")
+    li.add_argument("--json", action="store_true", help="print the measured limits as JSON, not the lines")
 
     pp = sub.add_parser("paper", help="gather every study's finished points into one report against the paper")
     pp.add_argument("--scale", choices=["full", "quick"], default="full")
@@ -378,7 +389,9 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--box", type=float, nargs=5, metavar=("XMIN", "XMAX", "YMIN", "YMAX", "ZMIN"),
                    help="walled container of --spheres (default for a dump: its box bounds)")
     a.add_argument("--contacts", help="sievepack contact dump (dump local) belonging to a --spheres dump")
-    a.add_argument("--json", help="where to write metrics.json")
+    a.add_argument("--metrics", metavar="OUT", help="where to write metrics.json (default: the run directory's, or "
+                   "FILE.metrics.json beside --spheres)")
+    a.add_argument("--json", action="store_true", help="print the summary as JSON, not the headline")
     a.add_argument("--no-plots", action="store_true", help=NO_PLOTS)
     a.add_argument("--contact-tolerance", type=float, default=1e-4, metavar="T",
                    help="--spheres without --contacts: spheres (and walls) closer than (r_i + r_j)(1 + T) touch "

@@ -27,11 +27,16 @@ def render_deck(plan: dict) -> str:
 
 
 CHECKPOINT_MARKS = ("# <checkpoint>", "# </checkpoint>")
+# Commands that decide which rank computes a pair and what it sends, not what is computed: like the number
+# of ranks (a command-line choice), they reorder floating-point sums and so give another realisation of the
+# same physics (docs/bench.md, The graded step), and a record made with other settings stays valid.
+LAYOUT_COMMANDS = ("newton", "comm_modify")
 
 
 def deck_digest(deck: str) -> str:
     """SHA-256 of a deck's commands: comment and blank lines left out, and the checkpoint blocks
-    (templates/common/checkpoint.lmp.j2, between CHECKPOINT_MARKS), which write files and change no physics."""
+    (templates/common/checkpoint.lmp.j2, between CHECKPOINT_MARKS), which write files and change no physics,
+    and the parallel layout's commands (LAYOUT_COMMANDS)."""
     lines, inside = [], False
     for ln in deck.splitlines():
         mark = ln.strip()
@@ -39,7 +44,7 @@ def deck_digest(deck: str) -> str:
             inside = True
         elif mark.startswith(CHECKPOINT_MARKS[1]):
             inside = False
-        elif mark and not mark.startswith("#") and not inside:
+        elif mark and not mark.startswith("#") and not inside and mark.split()[0] not in LAYOUT_COMMANDS:
             lines.append(ln.rstrip())
     return hashlib.sha256("\n".join(lines).encode()).hexdigest()
 

@@ -32,7 +32,7 @@ from sievepack.engines import ENGINES
 from sievepack.plan import deck_plan, plan_cost
 from sievepack.runner import run_scene
 from sievepack.scene import REPO, load_scene
-from sievepack.studies import bench_doc
+from sievepack.studies import bench_doc, bench_graded, bench_growth, bench_yade
 from sievepack.studies.bench_settings import GROWTH_N, GROWTH_STEPS, NEIGHBOUR_BATCHES, SCALING_N, SCALING_RANKS
 
 # The plain deck's skin: one mean radius, the usual hand-written choice. LAMMPS' SI default (1 mm) is
@@ -211,7 +211,7 @@ def _first_batches(deck: str, n: int) -> str:
     """Our deck through its first ``n`` batches, then quit."""
     out = re.sub(r"(?m)^variable\s+batch loop \d+$", f"variable        batch loop {n}", deck)
     out = re.sub(r"(?m)^(jump\s+SELF next_batch)$", r"\1\nquit", out, count=1)
-    if out.count("quit") != 1:
+    if len(re.findall(r"(?m)^quit$", out)) != 1:
         raise RuntimeError("bench: the deck's batch loop has changed; update _first_batches")
     return out
 
@@ -534,7 +534,7 @@ def analyze_big(tmp: Path, n: int = 1_000_000) -> list[dict]:
         # walls a little outside the lattice, so that no jittered sphere is cut by them
         lo, hi = "-0.1", str(side + 0.1)
         cmd = [sys.executable, "-m", "sievepack.cli", "analyze", "--spheres", str(path), "--box", lo, hi, lo, hi, lo,
-               "--json", str(out / "metrics.json")] + extra
+               "--metrics", str(out / "metrics.json")] + extra
         out.mkdir()
         t0 = time.perf_counter()
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)
@@ -566,7 +566,10 @@ def main(argv: list[str] | None = None) -> int:
              "bins": lambda tmp: bin_sweep(tmp),
              "grow": lambda tmp: growth(tmp),
              "styles": lambda tmp: styles(tmp),
-             "graded_levers": lambda tmp: graded_levers(tmp)}
+             "graded_levers": lambda tmp: graded_levers(tmp),
+             "graded_step": lambda tmp: bench_graded.graded_step(tmp),
+             "yade": lambda tmp: bench_yade.against_yade(tmp),
+             "grow_today": lambda tmp: bench_growth.cost_against_n(tmp)}
     ap.add_argument("--reuse", action="store_true", help="keep the parts already measured")
     ap.add_argument("--part", action="append", choices=sorted(parts), help="measure only this part again")
     args = ap.parse_args(argv)
@@ -592,7 +595,8 @@ def main(argv: list[str] | None = None) -> int:
     text = bench_doc.document(done["cmp_small"], done["cmp_base"], done["cmp_base_lammps"], done["cmp_graded_lammps"],
                     done["neighbour"], done["scaling"], done["skins"], done["bins"], done["grow"], done["post"],
                     sum(done.get("took_s", {}).values()), done.get("measured", {}),
-                    {**done["styles"], "graded_levers": done["graded_levers"]} if "styles" in done else None)
+                    {**done["styles"], "graded_levers": done["graded_levers"]} if "styles" in done else None,
+                    graded_step=done.get("graded_step"), yade=done.get("yade"), grow_today=done.get("grow_today"))
     print(text)
     out = REPO / "docs" / "bench.md"
     out.write_text(text)

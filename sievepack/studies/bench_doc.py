@@ -9,7 +9,8 @@ import time
 
 import numpy as np
 
-from sievepack.studies.bench_settings import GROWTH_N, GROWTH_STEPS, NEIGHBOUR_BATCHES, SCALING_N, SCALING_RANKS
+from sievepack.studies.bench_settings import (GROWTH_N, GROWTH_STEPS, NEIGHBOUR_BATCHES, SCALING_N, SCALING_RANKS,
+                                              TODAY_GRADED_BATCHES, TODAY_GROWTH_STEPS)
 
 
 def _scaling_lines(scaling: dict) -> list[str]:
@@ -66,13 +67,20 @@ def _pm(xs, spec=".3f"):
 
 def document(cmp_small: dict, cmp_base: dict, cmp_lammps: dict, cmp_graded: dict, neighbour: list[dict],
              scaling: dict, skins: list[dict], bins: list[dict], grow: list[dict], post: list[dict], took: float, dates: dict,
-             styles: dict | None = None) -> str:
+             styles: dict | None = None, graded_step: dict | None = None, yade: dict | None = None,
+             grow_today: dict | None = None) -> str:
     lines = [f"# sievepack benchmark ({time.strftime('%Y-%m-%d')}, {platform.node()}, {os.cpu_count()} cores)", "",
              f"`make bench` (sievepack/studies/bench.py) took {took / 60:.1f} min (its parts' sum). Every number below is from "
              "this machine; the machine is shared, so the ratios (measured minutes apart) hold better than the "
              "absolute times. LIGGGHTS 3.8 (Debian) and LAMMPS (PyPI) as installed by `make setup`. The parts' results "
              "are kept in docs/bench-parts.json; `python -m sievepack.studies.bench --part NAME` measures one part again. "
              "Measured: " + ", ".join(f"{k} {v}" for k, v in sorted(dates.items())) + ".", ""]
+    if yade:
+        lines += yade_lines(yade)
+    if graded_step:
+        lines += graded_step_lines(graded_step)
+    if grow_today:
+        lines += growth_today_lines(grow_today)
     if styles:
         lines += styles_lines(styles)
     lines += ["## Ours against a plain hand-written deck", "",
@@ -166,9 +174,6 @@ def document(cmp_small: dict, cmp_base: dict, cmp_lammps: dict, cmp_graded: dict
     return "\n".join(lines) + "\n"
 
 
-# the paper's own code (YADE 2023.02a, one thread) on the base protocol at N 2000, measured on a machine of
-# this kind (issue 32): 198 s for 264 501 steps
-YADE_N2000_S, YADE_N2000_STEPS = 198.0, 264501
 
 
 def styles_lines(st: dict) -> list[str]:
@@ -177,7 +182,6 @@ def styles_lines(st: dict) -> list[str]:
     old = [r["round3_wall_s"] / r["round3_steps"] for r in rows]
     new = [r["today_wall_s"] / r["today_steps"] for r in rows]
     ratio = [n / o for n, o in zip(new, old)]
-    yade = YADE_N2000_S / YADE_N2000_STEPS
     lines = ["## Pair styles and per-step levers", "",
              f"The base protocol at N {st['n']} (mono r 0.0153 m, 2 % batches from 4 m, S_c <= 0.01), LAMMPS on one "
              "rank each: round 3's deck (`pair_style granular` with `hooke`, `linear_history`, `damping mass_velocity`; "
@@ -191,10 +195,8 @@ def styles_lines(st: dict) -> list[str]:
                      f"{r['today_steps']} | {q:.3f} |")
     m_new = float(np.mean(new))
     lines += ["", f"Today's deck takes **{np.mean(ratio):.2f}** of round 3's time per step (seeds {min(ratio):.2f}-"
-              f"{max(ratio):.2f}; target <= 0.6). Against the paper's own code (YADE 2023.02a, one thread, the same "
-              f"protocol at N 2000: {YADE_N2000_S:.0f} s for {YADE_N2000_STEPS} steps, measured on a machine of this kind, "
-              f"not in this run): **{m_new / yade:.2f}** of its time per step; per sphere-step "
-              f"{1e6 * m_new / st['n']:.3f} us against its {1e6 * yade / st['n']:.3f} us.", "",
+              f"{max(ratio):.2f}; target <= 0.6), {1e6 * m_new / st['n']:.3f} us per sphere-step. Against the paper's "
+              "own code: its section below, measured in one run.", "",
               "The same specimen (bulk measures by the same analysis; coordination from positions):", "",
               "| seed | deck | core porosity | coordination | solid-like fraction (core) |", "|---|---|---|---|---|"]
     for r in rows:
@@ -248,4 +250,91 @@ def _damping_lines(grow: list[dict]) -> list[str]:
             if on and off:
                 out.append(f"- {engine}, N {n}: +{100 * (on / off - 1):.0f} %"
                            + (" (`fix damping/cundall`)" if engine == "lammps" else " (`fix addforce` of atom-style variables)"))
+    return out
+
+
+def yade_lines(y: dict) -> list[str]:
+    """sievepack against the paper's code, both times from one run (sievepack/studies/bench_yade.py)."""
+    a, o = y["yade"], y["ours"]
+    per = lambda r: 1e3 * r["wall_s"] / r["steps"]  # noqa: E731
+    return ["## Against the paper's code", "",
+            f"The base protocol at N {y['n']} (seed {y['seed']}), one run: YADE {a['version']} (Debian, one thread, "
+            "studies/yade/base_protocol.py, our own script of the paper's Table 1 and Section 3) and then "
+            "`sievepack run --np 1` of the same scene (LAMMPS). Times are the solvers' own: YADE's `O.run`, "
+            "LAMMPS' loop; each run stops on its own step, so they compare per step.", "",
+            "| code | solver (s) | steps | dt (s) | ms per step | us per sphere-step | whole process (s) | core porosity | coordination |",
+            "|---|---|---|---|---|---|---|---|---|",
+            f"| YADE | {a['wall_s']:.1f} | {a['steps']} | {a['dt']:.3g} | {per(a):.4f} | {1e3 * per(a) / y['n']:.3f} | "
+            f"{a['whole_s']:.1f} | {_num(a.get('porosity_bulk'))} | {_num(a.get('coordination'), '.2f')} |",
+            f"| sievepack | {o['wall_s']:.1f} | {o['steps']} | {o.get('dt', float('nan')):.3g} | {per(o):.4f} | "
+            f"{1e3 * per(o) / y['n']:.3f} | {o['whole_s']:.1f} | {_num(o.get('porosity_bulk'))} | "
+            f"{_num(o.get('coordination'), '.2f')} |", "",
+            f"sievepack takes **{y['per_step_ratio']:.2f}** of YADE's time per step (target <= 0.33). "
+            "`python -m sievepack.studies.bench --part yade` measures it again (it installs Debian's `yade` where "
+            "it is missing; `make setup` never does).", ""]
+
+
+def graded_step_lines(g: dict) -> list[str]:
+    """The graded step's levers and the demo run whole before and after them (sievepack/studies/bench_graded.py)."""
+    lines = ["## The graded step", "",
+             "Each lever on the first 3 batches of the demo's Table 2 x20 cell (periodic, `pair_style granular`: "
+             "per-pair stiffness) and of one twice as wide, the fastest of two interleaved rounds. \"before\" is the "
+             "deck with the layout it had until this lever (newton off, `comm_modify mode multi`); \"as rendered\" "
+             "computes a pair across two ranks once (`newton on off`) and ghosts a fine sphere only as far as its "
+             "own and smaller collections reach (`comm_modify mode multi reduce/multi`). Rows marked \"timing only\" "
+             "change the physics and are there to price a part of the deck, not to be used.", "",
+             "| cell | lever | ranks | loop (s) | over before, same ranks | Pair (s) | Neigh (s) | Comm (s) | Modify (s) |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    rows = g["levers"]
+    for r in rows:
+        ref = next((x for x in rows if x["cell"] == r["cell"] and x["ranks"] == r["ranks"]
+                    and x["lever"].startswith("before") and x["specimens"] == 1), None)
+        over = f"{r['loop_s'] / ref['loop_s']:.2f}" if ref and r["specimens"] == 1 else "-"
+        lever = r["lever"]
+        if r["specimens"] == 2:
+            solo = next(x for x in rows if x["cell"] == r["cell"] and x["ranks"] == 2 and x["lever"].startswith("as rendered"))
+            lever += (f": both in {r['wall_s']:.1f} s, against {2 * solo['loop_s']:.1f} s for two in turn on 2 ranks "
+                      f"({r['wall_s'] / (2 * solo['loop_s']):.2f})")
+        lines.append(f"| {r['cell']} | {lever} | {r['ranks']} | {r['loop_s']:.2f} | {over} | {_num(r['pair_s'], '.2f')} | "
+                     f"{_num(r['neigh_s'], '.2f')} | {_num(r['comm_s'], '.2f')} | {_num(r['modify_s'], '.2f')} |")
+    whole = g["whole"]
+    lines += ["", "### The demo whole, before and as rendered", "",
+              "`make demo`'s scene on 2 ranks, its seed and the next two, the two decks of a seed one after the other. "
+              "The layout reorders force sums, so a seed's two runs are two realisations of the same physics: they "
+              "are compared by their statistics.", "",
+              "| seed | deck | loop (s) | steps | ms per step | core porosity | coordination (from positions) | solid-like fraction (core) |",
+              "|---|---|---|---|---|---|---|---|"]
+    for r in whole:
+        lines.append(f"| {r['seed']} | {r['deck']} | {r['loop_s']:.1f} | {r['steps']} | {r['ms_per_step']:.4f} | "
+                     f"{_num(r['porosity_bulk'])} | {_num(r['coordination_geometric'], '.2f')} | "
+                     f"{_num(r['solid_fraction_core'])} |")
+    out = {}
+    for deck in ("before", "as rendered"):
+        rs = [r for r in whole if r["deck"] == deck]
+        out[deck] = {k: np.array([r[k] for r in rs], dtype=float) for k in
+                     ("loop_s", "ms_per_step", "porosity_bulk", "coordination_geometric")}
+    b, a = out["before"], out["as rendered"]
+    sd = lambda x: float(np.std(x, ddof=1)) if len(x) > 1 else 0.0  # noqa: E731
+    lines += ["", f"Per step the demo as rendered takes **{a['ms_per_step'].mean() / b['ms_per_step'].mean():.2f}** of "
+              f"before (seeds {min(a['ms_per_step'] / b['ms_per_step']):.2f}-{max(a['ms_per_step'] / b['ms_per_step']):.2f}); "
+              f"its solver time {a['loop_s'].mean():.1f} s against {b['loop_s'].mean():.1f} s "
+              f"({a['loop_s'].mean() / b['loop_s'].mean():.2f}, the stop falling on each run's own step; target <= 0.7). "
+              f"Core porosity {a['porosity_bulk'].mean():.4f} +- {sd(a['porosity_bulk']):.4f} against "
+              f"{b['porosity_bulk'].mean():.4f} +- {sd(b['porosity_bulk']):.4f}, coordination "
+              f"{a['coordination_geometric'].mean():.2f} +- {sd(a['coordination_geometric']):.2f} against "
+              f"{b['coordination_geometric'].mean():.2f} +- {sd(b['coordination_geometric']):.2f} (mean +- seed std).", ""]
+    return lines
+
+
+def growth_today_lines(g: dict) -> list[str]:
+    out = ["## Cost against N today", "",
+           f"Today's LAMMPS deck on {g['ranks']} ranks (sievepack/studies/bench_growth.py): mono, all N spheres "
+           f"released on the floor of a periodic cell and run {TODAY_GROWTH_STEPS} steps; graded, the demo's Table 2 x20 "
+           f"scene's first {TODAY_GRADED_BATCHES} batches. The footprint grows with N, so the bed is as deep at every N.", "",
+           "| bed | N | loop (s) | steps | core-us per sphere-step |", "|---|---|---|---|---|"]
+    for r in g["rows"]:
+        out.append(f"| {r['bed']} | {r['n']} | {r['loop_s']:.1f} | {r['steps']} | {r['core_us_per_sphere_step']:.3f} |")
+    e = g["exponent"]
+    out += ["", f"Time per step grows as N^{e['mono']:.2f} (mono) and N^{e['graded']:.2f} (graded), least squares "
+            "in log-log over the rows above (1 would be cost flat per sphere).", ""]
     return out

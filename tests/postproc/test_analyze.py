@@ -16,15 +16,25 @@ def test_analyze_spheres_csv_of_a_simple_cubic_block(tmp_path, capsys):
     csv.write_text("x,y,z,r\n" + "\n".join(f"{a:.17g},{b:.17g},{c:.17g},{d / 2:.17g}" for a, b, c in zip(x, y, z)) + "\n")
     out = tmp_path / "m.json"
     assert main(["analyze", "--spheres", str(csv), "--box", "0", str(n * d), "0", str(n * d), "0",
-                 "--json", str(out), "--no-plots"]) == 0
+                 "--metrics", str(out), "--no-plots"]) == 0
     m = json.loads(out.read_text())
     assert m["n_particles"] == 1000
     assert m["porosity_by_surface"]["max"]["porosity"] == pytest.approx(1 - math.pi / 6)
     # The core box is not commensurate with the lattice at its top, so only close.
     assert m["porosity_core"] == pytest.approx(1 - math.pi / 6, abs=0.02)
     assert m["coordination_source"] == "geometry"
+    # a person reads the headline and the report's path; a script asks for --json
+    said = capsys.readouterr().out.splitlines()
+    assert said[0].startswith("specimen: 1000 spheres, bulk porosity ") and "S_c n/a (positions only" in said[0]
+    assert said[-1] == f"report: {m['report']}" and "solver" not in said[0]
+    assert main(["analyze", "--spheres", str(csv), "--box", "0", str(n * d), "0", str(n * d), "0",
+                 "--metrics", str(tmp_path / "m2.json"), "--no-plots", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["n_particles"] == 1000 and summary["porosity_core"] == m["porosity_core"]
+    assert set(summary) <= {"n_particles", "porosity_bulk", "porosity_bulk_uncertainty", "porosity_paper",
+                            "porosity_core", "coordination_mean", "stability_ratio", "report", "vtk"}
     # Refuses to overwrite its own output.
-    assert main(["analyze", "--spheres", str(csv), "--box", "0", "0.1", "0", "0.1", "0", "--json", str(out)]) == 2
+    assert main(["analyze", "--spheres", str(csv), "--box", "0", "0.1", "0", "0.1", "0", "--metrics", str(out)]) == 2
     assert "exists already" in capsys.readouterr().err
 
 
@@ -39,7 +49,7 @@ def _analyze_spheres(tmp_path, x, y, z, r, width, depth) -> dict:
     csv, out = tmp_path / "bed.csv", tmp_path / "m.json"
     csv.write_text("x,y,z,r\n" + "\n".join(f"{a:.17g},{b:.17g},{c:.17g},{r:.17g}" for a, b, c in zip(x, y, z)) + "\n")
     assert main(["analyze", "--spheres", str(csv), "--box", "0", str(width), "0", str(depth), "0",
-                 "--json", str(out), "--no-plots"]) == 0
+                 "--metrics", str(out), "--no-plots"]) == 0
     return json.loads(out.read_text())
 
 
@@ -79,7 +89,7 @@ def test_a_periodic_dump_is_analysed_as_a_periodic_cell(tmp_path):
     dump.write_text(f"ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n{len(x)}\nITEM: BOX BOUNDS pp pp ff\n0 {n * d}\n"
                     f"0 {n * d}\n0 {2 * nz * d}\nITEM: ATOMS id type x y z radius\n{rows}\n")
     out = tmp_path / "m.json"
-    assert main(["analyze", "--spheres", str(dump), "--json", str(out), "--no-plots"]) == 0
+    assert main(["analyze", "--spheres", str(dump), "--metrics", str(out), "--no-plots"]) == 0
     m = json.loads(out.read_text())
     # 0.01: the core box ends part-way through a layer (the wrapped spheres alone read 0.55)
     assert m["porosity_bulk"] == pytest.approx(1 - math.pi / 6, abs=0.01)
@@ -97,7 +107,7 @@ def test_sphere_outside_the_box_is_named(tmp_path, capsys):
 def test_analyze_a_run_again_agrees_with_the_run(small_run, tmp_path):
     out, result = small_run
     copy = tmp_path / "copy.json"
-    assert main(["analyze", str(out), "--json", str(copy), "--no-plots"]) == 0
+    assert main(["analyze", str(out), "--metrics", str(copy), "--no-plots"]) == 0
     m = json.loads(copy.read_text())
     assert m["porosity_paper"] == pytest.approx(result["porosity_paper"])
     assert m["coordination_mean"] == pytest.approx(result["coordination_mean"])
@@ -164,7 +174,7 @@ def test_analyze_never_overwrites_a_named_json(small_run, tmp_path, capsys):
     out, _ = small_run
     mine = tmp_path / "mine.txt"
     mine.write_text("keep")
-    assert main(["analyze", str(out), "--json", str(mine)]) == 2
+    assert main(["analyze", str(out), "--metrics", str(mine)]) == 2
     assert "exists already" in capsys.readouterr().err and mine.read_text() == "keep"
 
 
@@ -179,7 +189,7 @@ def test_resources_follow_the_specimens_own_scale(tmp_path):
     csv.write_text("x,y,z,r\n" + "\n".join(rows) + "\n")
     out = tmp_path / "m.json"
     assert main(["analyze", "--spheres", str(csv), "--box", "0", str(n * d), "0", str(n * d), "0",
-                 "--json", str(out), "--no-plots"]) == 0
+                 "--metrics", str(out), "--no-plots"]) == 0
     m = json.loads(out.read_text())
     assert 3 * d / 1000 <= m["rdf"]["dr_m"] <= 3 * d / 60
     assert len(m["porosity_profile"]["z_m"]) <= 10_000

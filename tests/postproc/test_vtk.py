@@ -41,7 +41,7 @@ def test_analyze_writes_a_vtk_file_for_a_dump_specimen(small_run, tmp_path):
     out, result = small_run
     dest = tmp_path / "atoms.metrics.json"
     assert main(["analyze", "--spheres", str(out / "atoms.dump"), "--contacts", str(out / "contacts.dump"),
-                 "--json", str(dest)]) == 0
+                 "--metrics", str(dest)]) == 0
     mesh = meshio.read(tmp_path / "atoms.vtk")
     assert len(mesh.points) == result["n_particles"]
     assert sum(len(b.data) for b in mesh.cells if b.type == "line") == result["n_contacts"]

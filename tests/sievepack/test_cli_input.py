@@ -108,3 +108,16 @@ def test_an_unknown_preset_names_the_choices_and_writes_nothing(tmp_path, capsys
     code, err = run_cli([command, SMALL_SCENE, "--preset", "turbo", "-o" if command == "render" else "--out", out], capsys)
     assert code == 2 and "--preset turbo: no such preset (one of: fast, paper)" in err
     assert len(err.strip().splitlines()) == 1 and not out.exists()
+
+
+@pytest.mark.solver
+def test_a_run_ends_with_its_headline_and_report_or_with_json_when_asked(tmp_path, capsys):
+    import json
+
+    assert main(["run", str(SMALL_SCENE), "--out", str(tmp_path / "a"), "--quiet", "--no-plots"]) == 0
+    said = capsys.readouterr().out.strip().splitlines()
+    assert said[-2].startswith("specimen: ") and " S_c " in said[-2] and said[-2].endswith(" s")
+    assert said[-1] == f"report: {tmp_path / 'a' / 'report.md'}"
+    assert main(["run", str(SMALL_SCENE), "--out", str(tmp_path / "b"), "--quiet", "--no-plots", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["stable"] and result["run_dir"] == str(tmp_path / "b") and "porosity_bulk" in result

@@ -16,3 +16,14 @@ def test_the_headline_gives_the_interval_or_why_there_is_none():
     assert "+-" not in line
     line = headline({**BASE, "porosity_bulk": None, "porosity_bulk_note": "no bulk value: bed too thin"})
     assert "bulk porosity n/a (no bulk value: bed too thin)" in line
+
+
+def test_the_headline_says_when_spheres_were_still_in_flight_and_what_a_sphere_file_lacks():
+    line = headline({**BASE, "porosity_bulk": 0.3149, "porosity_bulk_uncertainty": 0.0041, "spheres_in_flight": 3})
+    assert line.endswith("; 3 sphere(s) in flight above the bed at the stop, outside the core box (report: Warnings; "
+                         "stop.all_in_contact = true waits for them)")
+    assert "in flight" not in headline({**BASE, "porosity_bulk": 0.3149, "porosity_bulk_uncertainty": 0.0041,
+                                        "spheres_in_flight": 0})
+    positions = {"n_particles": 500, "coordination_mean": 5.1, "porosity_bulk": 0.36, "porosity_bulk_uncertainty": 0.01}
+    line = headline(positions)
+    assert "S_c n/a (positions only: no forces)" in line and "solver" not in line

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from postproc.dumps import last_frame, read_contacts
-from sievepack.deck import render_scene
+from sievepack.deck import deck_digest, render_deck, render_scene
 from sievepack.plan import deck_plan
 from sievepack.errors import SievepackError
 from sievepack.runner import run_scene
@@ -202,3 +202,30 @@ def test_liggghts_runs_side_by_side_keep_their_own_openmpi_session_files():
         da, db = a["OMPI_MCA_orte_tmpdir_base"], b["OMPI_MCA_orte_tmpdir_base"]
         assert da != db and os.path.isdir(da) and os.path.isdir(db) and len(da) < 40
     assert not os.path.exists(da) and not os.path.exists(db)
+
+
+@pytest.mark.solver
+def test_a_graded_cell_split_over_two_ranks_counts_each_contact_once(tmp_path):
+    # graded LAMMPS decks compute a pair across two ranks once (newton on, ghosts by collection): the
+    # contact dump must hold each pair once and the deck's S_c must be the one its dumps give
+    out = tmp_path / "np2"
+    m = run_scene(REPO / "scenes" / "hard-graded.toml",
+                  ["engine.name=lammps", "box.sides=periodic", "box.width=0.2", "box.depth=0.2", "particles.count=600"],
+                  out=out, np_ranks=2, progress=False, plots=False)
+    deck = (out / "in.deposit").read_text()
+    assert "newton          on off" in deck and "comm_modify     mode multi reduce/multi" in deck
+    assert m["stable"] and m["n_particles"] == 600
+    atoms = last_frame(out / "atoms.dump")
+    contacts = read_contacts(out / "contacts.dump", atoms)
+    pairs = {tuple(sorted((int(a), int(b)))) for a, b in zip(contacts["id1"], contacts["id2"])}
+    assert len(pairs) == len(contacts) > 100
+    assert m["stability_ratio_recomputed"] == pytest.approx(m["stability_ratio_at_stop"], rel=0.25)
+
+
+def test_the_parallel_layout_is_left_out_of_the_deck_digest():
+    # newton and comm settings reorder sums as the rank count does: records made under others stay valid
+    deck = render_deck(deck_plan(load_scene(REPO / "scenes" / "table2-demo.toml")))
+    assert "newton          on off" in deck
+    old = deck.replace("newton          on off", "newton          off").replace("mode multi reduce/multi", "mode multi")
+    assert deck_digest(old) == deck_digest(deck)
+    assert deck_digest(deck.replace("damping/cundall 0.2", "damping/cundall 0.3")) != deck_digest(deck)
