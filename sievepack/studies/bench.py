@@ -33,6 +33,7 @@ from sievepack.plan import deck_plan, plan_cost
 from sievepack.runner import run_scene
 from sievepack.scene import REPO, load_scene
 from sievepack.studies import bench_doc, bench_graded, bench_growth, bench_yade
+from sievepack.studies.bench_graded import first_batches as _first_batches
 from sievepack.studies.bench_settings import GROWTH_N, GROWTH_STEPS, NEIGHBOUR_BATCHES, SCALING_N, SCALING_RANKS
 
 # The plain deck's skin: one mean radius, the usual hand-written choice. LAMMPS' SI default (1 mm) is
@@ -205,15 +206,6 @@ NEIGHBOUR_GRADINGS = {
     "wide sand x20": ("scenes/table2-rve.toml", ["gsd.table=../data/well-graded-wide.csv", "material.youngs_modulus=5e8",
                                                 "box.width=0.3", "box.depth=0.3"]),
 }
-
-
-def _first_batches(deck: str, n: int) -> str:
-    """Our deck through its first ``n`` batches, then quit."""
-    out = re.sub(r"(?m)^variable\s+batch loop \d+$", f"variable        batch loop {n}", deck)
-    out = re.sub(r"(?m)^(jump\s+SELF next_batch)$", r"\1\nquit", out, count=1)
-    if len(re.findall(r"(?m)^quit$", out)) != 1:
-        raise RuntimeError("bench: the deck's batch loop has changed; update _first_batches")
-    return out
 
 
 def _neighbour_variants(deck: str) -> dict[str, str]:

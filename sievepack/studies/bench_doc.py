@@ -196,7 +196,7 @@ def styles_lines(st: dict) -> list[str]:
     m_new = float(np.mean(new))
     lines += ["", f"Today's deck takes **{np.mean(ratio):.2f}** of round 3's time per step (seeds {min(ratio):.2f}-"
               f"{max(ratio):.2f}; target <= 0.6), {1e6 * m_new / st['n']:.3f} us per sphere-step. Against the paper's "
-              "own code: its section below, measured in one run.", "",
+              "own code: its section above, measured in one run.", "",
               "The same specimen (bulk measures by the same analysis; coordination from positions):", "",
               "| seed | deck | core porosity | coordination | solid-like fraction (core) |", "|---|---|---|---|---|"]
     for r in rows:
@@ -333,7 +333,7 @@ def growth_today_lines(g: dict) -> list[str]:
            f"scene's first {TODAY_GRADED_BATCHES} batches. The footprint grows with N, so the bed is as deep at every N.", "",
            "| bed | N | loop (s) | steps | core-us per sphere-step |", "|---|---|---|---|---|"]
     for r in g["rows"]:
-        out.append(f"| {r['bed']} | {r['n']} | {r['loop_s']:.1f} | {r['steps']} | {r['core_us_per_sphere_step']:.3f} |")
+        out.append(f"| {r['bed']} | {r['n']} | {r['loop_s']:.2f} | {r['steps']} | {r['core_us_per_sphere_step']:.3f} |")
     e = g["exponent"]
     out += ["", f"Time per step grows as N^{e['mono']:.2f} (mono) and N^{e['graded']:.2f} (graded), least squares "
             "in log-log over the rows above (1 would be cost flat per sphere).", ""]

@@ -38,11 +38,12 @@ def before(deck: str) -> str:
     return out
 
 
-def _first_batches(deck: str, n: int) -> str:
+def first_batches(deck: str, n: int) -> str:
+    """Our deck through its first ``n`` batches, then quit."""
     out = re.sub(r"(?m)^variable\s+batch loop \d+$", f"variable        batch loop {n}", deck)
     out = re.sub(r"(?m)^(jump\s+SELF next_batch)$", r"\1\nquit", out, count=1)
     if len(re.findall(r"(?m)^quit$", out)) != 1:
-        raise RuntimeError("bench: the deck's batch loop has changed; update bench_graded._first_batches")
+        raise RuntimeError("bench: the deck's batch loop has changed; update bench_graded.first_batches")
     return out
 
 
@@ -104,7 +105,7 @@ def levers(tmp: Path) -> list[dict]:
     rows = []
     for cell, sets in CELLS.items():
         wide = bool(sets)
-        first = lambda deck: _first_batches(deck, LEVER_BATCHES)  # noqa: E731
+        first = lambda deck: first_batches(deck, LEVER_BATCHES)  # noqa: E731
         variants = {("before: newton off, comm mode multi", 2): lambda d: before(first(d)),
                     ("as rendered: newton on, reduce/multi", 2): first,
                     ("before: newton off, comm mode multi", 1): lambda d: before(first(d)),

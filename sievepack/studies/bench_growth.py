@@ -14,7 +14,7 @@ import numpy as np
 
 from sievepack.deck import render_scene
 from sievepack.scene import REPO
-from sievepack.studies.bench_graded import _first_batches, _solve
+from sievepack.studies.bench_graded import _solve, first_batches
 from sievepack.studies.bench_settings import TODAY_GRADED_BATCHES as GRADED_BATCHES
 from sievepack.studies.bench_settings import TODAY_GROWTH_STEPS as GROWTH_STEPS
 
@@ -32,7 +32,7 @@ def _mono(tmp: Path, n: int) -> dict:
                         f"box.depth={side:.6g}", "insertion.batch_percent=100", "insertion.release=above_bed",
                         "insertion.gap=0", f"insertion.interval_steps={GROWTH_STEPS}"], d)
     deck = (d / "in.deposit").read_text()
-    (d / "in.deposit").write_text(_first_batches(deck, 1))
+    (d / "in.deposit").write_text(first_batches(deck, 1))
     b = _solve(d, RANKS)["phases"]["batches"]
     return {"bed": "mono", "n": n, "loop_s": b["wall_s"], "steps": b["steps"],
             "core_us_per_sphere_step": 1e6 * RANKS * b["wall_s"] / (n * b["steps"])}
@@ -44,7 +44,7 @@ def _graded(tmp: Path, n: int) -> dict:
     render_scene(REPO / "scenes" / "table2-demo.toml", [f"particles.count={n}", f"box.width={side:.6g}",
                                                          f"box.depth={side:.6g}"], d)
     plan = json.loads((d / "plan.json").read_text())
-    (d / "in.deposit").write_text(_first_batches((d / "in.deposit").read_text(), GRADED_BATCHES))
+    (d / "in.deposit").write_text(first_batches((d / "in.deposit").read_text(), GRADED_BATCHES))
     b = _solve(d, RANKS)["phases"]["batches"]
     per_batch = b["steps"] / GRADED_BATCHES
     sphere_steps = sum(plan["batch"] * (k + 1) * per_batch for k in range(GRADED_BATCHES))

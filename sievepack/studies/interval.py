@@ -149,6 +149,8 @@ def table(study: dict, kept: dict) -> list[dict]:
                      "ratio_band": None if len(p) < 2 else 1.0 / math.sqrt(2 * (len(p) - 1)),
                      "honest": None if ratio is None else BAND[0] <= ratio <= BAND[1],
                      "blocks": int(np.median(blocks)) if blocks else None,
+                     # each run's own claim against the seeds' scatter: what one run, all a user sees, gets
+                     "run_ratios": [s / std for s in se] if std else [],
                      "solver_s": float(sum(m.get("wall_s") or 0 for m in ms))})
     return rows
 
@@ -177,6 +179,23 @@ def write_report(study: dict, rows: list[dict], docs: Path) -> Path:
         lines.append(f"| {r['title']} | {seeds} | {fmt(r['mean'])} | {fmt(r['seed_std'])} | "
                      f"{fmt(r['claimed_se_before'])} | {fmt(r['ratio_before'], '.2f')} | {fmt(r['claimed_se'])} | "
                      f"{fmt(r['ratio'], '.2f')} | {honest} | {r['solver_s'] / 60:.0f} |")
+    lines += ["", "### One run's claim", "",
+              "The ratio above is honest on average; a user sees one run. Each run's claimed standard error over the "
+              "seeds' standard deviation, run by run (1 is exact, over 1 the run claims too wide an interval, under 1 too narrow; within a factor of 2 is 0.5-2):", "",
+              "| specimen | runs claiming | lowest | highest | within a factor of 2 |", "|---|---|---|---|---|"]
+    for r in rows:
+        q = r.get("run_ratios") or []
+        inside = sum(1 for x in q if 0.5 <= x <= 2.0)
+        lines.append(f"| {r['title']} | {len(q)} | {fmt(min(q) if q else None, '.2f')} | {fmt(max(q) if q else None, '.2f')} | "
+                     + (f"{inside} of {len(q)}" if q else "n/a") + " |")
+    every = [x for r in rows for x in (r.get("run_ratios") or [])]
+    if every:
+        worst = max(max(every), 1 / min(every))
+        lines += ["", f"One run's interval is good to a factor of {worst:.1f} on these specimens, not 2: its blocks are "
+                  "few (a core box a few grains across), and the spread of a few block means is itself uncertain by "
+                  "about 1/sqrt(2 (k - 1)) of itself. Where a factor of 2 matters, take the seed standard deviation "
+                  "of the like specimen in the first table (or run seeds: `sievepack study`). A mono periodic cell and "
+                  "the 4.1 d_max graded cell are not in this study yet."]
     lines += [""] + [f"- {r['title']}: {r['unclaimed']} of {r['seeds']} runs claim no interval now: {r['note']}"
                      for r in rows if r["unclaimed"]]
     if any(r.get("superseded") for r in rows):
