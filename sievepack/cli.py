@@ -148,13 +148,7 @@ def _cmd_run(args) -> int:
                  launcher=args.launcher, progress=not args.quiet, plots=not args.no_plots)
     _headline(result, args.json)
     if "target" in result and not args.json:
-        t = result["target"]
-        unc = t.get("uncertainty")
-        print(f"target: {t['quantity']} {t['value']:g} asked (porosity {t['porosity']:.3f}); achieved porosity "
-              + ("n/a" if t.get("achieved_porosity") is None else f"{t['achieved_porosity']:.3f}")
-              + (f" +- {unc:.3f}" if unc is not None else "") + f", {'met' if t['met'] else 'missed'}; deposition "
-              f"friction {t.get('deposition_friction_deg')} deg, arrival {t.get('arrival')}, attempt {t.get('attempt')}, "
-              f"calibration {t.get('calibration_s') or 0:.0f} s")
+        print(target_line(result["target"]))
     if not result["stable"]:
         print(f"sievepack: error: {result['run_dir']}: {result['problem']} (specimen and metrics.json kept)",
               file=sys.stderr)
@@ -163,6 +157,19 @@ def _cmd_run(args) -> int:
         print(f"sievepack: error: {result['run_dir']}: {result['target']['problem']}", file=sys.stderr)
         return 3
     return 0
+
+
+def target_line(t: dict) -> str:
+    """A targeted run's last line: what was asked and what came, in the quantity asked (D_r in percent)."""
+    unc = t.get("uncertainty")
+    unit = " %" if t["quantity"] == "relative_density" else ""
+    said = "" if t["quantity"] == "porosity" or t.get("achieved") is None else \
+        f"{t['quantity']} {t['achieved']:.4g}{unit}, "
+    return (f"target: {t['quantity']} {t['value']:g}{unit} asked (porosity {t['porosity']:.3f}); achieved {said}porosity "
+            + ("n/a" if t.get("achieved_porosity") is None else f"{t['achieved_porosity']:.3f}")
+            + (f" +- {unc:.3f}" if unc is not None else "") + f", {'met' if t['met'] else 'missed'}; deposition "
+            f"friction {t.get('deposition_friction_deg')} deg, arrival {t.get('arrival')}, attempt {t.get('attempt')}, "
+            f"calibration {t.get('calibration_s') or 0:.0f} s")
 
 
 def _cmd_analyze(args) -> int:

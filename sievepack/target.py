@@ -103,9 +103,9 @@ def calibration_dir(scene_path, cell: list[str]) -> Path:
 
 
 ROLLING_LEVELS = (0.1, 0.3, 1.0)  # mu_r of the rolling line, added to the loosest friction and arrival
-# one more rolling cell when a full run's corrected aim lies past the line's last point (material.rolling_friction
-# allows up to 10): a target the calibration called reachable is bracketed before a miss is declared
-ROLLING_EXTENSION = 3.0
+# further rolling cells, one at a time, when a full run's corrected aim lies past the line's last point (10 is the
+# most material.rolling_friction allows): a target the calibration called reachable is bracketed before a miss
+ROLLING_EXTENSIONS = (3.0, 10.0)
 
 
 def rolling_free(scene) -> bool:
@@ -123,23 +123,56 @@ def controls(scene) -> tuple[bool, bool]:
     return scene["material"]["deposition_friction_deg"] is None, arrival_free
 
 
+REPLICATES_MAX = 3  # cells a calibration point may take: a cell whose interval is wider than the tolerance is
+# run again on the next seeds, and the point is their mean, whose interval narrows as 1/sqrt(cells)
+
+
+def replicate_mean(ms: list[dict]) -> tuple[float | None, float | None]:
+    """A calibration point's porosity from its replicate cells: their mean, and its 95 % half-width (the cells'
+    mean claimed half-width over sqrt(n); each cell is an independent specimen)."""
+    por = [m.get("porosity_bulk") for m in ms]
+    if not ms or any(x is None for x in por):
+        return None, None
+    unc = [m.get("porosity_bulk_uncertainty") for m in ms]
+    half = None if any(u is None for u in unc) else float(np.mean(unc)) / math.sqrt(len(ms))
+    return float(np.mean(por)), half
+
+
 def _points(scene_path, cell: list[str], runs: list[tuple[list[str], float]], source: str,
-            progress=False) -> list[dict]:
+            progress=False, tolerance: float | None = None) -> list[dict]:
     """Run (or reuse) the calibration cell at each (arrival overrides, mu_dep), two at a time on a 2-core
-    machine (each is one rank), and return the points in the order asked; refused when one gave no value."""
+    machine (each is one rank), and return the points in the order asked; refused when one gave no value.
+    With a ``tolerance`` (the target's), a cell whose 95 % interval is wider is replicated on the next seeds,
+    up to REPLICATES_MAX cells, and the point is their mean: one noisy cell no longer sets the line."""
     def one(run):
         sets, deg = run
-        out = calibration_dir(scene_path, cell + sets) / f"dep{deg:g}"
+        home = calibration_dir(scene_path, cell + sets)
         label = f"calibration cell, mu_dep {deg:g} deg, {' '.join(sets) or 'the scene arrival'}"
-        m = run_or_reuse(scene_path, cell + sets + [f"material.deposition_friction_deg={deg:g}"], out,
-                         progress="lines" if progress else False, label=label, plots=False)
         scene = load_scene(scene_path, cell + sets)
+        seed = scene["insertion"]["seed"]
+        ms, dirs = [], []
+        for k in range(REPLICATES_MAX):
+            out = home / (f"dep{deg:g}" + (f"-seed{seed + k}" if k else ""))
+            more = [f"insertion.seed={seed + k}"] if k else []
+            m = run_or_reuse(scene_path, cell + sets + more + [f"material.deposition_friction_deg={deg:g}"], out,
+                             progress="lines" if progress else False,
+                             label=label + (f", replicate {k + 1}" if k else ""), plots=False)
+            ms.append(m)
+            dirs.append(shown(out))
+            unc = m.get("porosity_bulk_uncertainty")
+            if tolerance is None or m.get("porosity_bulk") is None or not m.get("stable") or \
+                    (unc is not None and replicate_mean(ms)[1] <= tolerance):
+                break
+        porosity, uncertainty = replicate_mean(ms) if all(x.get("stable") for x in ms) else (None, None)
         return {"deposition_friction_deg": deg, "arrival": arrival.describe(scene), "arrival_set": sets,
                 "gap": scene["insertion"]["gap"], "rolling_friction": scene["material"]["rolling_friction"],
-                "porosity": m.get("porosity_bulk"),
-                "uncertainty": m.get("porosity_bulk_uncertainty"), "wall_s": m.get("wall_s"),
-                "stable": bool(m.get("stable")), "failed": m.get("failed") or m.get("porosity_bulk_note"),
-                "run_dir": shown(out)}
+                "porosity": porosity, "uncertainty": uncertainty, "cells": len(ms),
+                "cell_porosities": [x.get("porosity_bulk") for x in ms],
+                "wall_s": sum(x.get("wall_s") or 0 for x in ms),
+                "stable": all(bool(x.get("stable")) for x in ms),
+                "failed": next((x.get("failed") or x.get("porosity_bulk_note") for x in ms
+                                if x.get("porosity_bulk") is None or not x.get("stable")), None),
+                "run_dir": dirs[0], "run_dirs": dirs}
     with ThreadPoolExecutor(max_workers=max(1, min(len(runs), os.cpu_count() or 1))) as pool:
         points = list(pool.map(one, runs))
     _usable(points, source)
@@ -209,10 +242,11 @@ def calibrate(scene_path, overrides: list[str], scene, porosity: float, progress
     arrival alone, as the above-bed gap (arrival.gap_levels)."""
     friction_free, arrival_free = controls(scene)
     cell = overrides + cell_overrides(scene)
+    tol = scene["target"]["tolerance"]
     if not friction_free:
         mu = scene["material"]["deposition_friction_deg"]
         points = _points(scene_path, cell, [(_gap_set(g), mu) for g in arrival.gap_levels(scene_path, cell)],
-                         scene.source, progress)
+                         scene.source, progress, tol)
         gap = interpolate(points, porosity, "gap")
         if gap is None and porosity > reach(points)[1] and rolling_free(scene):
             return _rolling_beyond(scene_path, cell, scene, porosity, points, progress)
@@ -221,7 +255,7 @@ def calibrate(scene_path, overrides: list[str], scene, porosity: float, progress
                                          "; with material.deposition_friction_deg left out, the friction is chosen too"))
         return {"deposition_friction_deg": mu, "arrival_set": _gap_set(gap), "control": "gap", "value": gap,
                 "line": points, "reachable_porosity": reach(points), "calibration": points}
-    points = _points(scene_path, cell, [([], d) for d in CALIBRATION_DEG], scene.source, progress)
+    points = _points(scene_path, cell, [([], d) for d in CALIBRATION_DEG], scene.source, progress, tol)
     if not arrival_free:  # _points has refused a point without a value
         if interpolate(points, porosity, "deposition_friction_deg") is None and porosity > reach(points)[1] \
                 and rolling_free(scene):
@@ -236,9 +270,9 @@ def calibrate(scene_path, overrides: list[str], scene, porosity: float, progress
             # the two frictions on the target's side first (the most friction for a looser target, the least for
             # a denser), the third only when those two do not bracket it
             degs = sorted(CALIBRATION_DEG, reverse=porosity > reach(line)[1])
-            line = _points(scene_path, cell, [(sets, d) for d in degs[:2]], scene.source, progress)
+            line = _points(scene_path, cell, [(sets, d) for d in degs[:2]], scene.source, progress, tol)
             if interpolate(line, porosity, "deposition_friction_deg") is None:
-                line += _points(scene_path, cell, [(sets, d) for d in degs[2:]], scene.source, progress)
+                line += _points(scene_path, cell, [(sets, d) for d in degs[2:]], scene.source, progress, tol)
             line.sort(key=lambda p: p["deposition_friction_deg"])
             points = points + line
     mu = interpolate(line, porosity, "deposition_friction_deg")
@@ -272,7 +306,8 @@ def rolling_line(scene_path, cell: list[str], scene, porosity: float, points: li
     base, deg = list(loosest["arrival_set"]), loosest["deposition_friction_deg"]
     line = [loosest]
     for level in ROLLING_LEVELS:  # one at a time: most targets need only the first one or two
-        line += _points(scene_path, cell, [(base + [f"material.rolling_friction={level:g}"], deg)], scene.source, progress)
+        line += _points(scene_path, cell, [(base + [f"material.rolling_friction={level:g}"], deg)], scene.source, progress,
+                        scene["target"]["tolerance"])
         if interpolate(line, porosity, "rolling_friction") is not None:
             break
     points = points + line[1:]
@@ -285,26 +320,67 @@ def rolling_line(scene_path, cell: list[str], scene, porosity: float, points: li
             "reachable_porosity": reach(points), "calibration": points}
 
 
-def extension_needed(line: list[dict], aim_cell: float) -> bool:
-    """Whether a corrected aim lies looser than the rolling line reaches and the line can still be extended."""
+def next_extension(line: list[dict], aim_cell: float) -> float | None:
+    """The next rolling level (ROLLING_EXTENSIONS) to add when a corrected aim lies looser than the rolling line
+    reaches; None when the aim lies on the line or every level has been run."""
+    if aim_cell <= max(p["porosity"] for p in line):
+        return None
     top = max(p["rolling_friction"] for p in line)
-    return top < ROLLING_EXTENSION and aim_cell > max(p["porosity"] for p in line)
+    return next((level for level in ROLLING_EXTENSIONS if level > top), None)
 
 
 def extend_rolling(scene_path, overrides: list[str], scene, chosen: dict, aim_cell: float, progress=False):
-    """The rolling line with a cell at ROLLING_EXTENSION added, and the control's value for the corrected aim on
-    it; None when even that does not reach the aim (the miss then stands)."""
-    if chosen["control"] != "rolling_friction" or not extension_needed(chosen["line"], aim_cell):
+    """The rolling line with cells at ROLLING_EXTENSIONS added, one at a time until one brackets the corrected
+    aim, and the control's value for it; None when even mu_r 10 does not reach the aim (the miss then stands)."""
+    if chosen["control"] != "rolling_friction" or next_extension(chosen["line"], aim_cell) is None:
         return None
     cell = overrides + cell_overrides(scene)
-    more = _points(scene_path, cell, [(chosen["base_set"] + [f"material.rolling_friction={ROLLING_EXTENSION:g}"],
-                                       chosen["deposition_friction_deg"])], scene.source, progress)
-    line = chosen["line"] + more
+    line, calibration = list(chosen["line"]), list(chosen["calibration"])
+    while (level := next_extension(line, aim_cell)) is not None:
+        more = _points(scene_path, cell, [(chosen["base_set"] + [f"material.rolling_friction={level:g}"],
+                                           chosen["deposition_friction_deg"])], scene.source, progress,
+                       scene["target"]["tolerance"])
+        line, calibration = line + more, calibration + more
     value = interpolate(line, aim_cell, "rolling_friction")
     if value is None:
         return None
-    calibration = chosen["calibration"] + more
     return {**chosen, "line": line, "calibration": calibration, "reachable_porosity": reach(calibration)}, value
+
+
+def why_missed(chosen: dict, aim_cell: float, scene) -> str:
+    """Why a further attempt cannot aim at the target, and what would reach it."""
+    lo, hi = reach(chosen["line"])
+    looser = aim_cell > hi
+    if looser and chosen["control"] == "rolling_friction":
+        what = "even rolling resistance mu_r 10, the most material.rolling_friction allows, does not make it this loose"
+    elif looser:
+        what = ("a looser specimen needs a gentler arrival or rolling resistance"
+                + ("" if rolling_free(scene) else " (the scene fixes material.rolling_friction)"))
+    else:
+        what = ("a denser specimen needs a harder arrival (target.arrival = free, or a higher insertion.drop_height) "
+                "or less deposition friction than the calibration's least")
+    return (f"the full scene reads {'looser' if not looser else 'denser'} than its calibration cell, and the aim "
+            f"corrected by that offset ({aim_cell:.4f} on the cell) lies outside the cell's reach on this control "
+            f"({lo:.4f}-{hi:.4f}): {what}")
+
+
+def _say_why(result: dict, why: str) -> dict:
+    """A missed target's problem, with why no further attempt was made, in the result, metrics.json and report.md."""
+    t = result.get("target") or {}
+    old = t.get("problem")
+    if not old:
+        return result
+    t["problem"] = f"{old}; no further attempt: {why}"
+    run_dir = Path(result["run_dir"])
+    metrics = run_dir / "metrics.json"
+    if metrics.exists():
+        m = json.loads(metrics.read_text())
+        m.setdefault("target", {})["problem"] = t["problem"]
+        metrics.write_text(json.dumps(m, indent=1))
+    report = run_dir / "report.md"
+    if report.exists():
+        report.write_text(report.read_text().replace(old, t["problem"]))
+    return result
 
 
 def _gap_set(gap: float) -> list[str]:
@@ -398,8 +474,8 @@ def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_opti
         if corrected is None:  # beyond the calibrated line: a rolling line is extended by one cell first
             extended = extend_rolling(scene_path, overrides, scene, chosen, aim_cell,
                                       progress=run_options.get("progress", True))
-            if extended is None:
-                return result  # the corrected aim lies beyond what the controls reach: the miss stands (exit 3)
+            if extended is None:  # the corrected aim lies beyond what the controls reach: the miss stands (exit 3)
+                return _say_why(result, why_missed(chosen, aim_cell, scene))
             chosen, corrected = extended
             asked["calibration"], asked["reachable_porosity"] = chosen["calibration"], list(chosen["reachable_porosity"])
         kept = keep_aside(run_dir, f"attempt-{k}")

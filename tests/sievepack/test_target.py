@@ -69,7 +69,7 @@ def test_beyond_the_controls_the_scene_leaves_free_rolling_resistance_is_the_thi
 
     asked = []
 
-    def cells(scene_path, cell, runs, source, progress=False):
+    def cells(scene_path, cell, runs, source, progress=False, tolerance=None):
         out = []
         for sets, deg in runs:
             mu_r = next((float(x.split("=")[1]) for x in sets if x.startswith("material.rolling_friction=")), 0.0)
@@ -152,9 +152,14 @@ def calibration_home(tmp_path_factory):
     return tmp_path_factory.mktemp("home")
 
 
+# the 600-sphere cell claims about +-0.01: under a tighter tolerance every calibration cell is replicated (tested
+# on its own below), which would triple these tests' solver time
+LOOSE = ["target.tolerance=0.015"]
+
+
 def _targeted(engine, sets, out):
     args = ["run", str(SMALL_SCENE), "--quiet", "--no-plots", "--out", str(out)]
-    return main(args + [a for s in CELL + [f"engine.name={engine}"] + sets for a in ("--set", s)])
+    return main(args + [a for s in CELL + LOOSE + [f"engine.name={engine}"] + sets for a in ("--set", s)])
 
 
 @pytest.mark.solver
@@ -224,7 +229,7 @@ def test_two_targeted_runs_of_one_soil_started_together_share_their_calibration(
     import sys
 
     env = {**os.environ, "SIEVEPACK_WORK": str(tmp_path / "home")}
-    sets = [a for s in CELL + ["engine.name=lammps"] for a in ("--set", s)]
+    sets = [a for s in CELL + LOOSE + ["engine.name=lammps"] for a in ("--set", s)]
     procs = [subprocess.Popen([sys.executable, "-m", "sievepack.cli", "run", str(SMALL_SCENE), "--quiet", "--no-plots",
                                "--out", str(tmp_path / name), "--set", f"target.void_ratio={e}"] + sets,
                               env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -243,9 +248,65 @@ def test_two_targeted_runs_of_one_soil_started_together_share_their_calibration(
 
 
 def test_a_rolling_line_is_extended_only_when_the_aim_lies_past_its_loosest_point():
-    from sievepack.target import ROLLING_EXTENSION, extension_needed
+    from sievepack.target import ROLLING_EXTENSIONS, next_extension
     line = [{"rolling_friction": 0.0, "porosity": 0.40}, {"rolling_friction": 0.1, "porosity": 0.424},
             {"rolling_friction": 0.3, "porosity": 0.423}, {"rolling_friction": 1.0, "porosity": 0.447}]
-    assert extension_needed(line, 0.452)  # the issue's case: the corrected aim past mu_r 1's 0.447
-    assert not extension_needed(line, 0.44)  # inside the line: read off it
-    assert not extension_needed(line + [{"rolling_friction": ROLLING_EXTENSION, "porosity": 0.46}], 0.47)
+    assert next_extension(line, 0.452) == 3.0  # the issue's case: the corrected aim past mu_r 1's 0.447
+    assert next_extension(line, 0.44) is None  # inside the line: read off it
+    # mu_r 3 not loose enough: 10, the scene's upper bound, is tried before a miss; after it, nothing
+    assert next_extension(line + [{"rolling_friction": 3.0, "porosity": 0.46}], 0.47) == 10.0
+    assert next_extension(line + [{"rolling_friction": r, "porosity": 0.46} for r in ROLLING_EXTENSIONS], 0.47) is None
+
+
+def test_a_miss_that_no_further_attempt_can_reach_says_why_and_what_would(tmp_path):
+    from sievepack.target import _say_why, why_missed
+    line = [{"rolling_friction": r, "porosity": n} for r, n in ((0.0, 0.40), (1.0, 0.447), (3.0, 0.46), (10.0, 0.47))]
+    why = why_missed({"control": "rolling_friction", "line": line}, 0.48, load_scene(None))
+    assert "0.4800 on the cell" in why and "0.4000-0.4700" in why and "even rolling resistance mu_r 10" in why
+    dense = why_missed({"control": "deposition_friction_deg", "line": line}, 0.39, load_scene(None))
+    assert "a denser specimen needs a harder arrival" in dense
+    problem = "target missed: porosity 0.4500, not within 0.0050 (its 95 % half-width) + 0.005 of the target 0.4700"
+    (tmp_path / "metrics.json").write_text(json.dumps({"target": {"problem": problem}}))
+    (tmp_path / "report.md").write_text(f"- {problem}\n")
+    _say_why({"run_dir": str(tmp_path), "target": {"problem": problem}}, why)
+    assert json.loads((tmp_path / "metrics.json").read_text())["target"]["problem"] == f"{problem}; no further attempt: {why}"
+    assert (tmp_path / "report.md").read_text() == f"- {problem}; no further attempt: {why}\n"
+
+
+def test_a_targeted_run_answers_in_the_quantity_it_was_asked_for():
+    from sievepack.cli import target_line
+    t = {"quantity": "relative_density", "value": 50.0, "porosity": 0.40, "achieved": 52.8, "achieved_porosity": 0.398,
+         "uncertainty": 0.004, "met": True, "deposition_friction_deg": 12.0, "arrival": "above the bed", "attempt": 1}
+    line = target_line(t)
+    assert line.startswith("target: relative_density 50 % asked (porosity 0.400); achieved relative_density 52.8 %, "
+                           "porosity 0.398 +- 0.004, met")
+    e = target_line({**t, "quantity": "void_ratio", "value": 0.6, "achieved": 0.6124})
+    assert "void_ratio 0.6 asked" in e and "achieved void_ratio 0.6124, porosity" in e
+    assert "achieved porosity 0.398" in target_line({**t, "quantity": "porosity", "value": 0.4})
+
+
+def test_replicate_cells_narrow_a_point_as_one_over_the_root_of_their_number():
+    from sievepack.target import replicate_mean
+    ms = [{"porosity_bulk": 0.424, "porosity_bulk_uncertainty": 0.012},
+          {"porosity_bulk": 0.430, "porosity_bulk_uncertainty": 0.010},
+          {"porosity_bulk": 0.418, "porosity_bulk_uncertainty": 0.014}]
+    por, half = replicate_mean(ms)
+    assert por == pytest.approx(0.424) and half == pytest.approx(0.012 / 3 ** 0.5)
+    assert replicate_mean(ms[:1]) == (0.424, 0.012)
+    assert replicate_mean(ms + [{"porosity_bulk": None}]) == (None, None)
+    assert replicate_mean([{"porosity_bulk": 0.42, "porosity_bulk_uncertainty": None}]) == (0.42, None)
+
+
+@pytest.mark.solver
+def test_a_calibration_cell_wider_than_the_tolerance_is_replicated(tmp_path, monkeypatch):
+    # a tolerance no single cell meets: each point takes REPLICATES_MAX cells on successive seeds, and is their mean
+    import sievepack.target as T
+    monkeypatch.setenv("SIEVEPACK_WORK", str(tmp_path))
+    cell = CELL + T.cell_overrides(load_scene(SMALL_SCENE, CELL))
+    points = T._points(SMALL_SCENE, cell, [([], 0.0)], "test", tolerance=1e-6)
+    p = points[0]
+    assert p["cells"] == T.REPLICATES_MAX and len(set(p["cell_porosities"])) == T.REPLICATES_MAX
+    assert p["porosity"] == pytest.approx(sum(p["cell_porosities"]) / T.REPLICATES_MAX)
+    # without a tolerance (limits), one cell, the first of the three: reused, not run again
+    again = T._points(SMALL_SCENE, cell, [([], 0.0)], "test")
+    assert again[0]["cells"] == 1 and again[0]["porosity"] == p["cell_porosities"][0]
