@@ -23,6 +23,17 @@ SCENE = REPO / "scenes" / "table2-demo.toml"
 RANKS = max(1, min(2, os.cpu_count() or 1))  # the demo is sized for a 2-core machine
 
 
+def width_line(measured: dict | None) -> str | None:
+    """How the demo's narrow cell reads against a wider one, as the accuracy study measured it (None unmeasured)."""
+    w = ((measured or {}).get("trades", {}).get("cell width") or {}).get("lammps")
+    pb = (w or {}).get("porosity_bulk")
+    if not pb or pb.get("interval_95") is None:
+        return None
+    return (f"this cell is 2.1 d_max wide: on {w['seeds']} seeds each it reads the core {pb['difference']:+.3f} +- "
+            f"{pb['interval_95']:.3f} (95 %) against a 4.1 d_max cell, so the bulk of Table 2 is denser than this "
+            f"headline by at least that (docs/studies.md, The narrow period loosens the core)")
+
+
 def main() -> int:
     try:
         table = load_table(TABLE)
@@ -45,6 +56,9 @@ def main() -> int:
                   f"time at {THROUGHPUT_GUESS:.0e} particle-steps/s (docs/benchmarks.md, The demo)")
             metrics = run_scene(SCENE, [], out=run_dir, force=run_dir.exists(), np_ranks=RANKS)
         print(headline(metrics))
+        narrow = width_line(measured_trades())
+        if narrow:
+            print(narrow)
         print(f"results: {run_dir} (metrics.json, plots/, paraview.vtk, specimen.data for your next simulation)")
         print(f"report: {run_dir / 'report.md'}")
         if not metrics["stable"]:

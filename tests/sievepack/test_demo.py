@@ -1,5 +1,5 @@
 """The demo's one-line result."""
-from sievepack.studies.demo import headline
+from sievepack.studies.demo import headline, width_line
 
 BASE = {"n_particles": 23500, "coordination_mean": 4.52, "stability_ratio": 0.0092, "wall_s": 600.0}
 
@@ -27,3 +27,11 @@ def test_the_headline_says_when_spheres_were_still_in_flight_and_what_a_sphere_f
     positions = {"n_particles": 500, "coordination_mean": 5.1, "porosity_bulk": 0.36, "porosity_bulk_uncertainty": 0.01}
     line = headline(positions)
     assert "S_c n/a (positions only: no forces)" in line and "solver" not in line
+
+
+def test_the_demo_says_how_its_narrow_cell_reads_against_a_wider_one():
+    measured = {"trades": {"cell width": {"lammps": {"seeds": 6, "porosity_bulk": {"difference": 0.0078,
+                                                                                   "interval_95": 0.0041}}}}}
+    line = width_line(measured)
+    assert line.startswith("this cell is 2.1 d_max wide: on 6 seeds each it reads the core +0.008 +- 0.004 (95 %)")
+    assert width_line({"trades": {}}) is None
