@@ -1,2 +1,2 @@
-"""sievepack: a sieve analysis in, a stable LIGGGHTS specimen and its metrics out."""
+"""sievepack: a sieve analysis in, a stable DEM specimen (LAMMPS or LIGGGHTS) and its metrics out."""
 __version__ = "0.1.0"

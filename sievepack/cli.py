@@ -15,6 +15,7 @@ import json
 import sys
 from pathlib import Path
 
+from sievepack import __version__
 from sievepack.errors import USER_ERRORS, Interrupted, SievepackError
 from sievepack.scene import SCHEMA, preset_overrides
 
@@ -281,8 +282,13 @@ def raise_error(msg: str):
     raise SievepackError(msg)
 
 
+READY_HELP = ("scene TOML, or the name of a ready scene (table2-demo, table2-rve, small, ...: `sievepack.scene."
+              "READY_SCENES`); default: the paper's base case")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="sievepack", description=__doc__.splitlines()[0])
+    p.add_argument("--version", action="version", version=f"sievepack {__version__}")
     sub = p.add_subparsers(dest="cmd", required=True)
 
     g = sub.add_parser("gsd", help="sieve tables to particle-size distributions")
@@ -322,14 +328,14 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("-o", "--output", required=True, help="PNG to write")
 
     r = sub.add_parser("render", help="write the solver deck of a scene (LAMMPS, or LIGGGHTS with engine.name), run nothing")
-    r.add_argument("scene", nargs="?", help="scene TOML (default: the paper's base case)")
+    r.add_argument("scene", nargs="?", help=READY_HELP)
     r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
     r.add_argument("--preset", help="named overrides applied before --set: paper or fast (docs/accuracy.md, Presets)")
     r.add_argument("-o", "--output", required=True, help="directory to write the deck into")
     r.add_argument("--force", action="store_true", help="write into an existing directory")
 
     u = sub.add_parser("run", help="render, run the solver (LAMMPS by default) to a stable specimen, measure it")
-    u.add_argument("scene", nargs="?", help="scene TOML (default: the paper's base case)")
+    u.add_argument("scene", nargs="?", help=READY_HELP)
     u.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
     u.add_argument("--preset", help="named overrides applied before --set: paper or fast (docs/accuracy.md, Presets)")
     u.add_argument("--out", help="run directory (default runs/NAME)")

@@ -28,6 +28,25 @@ from sievepack.errors import SievepackError
 REPO = Path(__file__).resolve().parent.parent
 
 
+def _ready_scenes_dir() -> Path:
+    """scenes/ beside the package in a source tree (and an editable install); sievepack/scenes/ in an installed
+    one (pyproject.toml installs scenes/ and the tables they name, data/, as sievepack.scenes and sievepack.data)."""
+    package = Path(__file__).resolve().parent
+    source = package.parent / "scenes"
+    return source if source.is_dir() else package / "scenes"
+
+
+READY_SCENES = _ready_scenes_dir()
+
+
+def ready_scene(name: str) -> Path | None:
+    """A ready scene by name (`table2-demo` or `table2-demo.toml`), for a scene path that names no file."""
+    if Path(name).name != name:  # a path with a directory is the user's file, or none
+        return None
+    found = READY_SCENES / (name if name.endswith(".toml") else f"{name}.toml")
+    return found if found.is_file() else None
+
+
 def work_dir() -> Path:
     """Where a run's runs/ goes (its run directory, the calibration and limits caches): the directory sievepack
     is run from, or SIEVEPACK_WORK; never the installed package's own folder."""
@@ -363,6 +382,11 @@ def load_scene(path: str | Path | None = None, overrides: list[str] | None = Non
         raw, source, base_dir = {}, "built-in base case", REPO
     else:
         p = Path(path)
+        if not p.exists():
+            p = ready_scene(str(path)) or p
+        if not p.exists():
+            ready = ", ".join(sorted(f.stem for f in READY_SCENES.glob("*.toml") if not f.stem.startswith("_")))
+            raise SievepackError(f"{path}: no such scene file, nor a ready scene of that name ({ready})")
         raw = read_toml(p, "scene")
         source, base_dir = str(p), p.resolve().parent
     values, given = defaults(), set()
