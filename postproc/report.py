@@ -236,64 +236,132 @@ def _beside(label: str, trade: str, measured: dict | None, engine: str) -> str:
     return f"; {label}: " + _measured(trade, measured, engine)
 
 
-def trades(scene: dict, measured: dict | None = None) -> list[str]:
-    """What the scene changes from the paper's material and protocol, each with what it does to time and,
-    where the accuracy study measured it (``measured``: docs/accuracy-trades.json), to the specimen."""
+def trade_entries(scene: dict) -> list[dict]:
+    """What the scene changes from the paper's material and protocol: per trade, what it does (``does``), why it
+    matters (``why``), and what the accuracy study set it against (``against``: label, the trade's key in
+    docs/accuracy-trades.json, the engine it is quoted on, and whether it is shown only where measured)."""
     out = []
     g, mat, ins, box, time_ = (scene.get(k, {}) for k in ("gsd", "material", "insertion", "box", "time"))
     engine = (scene.get("engine") or {}).get("name") or "lammps"
     scale = g.get("scale") or 1.0
     if scale != 1.0:
-        out.append(f"sizes x{scale:g} (`gsd.scale`): the time step grows as the size and a fall's duration as its "
-                   f"square root, so about {scale ** 0.5:.1f}x fewer steps than the real sizes. Under the linear law "
-                   "overlaps at a given speed and the packing's geometry do not depend on size; gravity's share of "
-                   "the contact force does; finer sizes: " + _measured("gsd.scale", measured, engine)
-                   + _beside("finer still", "gsd.scale x5", measured, engine))
+        out.append({"does": f"sizes x{scale:g} (`gsd.scale`)",
+                    "why": f"the time step grows as the size and a fall's duration as its square root, so about "
+                           f"{scale ** 0.5:.1f}x fewer steps than the real sizes. Under the linear law overlaps at a "
+                           "given speed and the packing's geometry do not depend on size; gravity's share of the "
+                           "contact force does",
+                    "against": [("finer sizes", "gsd.scale", engine, False), ("finer still", "gsd.scale x5", engine, True)]})
     youngs = (mat.get("youngs_modulus") or PAPER_YOUNGS) * (mat.get("stiffness_scale") or 1.0)
     if abs(youngs / PAPER_YOUNGS - 1.0) > 1e-9:
         f = youngs / PAPER_YOUNGS
-        out.append(f"E = {youngs:.3g} Pa, {f:.3g}x the paper's 15 MPa: {f ** 0.5:.2f}x "
-                   f"{'more' if f > 1 else 'fewer'} steps (the time step goes as 1/sqrt(E)); stiffer still: "
-                   + _measured("stiffness", measured, engine))
+        out.append({"does": f"E = {youngs:.3g} Pa, {f:.3g}x the paper's 15 MPa",
+                    "why": f"{f ** 0.5:.2f}x {'more' if f > 1 else 'fewer'} steps (the time step goes as 1/sqrt(E))",
+                    "against": [("stiffer still", "stiffness", engine, False)]})
     fraction = time_.get("dt_fraction")
     if time_.get("dt") is None and fraction and fraction > PAPER_DT_FRACTION * (1 + 1e-9):
-        out.append(f"time step {fraction:g} of the critical one (`time.dt_fraction`), {fraction / PAPER_DT_FRACTION:.3g}x "
-                   f"the paper's {PAPER_DT_FRACTION:g}: {fraction / PAPER_DT_FRACTION:.3g}x fewer steps; the paper's step: "
-                   + _measured("time step", measured, engine))
+        x = fraction / PAPER_DT_FRACTION
+        out.append({"does": f"time step {fraction:g} of the critical one (`time.dt_fraction`), {x:.3g}x the paper's "
+                            f"{PAPER_DT_FRACTION:g}",
+                    "why": f"{x:.3g}x fewer steps", "against": [("the paper's step", "time step", engine, False)]})
     if g.get("classes") is not None:
-        out.append(f"{g['classes']} size classes (`gsd.classes`), where by default the fewest classes whose staircase is "
-                   "within `gsd.tolerance` of the table are taken: each class one diameter, so fewer classes grade the "
-                   "soil in coarser steps; 4 classes against the table's: "
-                   + _measured("size classes", measured, engine))
+        out.append({"does": f"{g['classes']} size classes (`gsd.classes`), where by default the fewest classes whose "
+                            "staircase is within `gsd.tolerance` of the table are taken",
+                    "why": "each class one diameter, so fewer classes grade the soil in coarser steps",
+                    "against": [("4 classes against the table's", "size classes", engine, False)]})
     threshold = (scene.get("stop") or {}).get("stability_ratio")
     if threshold is not None and threshold > PAPER_STABILITY_RATIO * (1 + 1e-9):
-        out.append(f"S_c threshold {threshold:g} (`stop.stability_ratio`), {threshold / PAPER_STABILITY_RATIO:.3g}x the "
-                   f"paper's {PAPER_STABILITY_RATIO:g}: the run stops earlier, on a bed still settling; 0.05 against "
-                   "0.01: " + _measured("S_c threshold", measured, engine))
+        out.append({"does": f"S_c threshold {threshold:g} (`stop.stability_ratio`), "
+                            f"{threshold / PAPER_STABILITY_RATIO:.3g}x the paper's {PAPER_STABILITY_RATIO:g}",
+                    "why": "the run stops earlier, on a bed still settling",
+                    "against": [("0.05 against 0.01", "S_c threshold", engine, False)]})
     damping = mat.get("damping")
     if damping is not None and abs(damping - PAPER_DAMPING) > 1e-9:
-        out.append(f"local damping {damping:g} (`material.damping`), not the paper's {PAPER_DAMPING:g}: "
-                   f"{'less' if damping < PAPER_DAMPING else 'more'} energy taken from each sphere's motion per "
-                   "step, so falls land harder or softer and the bed settles in other times; damping 0.1: "
-                   + _measured("damping", measured, engine))
+        out.append({"does": f"local damping {damping:g} (`material.damping`), not the paper's {PAPER_DAMPING:g}",
+                    "why": f"{'less' if damping < PAPER_DAMPING else 'more'} energy taken from each sphere's motion per "
+                           "step, so falls land harder or softer and the bed settles in other times",
+                    "against": [("damping 0.1", "damping", engine, False)]})
     if ins.get("release") == "above_bed":
-        out.append("released on the bed (`insertion.release = above_bed`), not from the paper's fixed height: short "
-                   "falls, gentle arrivals, fewer steps; the fixed 4 m release: "
-                   + _measured("release", measured, engine))
-    out += consolidation_trades(scene, (measured or {}).get("consolidation"))
+        out.append({"does": "released on the bed (`insertion.release = above_bed`), not from the paper's fixed height",
+                    "why": "short falls, gentle arrivals, fewer steps",
+                    "against": [("the fixed 4 m release", "release", engine, False)]})
     if (scene.get("engine") or {}).get("name") == "liggghts" and mat.get("damping_model") == "local" \
             and mat.get("damping"):
-        out.append("local damping on forces only: LIGGGHTS 3.8 has no fix that damps a sphere's moment, where the "
-                   "paper's YADE (and LAMMPS' `damping/cundall`) damps both, so grains roll more freely and a wide "
-                   "grading packs denser (docs/physics.md, Two engines); the full law on LAMMPS: "
-                   + _measured("engine", measured, "lammps"))  # the trade is the engine itself
+        out.append({"does": "local damping on forces only",
+                    "why": "LIGGGHTS 3.8 has no fix that damps a sphere's moment, where the paper's YADE (and LAMMPS' "
+                           "`damping/cundall`) damps both, so grains roll more freely and a wide grading packs denser "
+                           "(docs/physics.md, Two engines)",
+                    "against": [("the full law on LAMMPS", "engine", "lammps", False)]})  # the trade is the engine
     if box.get("sides") == "periodic":
-        out.append("periodic sides, where the paper has frictionless walls: no wall layers, so the whole footprint "
-                   "is bulk, where a walled box's core keeps 2 d_max clear of each wall (a walled box with the core of "
-                   "a 2.1 d_max period is 7.8x its area); but a grain meets its own image one period away, so a "
-                   "narrow period is itself a trade; walls: " + _measured("sides", measured, engine)
-                   + _beside("a period twice as wide (4.1 d_max against 2.1)", "cell width", measured, engine))
+        out.append({"does": "periodic sides, where the paper has frictionless walls",
+                    "why": "no wall layers, so the whole footprint is bulk, where a walled box's core keeps 2 d_max "
+                           "clear of each wall (a walled box with the core of a 2.1 d_max period is 7.8x its area); but "
+                           "a grain meets its own image one period away, so a narrow period is itself a trade",
+                    "against": [("walls", "sides", engine, False),
+                                ("a period twice as wide (4.1 d_max against 2.1)", "cell width", engine, True)]})
     return out
+
+
+def _shown(comparison: tuple, measured: dict | None) -> bool:
+    """A comparison the report quotes: always, or, for one marked optional, where it is measured on its engine."""
+    _label, key, engine, optional = comparison
+    return not optional or engine in (measured or {}).get("trades", {}).get(key, {})
+
+
+def trades(scene: dict, measured: dict | None = None) -> list[str]:
+    """What the scene changes from the paper's material and protocol, each with what it does to time and,
+    where the accuracy study measured it (``measured``: docs/accuracy-trades.json), to the specimen."""
+    entries = trade_entries(scene)
+    out = [f"{e['does']}: {e['why']}" + "".join(f"; {label}: " + _measured(key, measured, engine)
+                                                for label, key, engine, _ in e["against"] if _shown((label, key, engine, _), measured))
+           for e in entries]
+    # the [consolidation] trades come before the engine's and the sides'
+    at = next((i for i, e in enumerate(entries) if e["does"].startswith(("local damping on forces", "periodic sides"))),
+              len(out))
+    return out[:at] + consolidation_trades(scene, (measured or {}).get("consolidation")) + out[at:]
+
+
+def _pm_cell(e: dict | None, digits: int) -> str:
+    if not e:
+        return "n/a"
+    interval = f" +- {e['interval_95']:.{digits}f}" if e.get("interval_95") is not None else " (one seed)"
+    return f"{e['difference']:+.{digits}f}{interval}"
+
+
+def trade_table(scene: dict, measured: dict | None = None) -> list[str]:
+    """"What this scene trades" as a table: a row per comparison the accuracy study made of a trade, with the
+    change it makes to core porosity and coordination (95 % intervals), its seeds and its cost; then why each
+    trade matters, and the [consolidation] trades."""
+    entries = trade_entries(scene)
+    lines = []
+    if entries:
+        lines += ["| the scene does | against (its setting) | specimen | core porosity (95 %) | coordination (95 %) | "
+                  "seeds | sphere-steps |", "|---|---|---|---|---|---|---|"]
+        for e in entries:
+            first = True
+            for label, key, engine, optional in (c for c in e["against"] if _shown(c, measured)):
+                effect = ((measured or {}).get("trades") or {}).get(key, {}).get(engine)
+                does = e["does"] if first else ""
+                first = False
+                if effect is None:
+                    lines.append(f"| {does} | {label} | - | not measured on {ENGINE_NAMES.get(engine, engine)}: "
+                                 f"{_measured(key, measured, engine)} | | | |")
+                    continue
+                setting = f" (`{effect['set']}`)" if effect.get("set") else ""
+                work = effect.get("work_ratio")
+                lines.append(f"| {does} | {label}{setting} | {effect.get('specimen', '-')} | "
+                             f"{_pm_cell(effect.get('porosity_bulk'), 3)} | "
+                             f"{_pm_cell(effect.get('coordination_mean'), 2)} | {effect['seeds']} | "
+                             + (f"{work:.2f}x" if work else "n/a") + " |")
+        lines += ["", "Each row: the scene's setting minus the other's, means over the seeds with the 95 % interval "
+                  "of their difference (Welch), measured on the accuracy study's specimen named (studies/accuracy.toml); sphere-steps: the "
+                  "scene's over the other's. The specimens, seed spreads, solid-like fractions and the same trades on other "
+                  "specimens: docs/accuracy.md (docs/accuracy-trades.json).", "", "Why each trades:", ""]
+        lines += [f"- {e['does']}: {e['why']}" for e in entries]
+    cons = consolidation_trades(scene, (measured or {}).get("consolidation"))
+    if cons:
+        lines += ["", "The loading ([consolidation]), as the consolidation study measured it (docs/consolidation-accuracy.md):", ""]
+        lines += [ln for text in cons for ln in trade_lines(text)]
+    return lines
 
 
 def _na_row(label: str, key: str, value, note: str | None, definition: str, units: str = "-") -> str:
@@ -821,9 +889,9 @@ def _scene_section(manifest: dict | None, measured_trades: dict | None, metrics:
     """The report's what the scene trades, which size effects apply, and the scene itself."""
     lines = []
     if manifest and manifest.get("scene"):
-        traded = trades(manifest["scene"], measured_trades)
+        traded = trade_table(manifest["scene"], measured_trades)
         if traded:
-            lines += ["", "## What this scene trades", ""] + [ln for t in traded for ln in trade_lines(t)]
+            lines += ["", "## What this scene trades", ""] + traded
         effects = size_effects(manifest["scene"], metrics or {}, measured_trades)
         if effects:
             lines += ["", "## Is the specimen big enough", ""] + [f"- {t}" for t in effects]

@@ -208,3 +208,20 @@ def test_a_trade_is_listed_as_what_it_changes_then_each_measurement_of_it():
                      "  - finer sizes: measured as `a` against `b` (6 seeds; docs), the trade changes it",
                      "  - finer still: its effect on the packing is not yet measured on LAMMPS (`x` measures it)"]
     assert trade_lines("a claim with nothing measured") == ["- a claim with nothing measured"]
+
+
+def test_what_a_scene_trades_is_a_table_of_a_row_per_measured_comparison():
+    from postproc.report import trade_table
+    measured = {"trades": {"cell width": {"lammps": {
+        "set": "box.width=0.4", "specimen": "demo", "seeds": 6, "work_ratio": 0.24,
+        "porosity_bulk": {"difference": 0.0078, "interval_95": 0.0041},
+        "coordination_mean": {"difference": 0.0027, "interval_95": 0.043}}}}}
+    lines = trade_table({"box": {"sides": "periodic"}}, measured)
+    rows = [ln for ln in lines if ln.startswith("| ") and not ln.startswith("| the scene")]
+    assert rows[0].startswith("| periodic sides, where the paper has frictionless walls | walls | - | not measured on LAMMPS")
+    assert rows[1] == ("|  | a period twice as wide (4.1 d_max against 2.1) (`box.width=0.4`) | demo | +0.008 +- 0.004 | "
+                       "+0.00 +- 0.04 | 6 | 0.24x |")
+    assert any(ln.startswith("- periodic sides, where the paper has frictionless walls: no wall layers") for ln in lines)
+    # the wider period is shown only where measured; a paper scene trades nothing
+    assert len([ln for ln in trade_table({"box": {"sides": "periodic"}}, None) if ln.startswith("| periodic")]) == 1
+    assert trade_table({}, measured) == []
