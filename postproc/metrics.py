@@ -617,6 +617,11 @@ def target_verdict(target: dict, porosity: float | None, uncertainty: float | No
     # within the tolerance itself: what a further attempt aims at, where a wide interval alone lets a value pass
     out["on_target"] = porosity is not None and abs(porosity - target["porosity"]) <= target["tolerance"]
     out.pop("problem", None)
+    # the reach the full scene has: the cells' range moved by the offset this run measured between the scene and
+    # its cell at the chosen controls (a small cell packs differently from the full bed)
+    cell, reach = target.get("cell_porosity"), target.get("reachable_porosity")
+    out["reachable_porosity_scene"] = None if porosity is None or cell is None or not reach else \
+        [float(x) + porosity - cell for x in reach]
     if not out["met"]:
         got = "no bulk porosity" if porosity is None else f"porosity {porosity:.4f}"
         out["problem"] = (f"target missed: {got}, not within {uncertainty or 0:.4f} (its 95 % half-width) + "

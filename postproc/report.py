@@ -517,9 +517,15 @@ def _target_section(metrics: dict) -> list[str]:
                   "interpolated on the calibration line; the full scene differs from its small cell by an offset"),
              _row("full run", "target.attempt", t.get("attempt", 1),
                   "of target.attempts; a run off by more than the tolerance is followed by one with corrected controls"),
-             _row("reachable porosity", "target.reachable_porosity",
+             _row("reachable porosity, the cells", "target.reachable_porosity",
                   " - ".join(fmt(x) for x in t["reachable_porosity"]),
                   "what the calibration cells reached over the controls they tried"),
+             _na_row("reachable porosity, this scene", "target.reachable_porosity_scene",
+                     None if not t.get("reachable_porosity_scene") else
+                     " - ".join(fmt(x) for x in t["reachable_porosity_scene"]),
+                     "no bulk porosity, so no offset between the scene and its cell",
+                     "the cells' range moved by this run's offset from its cell (achieved minus the cell's porosity "
+                     "at these controls): what the full scene can reach"),
              _row("calibration time", "target.calibration_s", t["calibration_s"], "solver and analysis time of the "
                   "calibration runs this time (0 when all were reused)", "s"), "",
              "| calibration arrival | mu_dep (deg) | mu_r | bulk porosity | 95 % half-width | wall (s) | run |",

@@ -126,6 +126,10 @@ def test_a_target_is_met_within_the_interval_and_tolerance():
     assert target_verdict(ask, 0.378, 0.002)["on_target"]
     missed = target_verdict(ask, 0.385, 0.002)
     assert not missed["met"] and "target missed" in missed["problem"] and missed["achieved"] == pytest.approx(0.385 / 0.615)
+    # the reach it reports for the scene is the cells' moved by this run's offset from its cell
+    reach = target_verdict({**ask, "cell_porosity": 0.380, "reachable_porosity": [0.36, 0.42]}, 0.372, 0.004)
+    assert reach["reachable_porosity_scene"] == pytest.approx([0.352, 0.412])
+    assert target_verdict(ask, 0.372, 0.004)["reachable_porosity_scene"] is None
 
 
 @pytest.mark.solver
@@ -283,6 +287,8 @@ def test_a_targeted_run_answers_in_the_quantity_it_was_asked_for():
     e = target_line({**t, "quantity": "void_ratio", "value": 0.6, "achieved": 0.6124})
     assert "void_ratio 0.6 asked" in e and "achieved void_ratio 0.6124, porosity" in e
     assert "achieved porosity 0.398" in target_line({**t, "quantity": "porosity", "value": 0.4})
+    missed = target_line({**t, "met": False, "reachable_porosity_scene": [0.352, 0.412]})
+    assert missed.endswith("; this scene reaches porosity 0.352-0.412 (the cells' reach moved by its offset)")
 
 
 def test_replicate_cells_narrow_a_point_as_one_over_the_root_of_their_number():
