@@ -30,7 +30,7 @@ from sievepack.cells import lab_match_file, limits_file, write_atomically
 from sievepack.errors import SievepackError
 from sievepack.plan import THROUGHPUT_GUESS, deck_plan, plan_cost
 from sievepack.scene import load_scene, shown
-from sievepack.runner import run_or_reuse
+from sievepack.restart import run_or_reuse
 from sievepack.target import cell_overrides
 
 DENSE_FRICTION_DEG = 0.0

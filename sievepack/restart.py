@@ -10,16 +10,17 @@ from __future__ import annotations
 
 import json
 import re
+import sys
 import time
 from datetime import datetime, timezone
 from pathlib import Path
 
 from sievepack.consolidation import consolidation_plan
 from sievepack.deck import deck_digest, render_deck, resolved_toml
-from sievepack.errors import SievepackError
 from postproc.logparse import CHECKPOINT_RE, parse_log, run_output_text
 from sievepack.engines import ENGINES
-from sievepack.runner import conclude, launch_solver, run_plan, running
+from sievepack.errors import USER_ERRORS, SievepackError
+from sievepack.runner import complete_point, conclude, launch_solver, made_from, run_lock, run_plan, run_scene, running
 from sievepack.scene import load_scene
 
 START_FILE = "start.restart"
@@ -195,3 +196,29 @@ def _resume(run_dir: Path, plan: dict, manifest: dict, np_ranks: int, launcher, 
     (run_dir / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))
     return conclude(run_dir, plan, summary, total, True, {"solver_ranks": np_ranks, "resumed": len(manifest["resumed"])},
                     plots)
+
+
+def run_or_reuse(scene, overrides: list[str], out: Path, np_ranks: int = 1, reuse=complete_point,
+                 progress=False, label: str = "", plots: bool = True) -> dict:
+    """The metrics of one run: reused when ``reuse(out)`` finds them for the same scene, resumed from its last
+    checkpoint when it stopped on the way (Ctrl-C, a killed solver, a reboot: a study's point or a calibration
+    cell goes on where it was), else run.
+
+    A failure is a result too (a study's point, a calibration cell). A finished run made from a
+    different scene (a study or scene file edited since) is redone, its directory kept aside.
+    """
+    with run_lock(out):
+        done = reuse(out)
+        wanted = load_scene(scene, overrides)
+        if done and made_from(out, wanted):
+            return done
+        try:
+            if not (out / "metrics.json").exists() and made_from(out, wanted) and last_checkpoint(out) is not None:
+                try:
+                    return resume_run(out, np_ranks=np_ranks, progress=progress, plots=plots)
+                except SievepackError as exc:  # not resumable after all (an edited deck, ...): made again
+                    print(f"sievepack: {out}: not resumed ({exc}); running it again", file=sys.stderr)
+            return run_scene(scene, overrides, out=out, np_ranks=np_ranks, force=out.exists(), progress=progress,
+                             label=label, plots=plots)
+        except USER_ERRORS as exc:
+            return {"stable": False, "failed": str(exc)}

@@ -26,7 +26,7 @@ from sievepack import __version__
 from postproc.analyze import analyze_run
 from sievepack.deck import deck_files, resolved_toml, write_files
 from sievepack.engines import ENGINES
-from sievepack.errors import USER_ERRORS, Interrupted, SievepackError
+from sievepack.errors import Interrupted, SievepackError
 from sievepack.plan import deck_plan, grading_warning
 from sievepack.progress import RunProgress
 from postproc.logparse import LogSummary, parse_log
@@ -365,24 +365,6 @@ def complete_point(run_dir: Path) -> dict | None:
         return None
     m = json.loads(f.read_text())
     return m if m.get("stable") and "porosity_paper" in m else None
-
-
-def run_or_reuse(scene, overrides: list[str], out: Path, np_ranks: int = 1, reuse=complete_point,
-                 progress=False, label: str = "", plots: bool = True) -> dict:
-    """The metrics of one run: reused when ``reuse(out)`` finds them for the same scene, else run.
-
-    A failure is a result too (a study's point, a calibration cell). A finished run made from a
-    different scene (a study or scene file edited since) is redone, its directory kept aside.
-    """
-    with run_lock(out):
-        done = reuse(out)
-        if done and made_from(out, load_scene(scene, overrides)):
-            return done
-        try:
-            return run_scene(scene, overrides, out=out, np_ranks=np_ranks, force=out.exists(), progress=progress,
-                             label=label, plots=plots)
-        except USER_ERRORS as exc:
-            return {"stable": False, "failed": str(exc)}
 
 
 @contextmanager

@@ -38,7 +38,8 @@ from sievepack import arrival
 from sievepack.cells import calibrated_rolling, known_limits
 from sievepack.errors import SievepackError
 from sievepack.plan import deck_plan
-from sievepack.runner import check_free, keep_aside, run_dir_for, run_or_reuse, run_scene
+from sievepack.restart import run_or_reuse
+from sievepack.runner import check_free, keep_aside, run_dir_for, run_scene
 from sievepack.scene import load_scene, shown, work_dir
 from sievepack.sizes import size_classes
 

@@ -25,7 +25,7 @@ from tqdm import tqdm
 
 from sievepack.errors import USER_ERRORS, SievepackError
 from sievepack.scene import REPO, load_scene, preset_overrides, read_toml
-from sievepack.runner import run_or_reuse
+from sievepack.restart import run_or_reuse
 from sievepack.studies.records import (SUPERSEDED_MARK, SUPERSEDED_NOTE, find_metrics, new_record, quoted_time,
                                        read as read_record_file, still_valid, superseded, write as write_record_file)
 from sievepack.studies.study import metric_note, metric_value

@@ -24,8 +24,8 @@ from pathlib import Path
 from sievepack.deck import deck_digest, render_deck
 from sievepack.errors import USER_ERRORS, SievepackError
 from sievepack.plan import deck_plan
-from sievepack.restart import START_FILE, consolidate_run
-from sievepack.runner import complete_point, made_from, run_or_reuse, same_physics
+from sievepack.restart import START_FILE, consolidate_run, run_or_reuse
+from sievepack.runner import complete_point, made_from, same_physics
 from sievepack.scene import REPO, load_scene, read_toml
 from sievepack.studies import records
 

@@ -20,7 +20,7 @@ from pathlib import Path
 from sievepack.plan import deck_plan
 from sievepack.errors import USER_ERRORS
 from sievepack.scene import REPO, load_scene, read_toml
-from sievepack.runner import run_or_reuse
+from sievepack.restart import run_or_reuse
 
 STUDY = REPO / "studies" / "impact.toml"
 COLUMNS = ["case", "size_ratio", "youngs_Pa", "release", "fall_m", "speed_m_s", "predicted_peak",

@@ -26,7 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from sievepack.errors import USER_ERRORS, SievepackError
-from sievepack.runner import complete_point, made_from, run_or_reuse
+from sievepack.restart import run_or_reuse
+from sievepack.runner import complete_point, made_from
 from sievepack.scene import REPO, load_scene, read_toml
 from sievepack.studies import records
 

@@ -54,7 +54,8 @@ from sievepack.errors import SievepackError
 from sievepack.plan import THROUGHPUT_GUESS, deck_plan, plan_cost
 from sievepack import cluster
 from sievepack.studies import records
-from sievepack.runner import complete_point, keep_aside, made_from, prepare_run_dir, run_or_reuse
+from sievepack.restart import run_or_reuse
+from sievepack.runner import complete_point, keep_aside, made_from, prepare_run_dir
 from sievepack.scene import REPO, load_scene, read_toml
 
 PAPER_RESULTS = REPO.parent / "shared" / "paper" / "paper-results.json"

@@ -82,6 +82,36 @@ def test_a_killed_solver_resumes_from_its_checkpoint_to_the_same_specimen(tmp_pa
     assert "finished" in capsys.readouterr().err
 
 
+def _killed_after_a_checkpoint(scene, cut):
+    """`sievepack run` of ``scene`` into ``cut``, its solver killed once a checkpoint among the batches is on disk."""
+    proc = subprocess.Popen([sys.executable, "-m", "sievepack.cli", "run", str(scene), "--out", str(cut), "--quiet",
+                             "--no-plots"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while not list(cut.glob("checkpoint-*-batches-*.restart")):
+        assert time.time() < deadline and proc.poll() is None, "no checkpoint among the batches"
+        time.sleep(0.02)
+    for child in _lmp_children(proc.pid):
+        os.killpg(child, signal.SIGKILL)
+    proc.communicate(timeout=60)
+    assert proc.returncode == 2 and not (cut / "metrics.json").exists()
+
+
+@pytest.mark.solver
+def test_a_study_point_cut_short_goes_on_from_its_checkpoint(tmp_path):
+    # what studies and calibration cells call: a point killed on the way resumes, it is not made again
+    from sievepack.restart import run_or_reuse
+
+    scene = tmp_path / "s.toml"
+    scene.write_text(SCENE)
+    cut = tmp_path / "point"
+    _killed_after_a_checkpoint(scene, cut)
+    m = run_or_reuse(scene, [], cut, plots=False)
+    assert m["stable"] and m["n_particles"] == 500
+    manifest = json.loads((cut / "manifest.json").read_text())
+    assert len(manifest["resumed"]) == 1 and not list(tmp_path.glob("point.replaced-*"))
+    assert run_or_reuse(scene, [], cut)["wall_s"] == m["wall_s"]  # finished now: reused as it is
+
+
 def test_what_cannot_be_resumed_is_one_line(tmp_path, capsys):
     (tmp_path / "empty").mkdir()
     assert main(["run", "--resume", str(tmp_path / "empty")]) == 2
