@@ -160,9 +160,9 @@ def _points(scene_path, cell: list[str], runs: list[tuple[list[str], float]], so
                              label=label + (f", replicate {k + 1}" if k else ""), plots=False)
             ms.append(m)
             dirs.append(shown(out))
-            unc = m.get("porosity_bulk_uncertainty")
+            half = replicate_mean(ms)[1]  # None while a cell claims no interval: its noise unknown, replicated too
             if tolerance is None or m.get("porosity_bulk") is None or not m.get("stable") or \
-                    (unc is not None and replicate_mean(ms)[1] <= tolerance):
+                    (half is not None and half <= tolerance):
                 break
         porosity, uncertainty = replicate_mean(ms) if all(x.get("stable") for x in ms) else (None, None)
         return {"deposition_friction_deg": deg, "arrival": arrival.describe(scene), "arrival_set": sets,
