@@ -209,10 +209,10 @@ def run_or_reuse(scene, overrides: list[str], out: Path, np_ranks: int = 1, reus
     """
     with run_lock(out):
         done = reuse(out)
-        wanted = load_scene(scene, overrides)
-        if done and made_from(out, wanted):
-            return done
         try:
+            wanted = load_scene(scene, overrides)
+            if done and made_from(out, wanted):
+                return done
             if not (out / "metrics.json").exists() and made_from(out, wanted) and last_checkpoint(out) is not None:
                 try:
                     return resume_run(out, np_ranks=np_ranks, progress=progress, plots=plots)
