@@ -261,6 +261,8 @@ TRADE_POINTS = {
     "sides": [("demo", "walls", None), ("base", "default", "lammps-periodic")],
     # the narrow period the demo's cell trades (2.1 d_max), undone by one twice as wide
     "cell width": [("demo", "width0.4", "dt0.2")],
+    # whether 4.1 d_max is wide enough: the 4.1 d_max cell against one 6.2 d_max wide
+    "cell width 6.2": [("demo", "width0.6", "width0.4")],
     "time step": [("demo", "default", "dt0.2"), ("graded", "default", "dt0.2"), ("graded", "liggghts", "liggghts-dt0.2")],
     "release": [("base", "default", "above-bed")],
     "engine": [("graded", "default", "liggghts")],

@@ -29,9 +29,17 @@ def width_line(measured: dict | None) -> str | None:
     pb = (w or {}).get("porosity_bulk")
     if not pb or pb.get("interval_95") is None:
         return None
-    return (f"this cell is 2.1 d_max wide: on {w['seeds']} seeds each it reads the core {pb['difference']:+.3f} +- "
-            f"{pb['interval_95']:.3f} (95 %) against a 4.1 d_max cell, so the bulk of Table 2 is denser than this "
-            f"headline by at least that (docs/studies.md, The narrow period loosens the core)")
+    line = (f"this cell is 2.1 d_max wide: on {w['seeds']} seeds each it reads the core {pb['difference']:+.3f} +- "
+            f"{pb['interval_95']:.3f} (95 %) against a 4.1 d_max cell")
+    wider = (((measured or {}).get("trades", {}).get("cell width 6.2") or {}).get("lammps") or {})
+    pw = wider.get("porosity_bulk")
+    if not pw or pw.get("interval_95") is None or abs(pw["difference"]) > pw["interval_95"]:
+        return line + (", so the bulk of Table 2 is denser than this headline by at least that (docs/studies.md, "
+                       "The narrow period loosens the core)")
+    # the 4.1 d_max cell reads as a 6.2 d_max one: the width's effect has run out by 4.1
+    return line + (f", and that one as a 6.2 d_max cell ({pw['difference']:+.3f} +- {pw['interval_95']:.3f}, "
+                   f"{wider['seeds']} seeds), so this protocol's bulk porosity of Table 2 is about "
+                   f"{pb['difference']:.3f} under this headline (docs/studies.md, The narrow period loosens the core)")
 
 
 def main() -> int:

@@ -35,3 +35,9 @@ def test_the_demo_says_how_its_narrow_cell_reads_against_a_wider_one():
     line = width_line(measured)
     assert line.startswith("this cell is 2.1 d_max wide: on 6 seeds each it reads the core +0.008 +- 0.004 (95 %)")
     assert width_line({"trades": {}}) is None
+    # once a 6.2 d_max cell reads as the 4.1 one, the headline says how far it is from the bulk, not "at least"
+    measured["trades"]["cell width 6.2"] = {"lammps": {"seeds": 6, "porosity_bulk": {"difference": 0.001,
+                                                                                     "interval_95": 0.003}}}
+    wide = width_line(measured)
+    assert "and that one as a 6.2 d_max cell (+0.001 +- 0.003, 6 seeds)" in wide and "about 0.008 under" in wide
+    assert "at least" not in wide
