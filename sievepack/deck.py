@@ -27,16 +27,18 @@ def render_deck(plan: dict) -> str:
 
 
 CHECKPOINT_MARKS = ("# <checkpoint>", "# </checkpoint>")
-# Commands that decide which rank computes a pair and what it sends, not what is computed: like the number
-# of ranks (a command-line choice), they reorder floating-point sums and so give another realisation of the
-# same physics (docs/bench.md, The graded step), and a record made with other settings stays valid.
-LAYOUT_COMMANDS = ("newton", "comm_modify")
+# Layout commands that decide which rank computes a pair and what it sends, not what is computed: like the
+# number of ranks (a command-line choice), they reorder floating-point sums and so give another realisation of
+# the same physics (docs/bench.md, The graded step). The digest reads each as the command the decks had before
+# it, so a record made before it stays valid and every other deck's digest is what it was.
+LAYOUT_AS_BEFORE = {"newton on off": "newton          off",
+                    "comm_modify mode multi reduce/multi": "comm_modify     mode multi"}
 
 
 def deck_digest(deck: str) -> str:
     """SHA-256 of a deck's commands: comment and blank lines left out, and the checkpoint blocks
-    (templates/common/checkpoint.lmp.j2, between CHECKPOINT_MARKS), which write files and change no physics,
-    and the parallel layout's commands (LAYOUT_COMMANDS)."""
+    (templates/common/checkpoint.lmp.j2, between CHECKPOINT_MARKS), which write files and change no physics;
+    the parallel layout's commands read as before them (LAYOUT_AS_BEFORE)."""
     lines, inside = [], False
     for ln in deck.splitlines():
         mark = ln.strip()
@@ -44,8 +46,8 @@ def deck_digest(deck: str) -> str:
             inside = True
         elif mark.startswith(CHECKPOINT_MARKS[1]):
             inside = False
-        elif mark and not mark.startswith("#") and not inside and mark.split()[0] not in LAYOUT_COMMANDS:
-            lines.append(ln.rstrip())
+        elif mark and not mark.startswith("#") and not inside:
+            lines.append(LAYOUT_AS_BEFORE.get(" ".join(mark.split()), ln.rstrip()))
     return hashlib.sha256("\n".join(lines).encode()).hexdigest()
 
 

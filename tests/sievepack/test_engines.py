@@ -229,3 +229,14 @@ def test_the_parallel_layout_is_left_out_of_the_deck_digest():
     old = deck.replace("newton          on off", "newton          off").replace("mode multi reduce/multi", "mode multi")
     assert deck_digest(old) == deck_digest(deck)
     assert deck_digest(deck.replace("damping/cundall 0.2", "damping/cundall 0.3")) != deck_digest(deck)
+    # and every deck keeps the digest it had before: the records of all studies are checked against it
+    import hashlib
+    mono = (REPO / "tests" / "golden" / "base.deposit").read_text()
+    kept, inside = [], False
+    for ln in mono.splitlines():  # the digest as it was: commands, checkpoint blocks left out
+        mark = ln.strip()
+        inside = (inside or mark.startswith("# <checkpoint>")) and not mark.startswith("# </checkpoint>")
+        if mark and not mark.startswith("#") and not inside:
+            kept.append(ln.rstrip())
+    assert deck_digest(mono) == hashlib.sha256("\n".join(kept).encode()).hexdigest()
+    assert deck_digest(deck) == deck_digest(old) != deck_digest(mono)
