@@ -620,8 +620,9 @@ def _interval_definition(metrics: dict) -> str:
            "1.96 standard errors, read from the spread of the core box's blocks at every grid (up to "
            f"{metrics.get('porosity_bulk_blocks') or '-'} blocks, sides from half max(d_max, 3 d_mean)) scaled by its "
            "fitted power law to one block the size of the box")
-    return how + ("; sampling error only, not a bias the whole box shares; one run's is good to a factor of about 3 "
-                  "against replicate seeds of like specimens (docs/interval.md, One run's claim); docs/metrics.md, The interval")
+    return how + ("; sampling error only, not a bias the whole box shares; against replicate seeds one run's was good "
+                  "to a factor of about 3 on graded and walled specimens, and off by up to 70x on a mono periodic cell "
+                  "(docs/interval.md, One run's claim); docs/metrics.md, The interval")
 
 
 def _porosity_section(metrics: dict, pictures: dict) -> list[str]:

@@ -189,14 +189,19 @@ def write_report(study: dict, rows: list[dict], docs: Path) -> Path:
         inside = sum(1 for x in q if 0.5 <= x <= 2.0)
         lines.append(f"| {r['title']} | {len(q)} | {fmt(min(q) if q else None, '.2f')} | {fmt(max(q) if q else None, '.2f')} | "
                      + (f"{inside} of {len(q)}" if q else "n/a") + " |")
-    every = [x for r in rows for x in (r.get("run_ratios") or [])]
-    if every:
-        worst = max(max(every), 1 / min(every))
-        lines += ["", f"One run's interval is good to a factor of {worst:.1f} on these specimens, not 2: its blocks are "
-                  "few (a core box a few grains across), and the spread of a few block means is itself uncertain by "
-                  "about 1/sqrt(2 (k - 1)) of itself. Where a factor of 2 matters, take the seed standard deviation "
-                  "of the like specimen in the first table (or run seeds: `sievepack study`). A mono periodic cell and "
-                  "the 4.1 d_max graded cell are not in this study yet."]
+    lines.append("")
+    for r in rows:
+        q = r.get("run_ratios") or []
+        if q:
+            worst = max(max(q), 1 / min(q))
+            lines.append(f"- {r['title']}: one run's interval is good to a factor of {worst:.1f}"
+                         + (" (within 2 for every run)" if worst <= 2 else ", not 2"))
+    lines += ["", "A run's interval comes from few blocks or slabs (a core box a few grains across), and the spread of "
+              "a few means is itself uncertain by about 1/sqrt(2 (k - 1)) of itself; on the mono periodic cell some "
+              "runs' slab spreads, scaled by their fitted power law, read 10-70x too small. Where a factor of 2 matters, take "
+              "the seed standard deviation of the like specimen in the first table (or run seeds: `sievepack study`). "
+              "The 4.1 d_max graded cell is not in this study yet (its 6 seeds in docs/accuracy-runs.json claim "
+              "2.6x their scatter on average, docs/studies.md)."]
     lines += [""] + [f"- {r['title']}: {r['unclaimed']} of {r['seeds']} runs claim no interval now: {r['note']}"
                      for r in rows if r["unclaimed"]]
     if any(r.get("superseded") for r in rows):

@@ -7,7 +7,7 @@ from sievepack.studies import records
 def test_the_study_file_loads_at_both_scales_and_every_point_is_a_valid_scene():
     for scale in ("full", "quick"):
         study = I.load(I.STUDY, scale)
-        assert set(study["specimens"]) == {"base", "graded", "walled", "demo"}
+        assert set(study["specimens"]) == {"base", "graded", "walled", "demo", "mono_periodic"}
         for name in study["specimens"]:
             I.scene_of(study, name, study["seeds"][0])  # raises on a bad scene
     assert len(I.load(I.STUDY, "full")["seeds"]) >= 8
@@ -26,6 +26,9 @@ def test_the_committed_seeds_find_the_interval_honest_where_one_run_claims_it():
     assert rows["graded"]["ratio_before"] < I.BAND[0]  # what the earlier estimator claimed there was too wide
     # the demo's deeper cell: every run claims an interval (its core box is 1.2 d_max thick)
     assert rows["demo"]["seeds"] >= 8 and rows["demo"]["claimed_se"] is not None and not rows["demo"]["unclaimed"]
+    # the mono periodic cell: one run's slab interval is no guide (the five seeds claimed 0.05-2x the scatter)
+    mono = rows["mono_periodic"]
+    assert mono["seeds"] >= 8 and min(mono["run_ratios"]) < 0.1 and not I.BAND[0] <= mono["ratio"] <= I.BAND[1]
 
 
 def test_an_unknown_specimen_is_refused_in_one_line(capsys):
