@@ -311,8 +311,8 @@ def trades(scene: dict, measured: dict | None = None) -> list[str]:
     """What the scene changes from the paper's material and protocol, each with what it does to time and,
     where the accuracy study measured it (``measured``: docs/accuracy-trades.json), to the specimen."""
     entries = trade_entries(scene)
-    out = [f"{e['does']}: {e['why']}" + "".join(f"; {label}: " + _measured(key, measured, engine)
-                                                for label, key, engine, _ in e["against"] if _shown((label, key, engine, _), measured))
+    out = [f"{e['does']}: {e['why']}" + "".join(f"; {c[0]}: " + _measured(c[1], measured, c[2])
+                                                for c in e["against"] if _shown(c, measured))
            for e in entries]
     # the [consolidation] trades come before the engine's and the sides'
     at = next((i for i, e in enumerate(entries) if e["does"].startswith(("local damping on forces", "periodic sides"))),
