@@ -169,7 +169,9 @@ def target_line(t: dict) -> str:
     return (f"target: {t['quantity']} {t['value']:g}{unit} asked (porosity {t['porosity']:.3f}); achieved {said}porosity "
             + ("n/a" if t.get("achieved_porosity") is None else f"{t['achieved_porosity']:.3f}")
             + (f" +- {unc:.3f}" if unc is not None else "") + f", {'met' if t['met'] else 'missed'}; deposition "
-            f"friction {t.get('deposition_friction_deg')} deg, arrival {t.get('arrival')}, attempt {t.get('attempt')}, "
+            f"friction {t.get('deposition_friction_deg') or 0:.1f} deg"
+            + (f", rolling resistance mu_r {t['rolling_friction']:.3g}" if t.get("rolling_friction") else "")
+            + f", arrival {t.get('arrival')}, attempt {t.get('attempt')}, "
             f"calibration {t.get('calibration_s') or 0:.0f} s"
             + ("" if t["met"] or not t.get("reachable_porosity_scene") else
                "; this scene reaches porosity {:.3f}-{:.3f} (the cells' reach moved by its offset)".format(

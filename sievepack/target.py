@@ -306,7 +306,8 @@ def rolling_line(scene_path, cell: list[str], scene, porosity: float, points: li
     property of the material, where the deposition friction is restored after deposition."""
     base, deg = list(loosest["arrival_set"]), loosest["deposition_friction_deg"]
     line = [loosest]
-    for level in ROLLING_LEVELS:  # one at a time: most targets need only the first one or two
+    # one at a time: most targets need only the first one or two; the extensions before a refusal, as after a miss
+    for level in ROLLING_LEVELS + ROLLING_EXTENSIONS:
         line += _points(scene_path, cell, [(base + [f"material.rolling_friction={level:g}"], deg)], scene.source, progress,
                         scene["target"]["tolerance"])
         if interpolate(line, porosity, "rolling_friction") is not None:
@@ -315,7 +316,8 @@ def rolling_line(scene_path, cell: list[str], scene, porosity: float, points: li
     mu_r = interpolate(line, porosity, "rolling_friction")
     if mu_r is None:
         raise SievepackError(_refusal(scene.source, porosity, points, "deposition friction, the arrival and rolling "
-                                      "resistance", f"; even mu_r {ROLLING_LEVELS[-1]:g} does not make it this loose"))
+                                      "resistance", f"; even mu_r {ROLLING_EXTENSIONS[-1]:g}, the most "
+                                      "material.rolling_friction allows, does not make it this loose"))
     return {"deposition_friction_deg": deg, "arrival_set": base + [f"material.rolling_friction={mu_r:.4g}"],
             "base_set": base, "control": "rolling_friction", "value": mu_r, "line": line,
             "reachable_porosity": reach(points), "calibration": points}
@@ -346,6 +348,20 @@ def extend_rolling(scene_path, overrides: list[str], scene, chosen: dict, aim_ce
     if value is None:
         return None
     return {**chosen, "line": line, "calibration": calibration, "reachable_porosity": reach(calibration)}, value
+
+
+def back_off_rolling(chosen: dict, aim_cell: float):
+    """A corrected aim denser than the rolling line's mu_r 0 point: rolling resistance off again, and the friction
+    line at the same arrival read instead (the calibration ran it first), with the control's value for the aim;
+    None when the control is not rolling resistance or the friction line does not reach the aim either."""
+    if chosen["control"] != "rolling_friction" or aim_cell >= min(p["porosity"] for p in chosen["line"]):
+        return None
+    line = sorted((p for p in chosen["calibration"] if not p["rolling_friction"]
+                   and p["arrival_set"] == chosen["base_set"]), key=lambda p: p["deposition_friction_deg"])
+    value = interpolate(line, aim_cell, "deposition_friction_deg") if len(line) >= 2 else None
+    if value is None:
+        return None
+    return {**chosen, "control": "deposition_friction_deg", "line": line, "arrival_set": list(chosen["base_set"])}, value
 
 
 def why_missed(chosen: dict, aim_cell: float, scene) -> str:
@@ -467,25 +483,27 @@ def run_targeted(scene_path=None, overrides: list[str] | None = None, **run_opti
         if t.get("on_target") or not result["stable"] or t.get("achieved_porosity") is None \
                 or k == scene["target"]["attempts"]:
             return result
+        # this attempt as it ran, taken before a back-off below changes the control
+        ran = {"control": chosen["control"], "deposition_friction_deg": chosen["deposition_friction_deg"],
+               "gap": chosen["value"] if chosen["control"] == "gap" else None,
+               "rolling_friction": request["rolling_friction"], "arrival_set": chosen["arrival_set"],
+               "cell_porosity": request["cell_porosity"], "achieved_porosity": t["achieved_porosity"],
+               "uncertainty": t["uncertainty"], "wall_s": result.get("wall_s")}
         aim_cell, corrected = corrected_aim(chosen["line"], chosen["control"], aim_cell, t["achieved_porosity"],
                                             request["cell_porosity"])
-        if attempts:  # two full runs now: the full scene's own slope, between them, replaces the cell's
+        # two full runs on one control now: the full scene's own slope, between them, replaces the cell's
+        if attempts and attempts[-1]["control"] == chosen["control"]:
             corrected = secant(attempts[-1][chosen["control"]], attempts[-1]["achieved_porosity"], chosen["value"],
                                t["achieved_porosity"], porosity, chosen["line"], chosen["control"])
         if corrected is None:  # beyond the calibrated line: a rolling line is extended by one cell first
             extended = extend_rolling(scene_path, overrides, scene, chosen, aim_cell,
-                                      progress=run_options.get("progress", True))
+                                      progress=run_options.get("progress", True)) or back_off_rolling(chosen, aim_cell)
             if extended is None:  # the corrected aim lies beyond what the controls reach: the miss stands (exit 3)
                 return _say_why(result, why_missed(chosen, aim_cell, scene))
             chosen, corrected = extended
             asked["calibration"], asked["reachable_porosity"] = chosen["calibration"], list(chosen["reachable_porosity"])
         kept = keep_aside(run_dir, f"attempt-{k}")
-        attempts.append({"run_dir": str(kept), "deposition_friction_deg": chosen["deposition_friction_deg"],
-                         "gap": chosen["value"] if chosen["control"] == "gap" else None,
-                         "rolling_friction": request["rolling_friction"], "arrival_set": chosen["arrival_set"],
-                         "cell_porosity": request["cell_porosity"],
-                         "achieved_porosity": t["achieved_porosity"], "uncertainty": t["uncertainty"],
-                         "wall_s": result.get("wall_s")})
+        attempts.append({"run_dir": str(kept), **ran})
         chosen = {**chosen, "value": corrected}
         if chosen["control"] == "gap":
             chosen["arrival_set"] = _gap_set(corrected)

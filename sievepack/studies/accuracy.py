@@ -265,7 +265,7 @@ TRADE_POINTS = {
     "cell width 6.2": [("demo", "width0.6", "width0.4")],
     "time step": [("demo", "default", "dt0.2"), ("graded", "default", "dt0.2"), ("graded", "liggghts", "liggghts-dt0.2")],
     "release": [("base", "default", "above-bed")],
-    "engine": [("graded", "default", "liggghts")],
+    "engine": [("demo", "dt0.2", "liggghts-dt0.2"), ("graded", "default", "liggghts")],
     # a knob a scene turns away from the paper's: the point that turns it makes the trade, its baseline undoes it
     "size classes": [("demo", "dt0.2", "K4"), ("graded", "liggghts", "K4")],
     "S_c threshold": [("demo", "dt0.2", "sc0.05"), ("base", "default", "lammps-sc0.05"), ("base", "liggghts", "sc0.05")],

@@ -287,6 +287,9 @@ def test_a_targeted_run_answers_in_the_quantity_it_was_asked_for():
     e = target_line({**t, "quantity": "void_ratio", "value": 0.6, "achieved": 0.6124})
     assert "void_ratio 0.6 asked" in e and "achieved void_ratio 0.6124, porosity" in e
     assert "achieved porosity 0.398" in target_line({**t, "quantity": "porosity", "value": 0.4})
+    assert "; deposition friction 12.0 deg, arrival" in line
+    assert "deposition friction 45.0 deg, rolling resistance mu_r 2.12, arrival" in \
+        target_line({**t, "deposition_friction_deg": 45, "rolling_friction": 2.116})
     missed = target_line({**t, "met": False, "reachable_porosity_scene": [0.352, 0.412]})
     assert missed.endswith("; this scene reaches porosity 0.352-0.412 (the cells' reach moved by its offset)")
 
@@ -316,3 +319,55 @@ def test_a_calibration_cell_wider_than_the_tolerance_is_replicated(tmp_path, mon
     # without a tolerance (limits), one cell, the first of the three: reused, not run again
     again = T._points(SMALL_SCENE, cell, [([], 0.0)], "test")
     assert again[0]["cells"] == 1 and again[0]["porosity"] == p["cell_porosities"][0]
+
+
+def test_an_aim_denser_than_the_rolling_line_goes_back_to_the_friction_line():
+    from sievepack.target import back_off_rolling
+    friction = [{"deposition_friction_deg": d, "rolling_friction": 0.0, "arrival_set": [], "porosity": n}
+                for d, n in ((0, 0.361), (20, 0.4075), (45, 0.4146))]
+    rolling = [friction[-1], {"deposition_friction_deg": 45, "rolling_friction": 0.1, "arrival_set": [], "porosity": 0.4162}]
+    chosen = {"control": "rolling_friction", "value": 0.086, "line": rolling, "calibration": friction + rolling[1:],
+              "base_set": [], "arrival_set": ["material.rolling_friction=0.086"], "deposition_friction_deg": 45}
+    backed, mu = back_off_rolling(chosen, 0.4091)  # the issue's kind of case: the full run read 0.007 looser
+    assert backed["control"] == "deposition_friction_deg" and backed["arrival_set"] == [] and 20 < mu < 45
+    assert [p["deposition_friction_deg"] for p in backed["line"]] == [0, 20, 45]
+    assert back_off_rolling(chosen, 0.415) is None  # on the rolling line: read off it
+    assert back_off_rolling(chosen, 0.30) is None  # denser than the friction line reaches too
+    assert back_off_rolling({**chosen, "control": "deposition_friction_deg"}, 0.4091) is None
+
+
+# Targets at the edges of the small cell's reach, measured: mu_dep 0 / 20 / 45 deg read 0.361 / 0.408 / 0.415
+# (45 deg: 3 replicate cells), and rolling resistance at 45 deg mu_r 0.1 / 0.3 / 1 / 3 / 10 reads 0.416 / 0.432 /
+# 0.435 / 0.442 / 0.444. The default tolerance (0.005), so that "met" means near, not within a loose band.
+EDGES = {"friction, bottom": (0.365, ["material.rolling_friction=0"]),
+         "friction, top": (0.410, ["material.rolling_friction=0"]),
+         "rolling, bottom": (0.416, []),
+         "rolling, top": (0.440, [])}
+
+
+@pytest.mark.solver
+@pytest.mark.parametrize("edge", list(EDGES))
+@pytest.mark.xdist_group("calibration")  # the cells calibration_home holds are shared
+def test_a_target_near_either_end_of_the_reach_is_met(edge, tmp_path, monkeypatch, calibration_home):
+    porosity, sets = EDGES[edge]
+    monkeypatch.setenv("SIEVEPACK_WORK", str(calibration_home))
+    assert _targeted("lammps", sets + ["target.tolerance=0.005", f"target.porosity={porosity}"], tmp_path / "t") == 0
+    t = json.loads((tmp_path / "t" / "metrics.json").read_text())["target"]
+    assert t["met"] and abs(t["achieved_porosity"] - porosity) <= t["uncertainty"] + 0.005
+    rolled = [c["rolling_friction"] for c in t["calibration"] if c["rolling_friction"]]
+    if sets:  # the scene fixes mu_r: no rolling cell, and the friction line alone
+        assert not rolled and t["rolling_friction"] == 0 and t["controls"] == ["deposition friction"]
+    else:  # past the friction line's top: rolling resistance, its line run only as far as the target needs
+        assert "rolling resistance" in t["controls"] and rolled
+        assert max(rolled) == (0.1 if edge == "rolling, bottom" else 3.0)
+
+
+@pytest.mark.solver
+@pytest.mark.xdist_group("calibration")  # the cells calibration_home holds are shared
+def test_a_target_past_the_most_rolling_resistance_is_refused_after_mu_r_10(tmp_path, capsys, monkeypatch,
+                                                                            calibration_home):
+    monkeypatch.setenv("SIEVEPACK_WORK", str(calibration_home))
+    assert _targeted("lammps", ["target.tolerance=0.005", "target.porosity=0.45"], tmp_path / "t") == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "even mu_r 10, the most material.rolling_friction allows" in err
+    assert not (tmp_path / "t").exists()
