@@ -17,7 +17,7 @@ import os
 import platform
 import sys
 import time
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
@@ -629,10 +629,10 @@ def main(argv: list[str] | None = None) -> int:
                     if s in seeds_of(study, p)]
             print(f"study-accuracy ({args.scale}): {len(todo)} runs, finished ones reused", file=sys.stderr)
             with ThreadPoolExecutor(max_workers=args.jobs) as pool, tqdm(total=len(todo), unit="run") as bar:
-                futures = [pool.submit(run_point, study, p, s, records) for p, s in todo]
+                futures = {pool.submit(run_point, study, p, s, records): (p, s) for p, s in todo}
                 fresh = []
-                for (p, s), f in zip(todo, futures):
-                    row, rec = f.result()
+                for f in as_completed(futures):  # in the order they end: a long run holds back no shorter one's record
+                    (p, s), (row, rec) = futures[f], f.result()
                     fresh.append(row)
                     if rec:
                         records[record_key(p, s)] = rec
