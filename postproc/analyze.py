@@ -14,6 +14,7 @@ from gsd.classify import classify, specimen_grading, table_grading
 from gsd.grading import grading_metrics
 from gsd.table import table_from_records
 from postproc import metrics as M
+from postproc import scatter as S
 from postproc.order import NEIGHBOUR_FACTOR, order_metrics
 from postproc.pairs import pairs_within
 from postproc.dumps import DumpError, Frame, check_spheres, last_frame, read_contacts, read_spheres_csv
@@ -88,6 +89,7 @@ def specimen_metrics(frame: Frame, footprint, z0=0.0, periodic=False, contacts: 
     arrays: dict = {}
     try:
         _bulk_metrics(out, x, y, z, r, footprint, core, periodic, d_mean, d_max)
+        _seed_scatter(out, periodic, r, core, d_max)
         _structure_metrics(out, arrays, frame, footprint, z0, periodic, contacts, plan, rdf_dr, tolerance)
     finally:
         out["voronoi"] = voronoi()  # waited for even when a metric fails, so no process is left behind
@@ -119,6 +121,24 @@ def _bulk_metrics(out, x, y, z, r, footprint, core, periodic, d_mean, d_max) -> 
     out["porosity_bulk_block_exponent"] = unc["exponent"]
     if unc["note"]:
         out["porosity_bulk_uncertainty_note"] = unc["note"]
+
+
+LIKE_SPECIMENS = Path(__file__).with_name("like-specimens.json")  # written by the interval study
+
+
+def _seed_scatter(out, periodic, r, core, d_max) -> None:
+    """The seed scatter of the studied specimen most like this one (into ``out``): what one run's own interval
+    does not know to a factor of 2 (postproc.scatter)."""
+    if out.get("porosity_bulk") is None:
+        return
+    kind = S.specimen_kind(periodic, r)
+    rows = json.loads(LIKE_SPECIMENS.read_text())["specimens"] if LIKE_SPECIMENS.exists() else []
+    row = S.like_specimen(kind, (core[2][1] - core[2][0]) / d_max, rows)
+    out["porosity_bulk_seed_scatter"] = S.seed_scatter(row) if row else None
+    if row is None:
+        out["porosity_bulk_seed_scatter_note"] = (f"no {kind['grading']} specimen with {kind['sides']} sides in the "
+                                                  "interval study (docs/interval.md): run seeds of this scene for "
+                                                  "its scatter (sievepack study)")
 
 
 def _eq15_landed(out, x, y, z, r, footprint, z0, flying) -> None:

@@ -38,7 +38,10 @@ def headline(metrics: dict) -> str:
     bulk = metrics.get("porosity_bulk")
     unc = metrics.get("porosity_bulk_uncertainty")
     why = (metrics.get("porosity_bulk_uncertainty_note") or "no interval").split(": ")[0]  # its first clause
-    pm = f" +- {unc:.3f} (95 %;" if unc is not None else f" (interval n/a: {why}, docs/metrics.md, The interval;"
+    like = metrics.get("porosity_bulk_seed_scatter") or {}
+    over = f"; +- {like['half_width']:.3f} over seeds of a like specimen" if like else ""
+    pm = f" +- {unc:.3f} (95 %{', this run' if like else ''}{over};" if unc is not None else \
+        f" (interval n/a: {why}, docs/metrics.md, The interval{over};"
     por = (f"bulk porosity {bulk:.3f}{pm} core box 2 d_max clear of floor, walls and surface)" if bulk is not None
            else f"bulk porosity n/a ({metrics.get('porosity_bulk_note', 'no core box')})")
     coord = metrics.get("coordination_mean")
@@ -625,6 +628,19 @@ def _interval_definition(metrics: dict) -> str:
                   "(docs/interval.md, One run's claim); docs/metrics.md, The interval")
 
 
+def _scatter_definition(metrics: dict) -> str:
+    """Where the like specimen's seed scatter comes from, for the report's definition column."""
+    like = metrics.get("porosity_bulk_seed_scatter") or {}
+    what = (f"{like['specimen']}, {like['seeds']} seeds, core {like['core_depth_dmax']:.2g} d_max deep; one run's "
+            f"own interval there was good to a factor of {like['one_run_factor']:.2g}" if like.get("one_run_factor")
+            else f"{like['specimen']}, {like['seeds']} seeds, core {like['core_depth_dmax']:.2g} d_max deep; its runs "
+            "claim no interval" if like else "the like specimen")
+    return ("how far one run falls from the mean of its scene's seeds, 95 % (t(0.975, n - 1) s sqrt(1 + 1/n), s the "
+            f"seed standard deviation of {what}), the studied specimen with the same sides and kind of grading and the "
+            "nearest core depth: the figure to take where a factor of 2 in the interval matters (docs/interval.md; "
+            "docs/metrics.md, The interval)")
+
+
 def _porosity_section(metrics: dict, pictures: dict) -> list[str]:
     """The report's every porosity with its definition, and the density state."""
     lines = []
@@ -636,6 +652,9 @@ def _porosity_section(metrics: dict, pictures: dict) -> list[str]:
               _na_row("bulk porosity, 95 % half-width", "porosity_bulk_uncertainty",
                       metrics.get("porosity_bulk_uncertainty"), metrics.get("porosity_bulk_uncertainty_note"),
                       _interval_definition(metrics)),
+              _na_row("bulk porosity, 95 % half-width over seeds of a like specimen", "porosity_bulk_seed_scatter.half_width",
+                      _get(metrics, "porosity_bulk_seed_scatter.half_width"),
+                      metrics.get("porosity_bulk_seed_scatter_note"), _scatter_definition(metrics)),
               _na_row("Eq. 15, as the paper reads it", "porosity_paper", metrics.get("porosity_paper"),
                       metrics.get("porosity_paper_note"),
                       "1 - V_s / (h_ave A), h_ave the mean over columns about 3.3 d_mean wide of each column's "

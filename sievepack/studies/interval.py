@@ -25,13 +25,16 @@ from pathlib import Path
 
 import numpy as np
 
+from postproc.scatter import specimen_kind
 from sievepack.errors import USER_ERRORS, SievepackError
+from sievepack.plan import deck_plan
 from sievepack.restart import run_or_reuse
 from sievepack.runner import complete_point, made_from
 from sievepack.scene import REPO, load_scene, read_toml
 from sievepack.studies import records
 
 STUDY = REPO / "studies" / "interval.toml"
+LIKE_SPECIMENS = REPO / "postproc" / "like-specimens.json"  # shipped with postproc: every run's report reads it
 BAND = (0.67, 1.5)
 
 
@@ -152,8 +155,31 @@ def table(study: dict, kept: dict) -> list[dict]:
                      "blocks": int(np.median(blocks)) if blocks else None,
                      # each run's own claim against the seeds' scatter: what one run, all a user sees, gets
                      "run_ratios": [s / std for s in se] if std else [],
-                     "solver_s": float(sum(m.get("wall_s") or 0 for m in ms))})
+                     "solver_s": float(sum(m.get("wall_s") or 0 for m in ms)),
+                     **_kind(study, specimen, ms)})
+        q = rows[-1]["run_ratios"]
+        rows[-1]["one_run_factor"] = max(max(q), 1 / min(q)) if q else None
     return rows
+
+
+def _kind(study: dict, specimen: str, ms: list[dict]) -> dict:
+    """A specimen's sides, grading and median core depth in d_max: what a run is matched to it by."""
+    scene = scene_of(study, specimen, study["seeds"][0])
+    radii = deck_plan(scene)["sizes"]["radii"]
+    depths = [(m["core_box_m"][2][1] - m["core_box_m"][2][0]) / (2 * max(radii)) for m in ms if m.get("core_box_m")]
+    return {**specimen_kind(scene["box"]["sides"] == "periodic", radii),
+            "core_depth_dmax": float(np.median(depths)) if depths else None}
+
+
+LIKE_KEYS = ("specimen", "title", "sides", "grading", "core_depth_dmax", "seeds", "mean", "seed_std", "one_run_factor")
+
+
+def write_like_specimens(rows: list[dict], path: Path = LIKE_SPECIMENS) -> Path:
+    """The table a run's report takes its like specimen's seed scatter from (postproc.scatter)."""
+    kept = [{k: r[k] for k in LIKE_KEYS} for r in rows if r["seed_std"] is not None and r["core_depth_dmax"]]
+    path.write_text(json.dumps({"written_by": "python -m sievepack.studies.interval --report",
+                                "specimens": kept}, indent=1) + "\n")
+    return path
 
 
 def write_report(study: dict, rows: list[dict], docs: Path) -> Path:
@@ -198,8 +224,12 @@ def write_report(study: dict, rows: list[dict], docs: Path) -> Path:
                          + (" (within 2 for every run)" if worst <= 2 else ", not 2"))
     lines += ["", "A run's interval comes from few blocks or slabs (a core box a few grains across), and the spread of "
               "a few means is itself uncertain by about 1/sqrt(2 (k - 1)) of itself; on the mono periodic cell some "
-              "runs' slab spreads, scaled by their fitted power law, read 10-70x too small. Where a factor of 2 matters, take "
-              "the seed standard deviation of the like specimen in the first table (or run seeds: `sievepack study`). "
+              "runs' slab spreads, scaled by their fitted power law, read 10-70x too small. One run cannot know its own "
+              "error to a factor of 2 on any of these specimens, so every run's report and headline also give the "
+              "scatter measured on the seeds of the specimen above most like it (`porosity_bulk_seed_scatter`: the "
+              "same sides and kind of grading, the nearest core depth; its 95 % half-width for one run, t(0.975, "
+              "n - 1) s sqrt(1 + 1/n)), from postproc/like-specimens.json, which this study writes. Where a factor "
+              "of 2 matters, take that figure, or run seeds of the scene itself (`sievepack study`). "
               "The 4.1 d_max graded cell is not in this study yet (its 6 seeds in docs/accuracy-runs.json claim "
               "2.6x their scatter on average, docs/studies.md)."]
     lines += [""] + [f"- {r['title']}: {r['unclaimed']} of {r['seeds']} runs claim no interval now: {r['note']}"
@@ -251,7 +281,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"sievepack: error: {exc}", file=sys.stderr)
         return 2
     docs = REPO / "docs" / ("" if args.scale == "full" else "interval-quick")
-    print(f"wrote {write_report(study, table(study, kept), docs)}")
+    rows = table(study, kept)
+    print(f"wrote {write_report(study, rows, docs)}")
+    if args.scale == "full":
+        print(f"wrote {write_like_specimens(rows)}")
     return 0
 
 

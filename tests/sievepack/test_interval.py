@@ -31,6 +31,17 @@ def test_the_committed_seeds_find_the_interval_honest_where_one_run_claims_it():
     assert mono["seeds"] >= 8 and min(mono["run_ratios"]) < 0.1 and not I.BAND[0] <= mono["ratio"] <= I.BAND[1]
 
 
+def test_the_like_specimens_every_report_reads_are_the_committed_seeds(tmp_path):
+    # the table postproc ships is what the interval study's records give today, not a copy that went stale
+    import json
+    study = I.load(I.STUDY, "full")
+    rows = I.table(study, records.read(I.records_path(study)))
+    fresh = json.loads(I.write_like_specimens(rows, tmp_path / "like.json").read_text())
+    assert fresh == json.loads(I.LIKE_SPECIMENS.read_text())
+    kinds = {r["specimen"]: (r["sides"], r["grading"]) for r in fresh["specimens"]}
+    assert kinds["mono_periodic"] == ("periodic", "mono") and kinds["walled"] == ("walled", "graded")
+
+
 def test_an_unknown_specimen_is_refused_in_one_line(capsys):
     assert I.main(["--specimen", "nope", "--report"]) == 2
     err = capsys.readouterr().err
