@@ -133,7 +133,8 @@ def _seed_scatter(out, periodic, r, core, d_max) -> None:
         return
     kind = S.specimen_kind(periodic, r)
     rows = json.loads(LIKE_SPECIMENS.read_text())["specimens"] if LIKE_SPECIMENS.exists() else []
-    row = S.like_specimen(kind, (core[2][1] - core[2][0]) / d_max, rows)
+    row = S.like_specimen(kind, (core[2][1] - core[2][0]) / d_max, rows,
+                          min(core[0][1] - core[0][0], core[1][1] - core[1][0]) / d_max)
     out["porosity_bulk_seed_scatter"] = S.seed_scatter(row) if row else None
     if row is None:
         out["porosity_bulk_seed_scatter_note"] = (f"no {kind['grading']} specimen with {kind['sides']} sides in the "

@@ -637,7 +637,7 @@ def _scatter_definition(metrics: dict) -> str:
             "claim no interval" if like else "the like specimen")
     return ("how far one run falls from the mean of its scene's seeds, 95 % (t(0.975, n - 1) s sqrt(1 + 1/n), s the "
             f"seed standard deviation of {what}), the studied specimen with the same sides and kind of grading and the "
-            "nearest core depth: the figure to take where a factor of 2 in the interval matters (docs/interval.md; "
+            "nearest core box (depth and width in d_max): the figure to take where a factor of 2 in the interval matters (docs/interval.md; "
             "docs/metrics.md, The interval)")
 
 

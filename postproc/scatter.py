@@ -5,7 +5,7 @@ against replicate seeds it was good only to a factor of 2.5-3 on graded and wall
 70 on a mono periodic cell (docs/interval.md, One run's claim). The interval study measures the scatter
 that one run cannot: the seed standard deviation of each of its specimens. This module picks the
 studied specimen most like a run (the same sides and the same kind of grading, then the nearest core
-depth in d_max) and gives the 95 % prediction interval of one run from its seeds, the figure to take
+box in depth and width, in d_max) and gives the 95 % prediction interval of one run from its seeds, the figure to take
 where a factor of 2 in the interval matters. The table itself (postproc/like-specimens.json) is written
 by `python -m sievepack.studies.interval --report`.
 """
@@ -26,14 +26,20 @@ def specimen_kind(periodic: bool, radii) -> dict:
             "grading": "mono" if r.max() <= MONO_SPAN * r.min() else "graded"}
 
 
-def like_specimen(kind: dict, core_depth_dmax: float, rows: list[dict]) -> dict | None:
-    """The studied specimen of the same sides and grading whose core box is nearest in depth (d_max, on a log
-    scale); None when the study has none of this kind with a seed scatter."""
+def like_specimen(kind: dict, core_depth_dmax: float, rows: list[dict], core_width_dmax: float | None = None) -> dict | None:
+    """The studied specimen of the same sides and grading whose core box is nearest in depth and in its narrower
+    side (in d_max, on log scales, summed); None when the study has none of this kind with a seed scatter."""
     same = [row for row in rows if row["sides"] == kind["sides"] and row["grading"] == kind["grading"]
             and row.get("seed_std") is not None and row.get("seeds", 0) >= 2]
     if not same:
         return None
-    return min(same, key=lambda row: abs(math.log(row["core_depth_dmax"] / core_depth_dmax)))
+
+    def distance(row):
+        d = abs(math.log(row["core_depth_dmax"] / core_depth_dmax))
+        if core_width_dmax and row.get("core_width_dmax"):
+            d += abs(math.log(row["core_width_dmax"] / core_width_dmax))
+        return d
+    return min(same, key=distance)
 
 
 def prediction_half_width(seed_std: float, seeds: int) -> float:
@@ -50,4 +56,5 @@ def seed_scatter(row: dict) -> dict:
     return {"specimen": row["title"], "seeds": row["seeds"], "seed_std": row["seed_std"],
             "half_width": prediction_half_width(row["seed_std"], row["seeds"]),
             "one_run_factor": row.get("one_run_factor"), "core_depth_dmax": row["core_depth_dmax"],
+            "core_width_dmax": row.get("core_width_dmax"),
             "source": "docs/interval.md"}

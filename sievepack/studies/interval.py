@@ -47,11 +47,18 @@ def load(path: Path = STUDY, scale: str = "full") -> dict:
     for name, spec in raw.get("specimens", {}).items():
         scene = str((path.parent / spec["scene"]).resolve()) if spec.get("scene") else None
         overrides = list(quick.get(name, spec.get("set", []))) if scale == "quick" else list(spec.get("set", []))
-        specimens[name] = {"scene": scene, "title": spec.get("title", name), "set": overrides}
+        specimens[name] = {"scene": scene, "title": spec.get("title", name), "set": overrides,
+                           "seeds": list(spec["seeds"]) if spec.get("seeds") and scale == "full" else None,
+                           "accuracy_point": spec.get("accuracy_point")}
     seeds = list(quick.get("seeds", [1, 2])) if scale == "quick" else list(st.get("seeds", []))
     if len(seeds) < 2 or not specimens:
         raise SievepackError(f"{path}: needs [specimens.*] and at least two seeds")
     return {"name": st.get("name", "interval"), "scale": scale, "seeds": seeds, "specimens": specimens}
+
+
+def seeds_of(study: dict, specimen: str) -> list[int]:
+    """A specimen's seeds: its own where it names them, else the study's."""
+    return study["specimens"][specimen]["seeds"] or study["seeds"]
 
 
 def records_path(study: dict) -> Path:
@@ -105,7 +112,7 @@ def reanalyze(study: dict) -> int:
 
     n = 0
     for specimen in study["specimens"]:
-        for seed in study["seeds"]:
+        for seed in seeds_of(study, specimen):
             out = run_dir(study, specimen, seed)
             if not (out / "metrics.json").exists():
                 continue
@@ -128,10 +135,11 @@ def reanalyze(study: dict) -> int:
 def table(study: dict, kept: dict) -> list[dict]:
     """Per specimen: seeds, mean porosity, seed standard deviation, mean claimed standard error, ratio."""
     rows = []
+    kept = {**kept, **accuracy_records(study)}
     for specimen, spec in study["specimens"].items():
-        recs = [kept[k] for s in study["seeds"] if (k := f"{specimen}/s{s}") in kept]
+        recs = [kept[k] for s in seeds_of(study, specimen) if (k := f"{specimen}/s{s}") in kept]
         # a record of an earlier deck of the same scene is counted, and marked (records.superseded)
-        old = sum(1 for s in study["seeds"] if records.superseded(kept.get(f"{specimen}/s{s}"), scene_of(study, specimen, s)))
+        old = sum(1 for s in seeds_of(study, specimen) if records.superseded(kept.get(f"{specimen}/s{s}"), scene_of(study, specimen, s)))
         ms = [r["metrics"] for r in recs]
         old_se = [r["before"]["porosity_bulk_standard_error"] for r in recs
                   if (r.get("before") or {}).get("porosity_bulk_standard_error") is not None]
@@ -162,16 +170,53 @@ def table(study: dict, kept: dict) -> list[dict]:
     return rows
 
 
+def accuracy_records(study: dict) -> dict:
+    """The records of a specimen another study runs (``accuracy_point``: the accuracy study's 4.1 d_max cell), in
+    this study's form: its rows' core porosity and claimed interval (1.96 standard errors) as metrics."""
+    from sievepack.studies import accuracy
+
+    out = {}
+    for specimen, spec in study["specimens"].items():
+        if not spec.get("accuracy_point"):
+            continue
+        acc = accuracy.read_records(accuracy.load(accuracy.STUDY, study["scale"]))
+        for seed in seeds_of(study, specimen):
+            rec = acc.get(f"{spec['accuracy_point']}-s{seed}")
+            if not rec or not rec["row"].get("stable"):
+                continue
+            row, half = rec["row"], rec["row"].get("porosity_bulk_uncertainty")
+            out[f"{specimen}/s{seed}"] = {
+                "scene": rec["scene"], "deck_sha256": rec["deck_sha256"], "recorded": rec.get("recorded"),
+                "from": f"docs/accuracy-runs.json, {spec['accuracy_point']}-s{seed}",
+                "metrics": {"porosity_bulk": row.get("porosity_bulk"), "wall_s": row.get("wall_s"),
+                            "porosity_paper": row.get("porosity_paper"),
+                            "porosity_bulk_standard_error": None if half is None else half / 1.96,
+                            "porosity_bulk_uncertainty_note": (row.get("notes") or {}).get("porosity_bulk_uncertainty")}}
+    return out
+
+
 def _kind(study: dict, specimen: str, ms: list[dict]) -> dict:
-    """A specimen's sides, grading and median core depth in d_max: what a run is matched to it by."""
-    scene = scene_of(study, specimen, study["seeds"][0])
-    radii = deck_plan(scene)["sizes"]["radii"]
-    depths = [(m["core_box_m"][2][1] - m["core_box_m"][2][0]) / (2 * max(radii)) for m in ms if m.get("core_box_m")]
-    return {**specimen_kind(scene["box"]["sides"] == "periodic", radii),
-            "core_depth_dmax": float(np.median(depths)) if depths else None}
+    """A specimen's sides, grading, median core depth and its core's narrower side, in d_max: what a run is matched
+    to it by. The depth from the runs' core boxes, or where their records keep none (the accuracy study's rows), from
+    their Eq. 15 height, the solid volume over the area and 1 - porosity_paper, less the 4 d_max the core keeps
+    clear of floor and surface (on the demo's cell that reads 1.39 d_max where its core boxes are 1.25 deep)."""
+    scene = scene_of(study, specimen, seeds_of(study, specimen)[0])
+    plan = deck_plan(scene)
+    radii = np.array(plan["sizes"]["radii"])
+    d_max = 2 * radii.max()
+    periodic = scene["box"]["sides"] == "periodic"
+    area = scene["box"]["width"] * scene["box"]["depth"]
+    solid = scene["particles"]["count"] * float(np.sum(np.array(plan["sizes"]["number_fractions"]) * 4 / 3 * np.pi * radii ** 3))
+    depths = [(m["core_box_m"][2][1] - m["core_box_m"][2][0]) / d_max for m in ms if m.get("core_box_m")] or \
+        [solid / (area * (1 - m["porosity_paper"])) / d_max - 4 for m in ms if m.get("porosity_paper") is not None]
+    depth = float(np.median(depths)) if depths else None
+    side = min(scene["box"]["width"], scene["box"]["depth"]) / d_max
+    return {**specimen_kind(periodic, radii), "core_depth_dmax": depth,
+            "core_width_dmax": side if periodic else side - 4}
 
 
-LIKE_KEYS = ("specimen", "title", "sides", "grading", "core_depth_dmax", "seeds", "mean", "seed_std", "one_run_factor")
+LIKE_KEYS = ("specimen", "title", "sides", "grading", "core_depth_dmax", "core_width_dmax", "seeds", "mean", "seed_std",
+             "one_run_factor")
 
 
 def write_like_specimens(rows: list[dict], path: Path = LIKE_SPECIMENS) -> Path:
@@ -227,11 +272,11 @@ def write_report(study: dict, rows: list[dict], docs: Path) -> Path:
               "runs' slab spreads, scaled by their fitted power law, read 10-70x too small. One run cannot know its own "
               "error to a factor of 2 on any of these specimens, so every run's report and headline also give the "
               "scatter measured on the seeds of the specimen above most like it (`porosity_bulk_seed_scatter`: the "
-              "same sides and kind of grading, the nearest core depth; its 95 % half-width for one run, t(0.975, "
+              "same sides and kind of grading, the nearest core box in depth and width; its 95 % half-width for one run, t(0.975, "
               "n - 1) s sqrt(1 + 1/n)), from postproc/like-specimens.json, which this study writes. Where a factor "
               "of 2 matters, take that figure, or run seeds of the scene itself (`sievepack study`). "
-              "The 4.1 d_max graded cell is not in this study yet (its 6 seeds in docs/accuracy-runs.json claim "
-              "2.6x their scatter on average, docs/studies.md)."]
+              "The 4.1 d_max cell is the accuracy study's point demo/width0.4, its records read from "
+              "docs/accuracy-runs.json (their claimed s.e. is the recorded 95 % half-width over 1.96)."]
     lines += [""] + [f"- {r['title']}: {r['unclaimed']} of {r['seeds']} runs claim no interval now: {r['note']}"
                      for r in rows if r["unclaimed"]]
     if any(r.get("superseded") for r in rows):
@@ -261,9 +306,11 @@ def main(argv: list[str] | None = None) -> int:
         kept = records.read(records_path(study))
         if args.reanalyze:
             print(f"reanalysed {reanalyze(study)} runs", file=sys.stderr)
-        names = args.specimen or list(study["specimens"])
+        # a specimen another study runs is read from its records, never run here
+        names = [n for n in (args.specimen or list(study["specimens"])) if not study["specimens"][n]["accuracy_point"]]
         # seed by seed, so a study cut short has every specimen's first seeds
-        todo = [(sp, s) for s in study["seeds"] for sp in names]
+        todo = [(sp, s) for s in sorted({s for sp in names for s in seeds_of(study, sp)}) for sp in names
+                if s in seeds_of(study, sp)]
         work = (lambda sp, s: point(study, sp, s, kept)) if args.report or args.reanalyze else \
             (lambda sp, s: run_one(study, sp, s, kept))
         with ThreadPoolExecutor(max_workers=args.jobs) as pool:

@@ -12,8 +12,10 @@ the study keeps (``row`` for the accuracy study, ``metrics`` and overlays for th
 """
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
+import os
 import time
 from pathlib import Path
 
@@ -31,11 +33,19 @@ def read(path: Path) -> dict:
 
 
 def write(path: Path, records: dict) -> Path:
-    """Write every record, sorted by key (one file, rewritten whole: a run's record is never half there)."""
+    """Write every record, sorted by key (one file, rewritten whole: a run's record is never half there). Two
+    studies at once (two points run in two terminals) each hold only the records they read at their start and
+    made since, so the file is read again under a lock and these merged into it: neither drops the other's."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(dict(sorted(records.items())), indent=1) + "\n")
-    tmp.replace(path)
+    with open(path.parent / f".{path.name}.lock", "w") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            merged = {**read(path), **records}
+            tmp = path.with_suffix(path.suffix + f".tmp{os.getpid()}")
+            tmp.write_text(json.dumps(dict(sorted(merged.items())), indent=1) + "\n")
+            tmp.replace(path)
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
     return path
 
 

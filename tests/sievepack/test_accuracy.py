@@ -274,3 +274,20 @@ def test_a_run_that_shared_the_machine_is_quoted_by_its_cpu_time():
     assert records.quoted_time({"wall_s": 40.0, "solver_cpu_s": 10.0, "wall_s_note": "CPU time"}) == {}
     row = accuracy._row(_study(), _study()["points"][0], 1, {"stable": True, "wall_s": 100.0, "solver_cpu_s": 40.0})
     assert row["wall_s"] == 40.0 and row["wall_s_note"]
+
+
+def test_two_studies_writing_one_record_file_keep_each_other_s_records(tmp_path):
+    # each holds what it read at its start and what it made since; the later write must not drop the other's
+    from sievepack.studies import records
+    path = tmp_path / "docs" / "accuracy-runs.json"
+    records.write(path, {"demo/a-s1": {"row": 1}})
+    first, second = records.read(path), records.read(path)  # two studies start
+    first["demo/b-s1"] = {"row": 2}
+    records.write(path, first)
+    second["demo/c-s1"] = {"row": 3}
+    records.write(path, second)  # knows nothing of b
+    assert set(records.read(path)) == {"demo/a-s1", "demo/b-s1", "demo/c-s1"}
+    second["demo/a-s1"] = {"row": 4}  # a record rewritten (its point rerun) replaces the old one
+    records.write(path, second)
+    assert records.read(path)["demo/a-s1"] == {"row": 4}
+    assert not list(path.parent.glob("*.tmp*"))

@@ -7,7 +7,7 @@ from sievepack.studies import records
 def test_the_study_file_loads_at_both_scales_and_every_point_is_a_valid_scene():
     for scale in ("full", "quick"):
         study = I.load(I.STUDY, scale)
-        assert set(study["specimens"]) == {"base", "graded", "walled", "demo", "mono_periodic"}
+        assert set(study["specimens"]) == {"base", "graded", "walled", "demo", "wide", "mono_periodic"}
         for name in study["specimens"]:
             I.scene_of(study, name, study["seeds"][0])  # raises on a bad scene
     assert len(I.load(I.STUDY, "full")["seeds"]) >= 8
