@@ -65,8 +65,8 @@ def load(path: Path = STUDY, scale: str = "full") -> dict:
                        "seeds": list(seeds)})
     for sp in specimens:
         names = [p["name"] for p in points if p["specimen"] == sp]
-        if "reference" not in names or "default" not in names:
-            raise SievepackError(f"{path}: specimen {sp!r} needs a 'reference' and a 'default' point")
+        # every point's reference and baseline a point of its specimen (a specimen that measures one trade, the
+        # narrow sand, names its own)
         for p in (p for p in points if p["specimen"] == sp):
             for key in ("reference", "baseline"):
                 if p[key] not in names:
@@ -258,7 +258,8 @@ TRADE_POINTS = {
     "gsd.scale": [("demo", "scale10", None), ("graded", "fast-scale10", None), ("graded", "scale10", None)],
     "gsd.scale x5": [("demo", "scale5", None), ("graded", "scale5", None)],
     "stiffness": [("demo", "E4.5e8", None), ("graded", "fast-E4.5e8", None), ("graded", "E4.5e8", None)],
-    "sides": [("demo", "walls", None), ("base", "default", "lammps-periodic")],
+    # walls where a graded core resolves them (the narrow sand's 8 d_max box), then the demo's, then the mono base's
+    "sides": [("narrow", "dt0.2", "periodic"), ("demo", "walls", None), ("base", "default", "lammps-periodic")],
     # the narrow period the demo's cell trades (2.1 d_max), undone by one twice as wide
     "cell width": [("demo", "width0.4", "dt0.2")],
     # whether 4.1 d_max is wide enough: the 4.1 d_max cell against one 6.2 d_max wide
