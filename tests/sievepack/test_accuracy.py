@@ -216,7 +216,8 @@ def test_a_trade_is_the_point_that_makes_it_against_the_point_that_undoes_it():
 def test_a_trade_not_measured_names_the_points_that_measure_it():
     study = accuracy.load()
     commands = accuracy.trade_commands(study, {})
-    assert commands["sides"]["lammps"] == "python -m sievepack.studies.accuracy --point demo/walls --point demo/dt0.2"
+    # the first entry: the narrow sand, whose core resolves its walls
+    assert commands["sides"]["lammps"] == "python -m sievepack.studies.accuracy --point narrow/dt0.2 --point narrow/periodic"
     assert commands["size classes"]["lammps"].endswith("--point demo/dt0.2 --point demo/K4")
     assert "liggghts" not in commands["sides"]  # no LIGGGHTS point has walls: none to name
     measured = {"sides": {"lammps": {"seeds": 3}}, "release": {"lammps": {"seeds": 2}}}
