@@ -56,7 +56,8 @@ def main() -> int:
                 and made_from(run_dir, load_scene(SCENE))):
             print(f"the demo specimen is already there, from the same scene (remove {run_dir} to redo it)")
             metrics = json.loads(metrics_file.read_text())
-            if not (run_dir / "report.md").exists():  # a specimen from before reports existed
+            # a specimen measured before its report, or before the like specimen's seed scatter, is measured again
+            if not (run_dir / "report.md").exists() or "porosity_bulk_seed_scatter" not in metrics:
                 metrics = analyze_run(run_dir, trades=measured_trades())
         else:
             plan = deck_plan(load_scene(SCENE))
