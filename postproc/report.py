@@ -253,7 +253,8 @@ def trade_entries(scene: dict) -> list[dict]:
                            f"{scale ** 0.5:.1f}x fewer steps than the real sizes. Under the linear law overlaps at a "
                            "given speed and the packing's geometry do not depend on size; gravity's share of the "
                            "contact force does",
-                    "against": [("finer sizes", "gsd.scale", engine, False), ("finer still", "gsd.scale x5", engine, True)]})
+                    "against": [("finer sizes", "gsd.scale", engine, False), ("finer still", "gsd.scale x5", engine, True),
+                                ("the real sizes", "gsd.scale x1", engine, True)]})
     youngs = (mat.get("youngs_modulus") or PAPER_YOUNGS) * (mat.get("stiffness_scale") or 1.0)
     if abs(youngs / PAPER_YOUNGS - 1.0) > 1e-9:
         f = youngs / PAPER_YOUNGS
@@ -624,7 +625,7 @@ def _interval_definition(metrics: dict) -> str:
            f"{metrics.get('porosity_bulk_blocks') or '-'} blocks, sides from half max(d_max, 3 d_mean)) scaled by its "
            "fitted power law to one block the size of the box")
     return how + ("; sampling error only, not a bias the whole box shares; against replicate seeds one run's was good "
-                  "to a factor of about 3 on graded and walled specimens, and off by up to 70x on a mono periodic cell "
+                  "to a factor of 2.5-6 on the studied graded and walled specimens, and off by up to 70x on a mono periodic cell "
                   "(docs/interval.md, One run's claim); docs/metrics.md, The interval")
 
 

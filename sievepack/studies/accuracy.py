@@ -257,6 +257,7 @@ def _cell(r: dict, k: str) -> str:
 TRADE_POINTS = {
     "gsd.scale": [("demo", "scale10", None), ("graded", "fast-scale10", None), ("graded", "scale10", None)],
     "gsd.scale x5": [("demo", "scale5", None), ("graded", "scale5", None)],
+    "gsd.scale x1": [("demo", "scale1", None)],  # the real sizes
     "stiffness": [("demo", "E4.5e8", None), ("graded", "fast-E4.5e8", None), ("graded", "E4.5e8", None)],
     # walls where a graded core resolves them (the narrow sand's 8 d_max box), then the demo's, then the mono base's
     "sides": [("narrow", "dt0.2", "periodic"), ("demo", "walls", None), ("base", "default", "lammps-periodic")],
