@@ -45,9 +45,9 @@ def like_specimen(kind: dict, core_depth_dmax: float, rows: list[dict], core_wid
 def prediction_half_width(seed_std: float, seeds: int) -> float:
     """95 % half-width of one new run about the mean of ``seeds`` runs of standard deviation ``seed_std``:
     t(0.975, n - 1) s sqrt(1 + 1/n)."""
-    from scipy.stats import t as student_t  # deferred: scipy.stats is slow to import
+    from scipy.special import stdtrit  # Student's t quantile; scipy.stats would add 0.45 s to every analysis
 
-    return float(student_t.ppf(0.975, seeds - 1) * seed_std * math.sqrt(1.0 + 1.0 / seeds))
+    return float(stdtrit(seeds - 1, 0.975) * seed_std * math.sqrt(1.0 + 1.0 / seeds))
 
 
 def seed_scatter(row: dict) -> dict:
