@@ -12,16 +12,14 @@ the study keeps (``row`` for the accuracy study, ``metrics`` and overlays for th
 """
 from __future__ import annotations
 
-import fcntl
 import hashlib
 import json
-import os
 import time
 from pathlib import Path
 
 from sievepack.deck import deck_digest, render_deck
 from sievepack.plan import deck_plan
-from sievepack.runner import same_physics
+from sievepack.runner import run_lock, same_physics
 from sievepack.scene import REPO
 
 # what a record keeps of metrics.json: everything but this machine's paths to the run's own files
@@ -36,16 +34,11 @@ def write(path: Path, records: dict) -> Path:
     """Write every record, sorted by key (one file, rewritten whole: a run's record is never half there). Two
     studies at once (two points run in two terminals) each hold only the records they read at their start and
     made since, so the file is read again under a lock and these merged into it: neither drops the other's."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path.parent / f".{path.name}.lock", "w") as fh:
-        fcntl.flock(fh, fcntl.LOCK_EX)
-        try:
-            merged = {**read(path), **records}
-            tmp = path.with_suffix(path.suffix + f".tmp{os.getpid()}")
-            tmp.write_text(json.dumps(dict(sorted(merged.items())), indent=1) + "\n")
-            tmp.replace(path)
-        finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
+    with run_lock(path):  # the lock file beside it, as for a run directory
+        merged = {**read(path), **records}
+        tmp = path.with_suffix(path.suffix + ".tmp")
+        tmp.write_text(json.dumps(dict(sorted(merged.items())), indent=1) + "\n")
+        tmp.replace(path)
     return path
 
 
